@@ -1,0 +1,1 @@
+"""Learners and baselines. One module per algorithm family; `catalog` maps names to runners."""

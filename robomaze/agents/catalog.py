@@ -1,0 +1,55 @@
+"""Which agents exist, which envs they run on, and the function that runs them.
+
+A runner is ``fn(env_id, *, seed, budget, **hyperparameters) -> dict`` that trains
+(or plans) and then evaluates, returning ``{"metrics": {...}, "budget": int,
+"budget_unit": str}``. Runners are referenced by string so that an agent's
+heavy dependencies (torch, pettingzoo) load only when it runs.
+"""
+
+from __future__ import annotations
+
+import fnmatch
+import importlib
+from dataclasses import dataclass
+from typing import Callable
+
+
+@dataclass(frozen=True)
+class AgentEntry:
+    name: str
+    runner: str  # "module:function"
+    envs: tuple[str, ...]  # env ids or fnmatch patterns
+    extra: str | None = None  # pip extra the agent needs, if any
+    summary: str = ""
+
+    def supports(self, env_id: str) -> bool:
+        return any(fnmatch.fnmatchcase(env_id, pat) for pat in self.envs)
+
+    def load(self) -> Callable[..., dict]:
+        module, fn = self.runner.split(":")
+        return getattr(importlib.import_module(module), fn)
+
+
+_MAZE_GRID = ("robomaze/TiltMaze-v0",)
+
+AGENTS: tuple[AgentEntry, ...] = (
+    AgentEntry("value-iteration", "robomaze.agents.maze:run_value_iteration", _MAZE_GRID,
+               summary="value iteration on the maze's tilt model, then policy smoothing"),
+    AgentEntry("sarsa", "robomaze.agents.maze:run_sarsa", _MAZE_GRID,
+               summary="SARSA (epsilon-greedy) on simulated tilts of the maze's model"),
+    AgentEntry("q-learning", "robomaze.agents.maze:run_q_learning", _MAZE_GRID,
+               summary="Q-learning on simulated tilts of the maze's model"),
+    AgentEntry("random", "robomaze.agents.maze:run_random", _MAZE_GRID,
+               summary="uniformly random tilts (a floor)"),
+)
+
+
+def get_agent(name: str) -> AgentEntry:
+    for a in AGENTS:
+        if a.name == name:
+            return a
+    raise KeyError(f"unknown agent {name!r}: known agents are {sorted(a.name for a in AGENTS)}")
+
+
+def agents_for(env_id: str) -> list[AgentEntry]:
+    return [a for a in AGENTS if a.supports(env_id)]

@@ -1,0 +1,151 @@
+"""Runners of the ball-maze family: plan or learn on the maze's tilt model, act in the env.
+
+The thesis's learner trains in a simulated maze (the grid extracted from the
+board) and then acts on the real board. Here too: value iteration, SARSA and
+Q-learning learn on ``env.unwrapped.tabular_model()`` (``budget`` = simulated tilts
+per maze for the TD learners) and the resulting policy is then executed through
+the Gymnasium API on the env itself, over ``eval_mazes`` mazes drawn from the
+seed. When the goal cannot be reached, the agent refuses: it takes no action.
+"""
+
+from __future__ import annotations
+
+import time
+
+import gymnasium as gym
+import numpy as np
+
+from robomaze.agents.tabular import TabularPolicy, q_learning, sarsa, smooth_policy, value_iteration
+
+
+def plan(model, maze, agent: str, *, budget: int | None, seed: int, gamma: float = 0.99,
+         smooth: bool = True) -> TabularPolicy:
+    """A policy for ``maze`` from one of the tabular agents (budget: simulated tilts)."""
+    start = model.state(maze.start)
+    if agent == "value-iteration":
+        policy = value_iteration(model, gamma=gamma)
+    elif agent in ("sarsa", "q-learning"):
+        steps = 20_000 if budget is None else int(budget)
+        max_steps = 100
+        episodes = max(1, steps // max_steps * 4)  # most episodes end well before max_steps
+        learn = sarsa if agent == "sarsa" else q_learning
+        policy = learn(model, start, episodes=episodes, gamma=gamma, max_steps=max_steps, seed=seed)
+    else:
+        raise ValueError(f"unknown tabular agent {agent!r}")
+    return smooth_policy(policy) if smooth else policy
+
+
+def run_episode(env, policy_fn, *, seed: int | None = None, options: dict | None = None,
+                on_step=None) -> dict:
+    """One episode through the Gymnasium API. ``policy_fn(obs, info) -> action``;
+    ``None`` means the agent refuses (it never acts). ``on_step(env)`` runs after
+    reset and after every step (video capture)."""
+    obs, info = env.reset(seed=seed, options=options)
+    result = {"solvable": bool(info["solvable"]), "optimal_moves": info["optimal_moves"],
+              "layout_hash": info["layout_hash"], "refused": False, "solved": False, "moves": 0,
+              "return": 0.0, "actions": [], "rest_cells": [list(info["ball_cell"])]}
+    if on_step is not None:
+        on_step(env)
+    if not info["solvable"] or policy_fn is None:
+        result["refused"] = True
+        return result
+    done = False
+    while not done:
+        action = int(policy_fn(obs, info))
+        obs, r, term, trunc, info = env.step(action)
+        result["actions"].append(action)
+        result["rest_cells"].append(list(info["ball_cell"]))
+        result["return"] += float(r)
+        result["moves"] += 1
+        done = term or trunc
+        result["solved"] = bool(term)
+        if on_step is not None:
+            on_step(env)
+    return result
+
+
+def _make_policy_fn(env, agent: str, *, budget: int | None, seed: int):
+    inner = env.unwrapped
+    if agent == "random":
+        rng = np.random.default_rng(seed)
+        return lambda obs, info: int(rng.integers(1, inner.action_space.n))
+    if not inner.solvable:
+        return None  # refusal happens in run_episode
+    policy = plan(inner.tabular_model(), inner.maze, agent, budget=budget, seed=seed)
+    return lambda obs, info: policy.act(obs)
+
+
+def evaluate(env_id: str, agent: str, *, seed: int, budget: int | None = None, mazes: int = 20,
+             unsolvable: int = 0, layouts: list | None = None, env_kwargs: dict | None = None,
+             progress=None) -> tuple[dict, list[dict]]:
+    """Plan on and solve ``mazes`` generated mazes plus ``unsolvable`` sealed ones, or
+    every maze in ``layouts``. Returns (summary, per-maze rows)."""
+    env_kwargs = dict(env_kwargs or {})
+    rows = []
+    t0 = time.perf_counter()
+    if layouts is not None:
+        episodes = [(i, {"layout": m}) for i, m in enumerate(layouts)]
+    else:
+        episodes = [(i, {"unsolvable": i >= mazes}) for i in range(mazes + unsolvable)]
+    env = None
+    for i, options in episodes:
+        maze_seed = seed * 100_003 + i
+        if layouts is not None:
+            # Spaces depend on the maze's shape: one env per layout.
+            if env is not None:
+                env.close()
+            env = gym.make(env_id, **dict(env_kwargs, layout=options["layout"]))
+            options = {}
+        elif env is None:
+            env = gym.make(env_id, **env_kwargs)
+        # The first reset draws the maze; the agent plans on it; the episode then
+        # restarts from the same seed, hence the same maze.
+        env.reset(seed=maze_seed, options=options)
+        policy_fn = _make_policy_fn(env, agent, budget=budget, seed=maze_seed)
+        row = run_episode(env, policy_fn, seed=maze_seed, options=options)
+        row["index"] = i
+        rows.append(row)
+        if progress is not None:
+            progress(i + 1, len(episodes))
+    if env is not None:
+        env.close()
+    return summarize(rows, wall_time_s=time.perf_counter() - t0), rows
+
+
+def summarize(rows: list[dict], *, wall_time_s: float) -> dict:
+    """The `robomaze eval` keys over per-maze results."""
+    solvable = [r for r in rows if r["solvable"]]
+    unsolv = [r for r in rows if not r["solvable"]]
+    solved = [r for r in solvable if r["solved"]]
+    ratios = [r["moves"] / r["optimal_moves"] for r in solved if r["optimal_moves"]]
+    return {
+        "n": len(rows),
+        "solvable_n": len(solvable),
+        "solved_n": len(solved),
+        "solve_rate": len(solved) / len(solvable) if solvable else None,
+        "moves_over_optimal": float(np.mean(ratios)) if ratios else None,
+        "mean_moves": float(np.mean([r["moves"] for r in solved])) if solved else None,
+        "mean_return": float(np.mean([r["return"] for r in solvable])) if solvable else None,
+        "unsolvable_n": len(unsolv),
+        "refusal_rate": (sum(r["refused"] for r in unsolv) / len(unsolv)) if unsolv else None,
+        "wall_time_s": wall_time_s,
+    }
+
+
+def _runner(agent: str):
+    def run(env_id: str, *, seed: int, budget: int | None = None, eval_mazes: int = 20, unsolvable: int = 2,
+            env_kwargs: dict | None = None) -> dict:
+        metrics, _ = evaluate(env_id, agent, seed=seed, budget=budget, mazes=eval_mazes,
+                              unsolvable=unsolvable, env_kwargs=env_kwargs)
+        unit = "simulated tilts per maze" if agent in ("sarsa", "q-learning") else "none (planner)"
+        return {"metrics": metrics, "budget": budget if budget is not None else
+                (20_000 if agent in ("sarsa", "q-learning") else 0), "budget_unit": unit}
+    run.__name__ = f"run_{agent.replace('-', '_')}"
+    run.__doc__ = f"Plan/learn with {agent} on each evaluation maze, then act in the env."
+    return run
+
+
+run_value_iteration = _runner("value-iteration")
+run_sarsa = _runner("sarsa")
+run_q_learning = _runner("q-learning")
+run_random = _runner("random")

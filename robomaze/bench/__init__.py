@@ -1,0 +1,1 @@
+"""Drive agents on envs: single runs, evaluations, and (later) the leaderboard."""

@@ -1,0 +1,128 @@
+"""`robomaze solve` and `robomaze eval`: the ball-maze family on any of its worlds."""
+
+from __future__ import annotations
+
+import json
+import os
+import time
+
+import gymnasium as gym
+
+from robomaze.agents.maze import evaluate, plan, run_episode
+from robomaze.maze import ACTION_NAMES, Maze, generate, load_layouts
+
+# --world NAME -> the env id that world is. Later worlds (physics, icub) add rows.
+WORLDS: dict[str, str] = {"grid": "robomaze/TiltMaze-v0"}
+TABULAR_AGENTS = ("value-iteration", "sarsa", "q-learning")
+
+
+def world_env(world: str) -> str:
+    try:
+        return WORLDS[world]
+    except KeyError:
+        raise ValueError(f"unknown world {world!r}: expected one of {sorted(WORLDS)}") from None
+
+
+def _maze_for(args) -> Maze:
+    if args.layout in (None, "random"):
+        return generate(args.size, kind=args.kind, seed=args.seed, unsolvable=args.unsolvable)
+    if args.unsolvable:
+        raise ValueError("--unsolvable only applies to generated mazes (--layout random)")
+    return Maze.from_file(args.layout)
+
+
+def _path_text(maze: Maze, cells: list) -> str:
+    rows = [list(line) for line in maze.to_text().splitlines()]
+    for r, c in cells[1:-1]:
+        if rows[r][c] == ".":
+            rows[r][c] = "o"
+    return "\n".join("".join(r) for r in rows)
+
+
+def solve(args) -> int:
+    maze = _maze_for(args)
+    t0 = time.perf_counter()
+    env = gym.make(world_env(args.world), layout=maze, **_world_kwargs(args))
+    inner = env.unwrapped
+    env.reset(seed=args.seed)
+    policy = None
+    if inner.solvable:
+        policy = plan(inner.tabular_model(), maze, args.agent, budget=args.budget, seed=args.seed)
+    recorder = _video_recorder(args)
+    result = run_episode(env, (lambda obs, info: policy.act(obs)) if policy is not None else None,
+                         seed=args.seed, on_step=recorder)
+    if recorder is not None:
+        recorder.close()
+    result["actions"] = [ACTION_NAMES[a] for a in result["actions"]]
+    result.update(agent=args.agent, seed=args.seed, world=args.world, size=list(maze.shape),
+                  wall_time_s=round(time.perf_counter() - t0, 4))
+    if hasattr(inner, "sim_time"):
+        result["sim_time_s"] = round(float(inner.sim_time), 4)
+    if args.video:
+        result["video"] = args.video
+    if args.figures and policy is not None:
+        result["figures"] = _figures(maze, policy, args.figures, args)
+    env.close()
+    if args.json:
+        print(json.dumps(result))
+    else:
+        print(_path_text(maze, [tuple(c) for c in result["rest_cells"]]))
+        if result["refused"]:
+            print("no path from start to goal under tilt dynamics: refusing to move")
+        else:
+            print(f"{'solved' if result['solved'] else 'NOT solved'} in {result['moves']} tilts "
+                  f"(optimal {result['optimal_moves']}): {' '.join(result['actions'])}")
+    return 0 if (result["solved"] or result["refused"]) else 1
+
+
+def _world_kwargs(args) -> dict:
+    kw = {}
+    if getattr(args, "video", None):
+        kw["render_mode"] = "rgb_array"
+    return kw
+
+
+def _video_recorder(args):
+    if not getattr(args, "video", None):
+        return None
+    from robomaze.bench.video import VideoRecorder
+
+    return VideoRecorder(args.video)
+
+
+def _figures(maze, policy, directory, args) -> list[str]:
+    from robomaze.agents.tabular import smooth_policy
+    from robomaze.maze.figures import policy_figure, value_figure
+
+    raw = policy.info.get("raw_actions", policy.actions)
+    out = [value_figure(maze, policy.value, os.path.join(directory, "value_log.png")),
+           policy_figure(maze, raw, os.path.join(directory, "policy_raw.png"), title=f"{args.agent}: raw policy"),
+           policy_figure(maze, smooth_policy(policy).actions, os.path.join(directory, "policy_smoothed.png"),
+                         title=f"{args.agent}: smoothed policy")]
+    return out
+
+
+def eval_command(args) -> int:
+    layouts = load_layouts(args.layouts) if args.layouts else None
+    env_kwargs = {} if layouts is not None else {"size": args.size, "kind": args.kind}
+    env_kwargs.update(_world_kwargs(args))
+
+    def progress(done, total):
+        if not args.json and (done == total or done % max(1, total // 10) == 0):
+            print(f"  {done}/{total} mazes", flush=True)
+
+    summary, rows = evaluate(world_env(args.world), args.agent, seed=args.seed, budget=args.budget,
+                             mazes=args.mazes, unsolvable=args.unsolvable, layouts=layouts,
+                             env_kwargs=env_kwargs, progress=progress)
+    summary.update(world=args.world, agent=args.agent, seed=args.seed)
+    if args.json:
+        print(json.dumps(summary))
+    else:
+        for k, v in summary.items():
+            print(f"{k:>20}: {v}")
+    if args.rows:
+        with open(args.rows, "w") as fh:
+            for r in rows:
+                fh.write(json.dumps(r) + "\n")
+    return 0
+

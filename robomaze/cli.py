@@ -1,0 +1,116 @@
+"""The `robomaze` command line.
+
+Every subcommand reports bad input as one line on stderr and exits with 2 (no
+traceback); set ROBOMAZE_DEBUG=1 to see the traceback instead.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+
+from robomaze.maze import KINDS, MazeFormatError
+
+
+class UsageError(Exception):
+    """A problem with what the user asked for (reported without a traceback)."""
+
+
+# Errors that describe the user's input rather than a bug in robomaze.
+_USER_ERRORS = (MazeFormatError, UsageError, ValueError, KeyError, FileNotFoundError)
+
+
+def _add_maze_args(p: argparse.ArgumentParser, *, layout: bool = True) -> None:
+    if layout:
+        p.add_argument("--layout", default="random", help="layout file, or 'random' to generate (default)")
+    p.add_argument("--size", type=int, default=16, help="grid size of generated mazes (default 16)")
+    p.add_argument("--kind", choices=KINDS, default="perfect", help="generator kind (default perfect)")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--agent", default="value-iteration", choices=("value-iteration", "sarsa", "q-learning"))
+    p.add_argument("--budget", type=int, default=None, help="simulated tilts for SARSA / Q-learning")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    from robomaze.bench.maze_cli import WORLDS
+
+    parser = argparse.ArgumentParser(prog="robomaze", description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    p = sub.add_parser("solve", help="solve one maze and print the path")
+    _add_maze_args(p)
+    p.add_argument("--world", choices=sorted(WORLDS), default="grid")
+    p.add_argument("--unsolvable", action="store_true", help="generate a maze whose goal is sealed off")
+    p.add_argument("--figures", metavar="DIR", help="write the value-function and policy PNGs here")
+    p.add_argument("--video", metavar="FILE.mp4", help="render the solve off-screen to an mp4")
+
+    p = sub.add_parser("eval", help="solve many mazes and report solve and refusal rates")
+    _add_maze_args(p, layout=False)
+    p.add_argument("--world", choices=sorted(WORLDS), default="grid")
+    p.add_argument("--mazes", type=int, default=20, help="number of generated solvable mazes")
+    p.add_argument("--unsolvable", type=int, default=0, metavar="K", help="add K generated unsolvable mazes")
+    p.add_argument("--layouts", metavar="DIR", help="evaluate every *.txt layout in DIR instead")
+    p.add_argument("--rows", metavar="FILE.jsonl", help="also write one JSON row per maze")
+
+    p = sub.add_parser("run", help="one train-then-evaluate run of an agent on an env")
+    p.add_argument("--env", required=True)
+    p.add_argument("--agent", required=True)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--budget", type=int, default=None)
+    p.add_argument("--json", action="store_true")
+
+    p = sub.add_parser("list", help="list registered envs and the agents that run on them")
+    p.add_argument("--json", action="store_true")
+    return parser
+
+
+def _run(args) -> int:
+    if args.command in ("solve", "eval"):
+        from robomaze.bench import maze_cli
+
+        if args.command == "eval" and (args.mazes < 0 or args.unsolvable < 0):
+            raise UsageError("--mazes and --unsolvable must be >= 0")
+        return maze_cli.solve(args) if args.command == "solve" else maze_cli.eval_command(args)
+    if args.command == "run":
+        from robomaze.bench.run import run_one
+
+        row = run_one(args.env, args.agent, args.seed, args.budget)
+        if args.json:
+            print(json.dumps(row))
+        else:
+            print(f"{row['env']}  {row['agent']}  seed {row['seed']}  ({row['wall_time_s']} s)")
+            for k, v in row["metrics"].items():
+                print(f"  {k:>22}: {v}")
+        return 0
+    if args.command == "list":
+        import robomaze  # noqa: F401  (registers the envs)
+        from robomaze.agents.catalog import agents_for
+        from robomaze.registry import ENVS
+
+        table = {e.id: [a.name for a in agents_for(e.id)] for e in ENVS}
+        if args.json:
+            print(json.dumps(table))
+        else:
+            for env_id, names in table.items():
+                print(f"{env_id:<34} {', '.join(names)}")
+        return 0
+    raise UsageError(f"unknown command {args.command!r}")
+
+
+def main(argv: list[str] | None = None) -> int:
+    os.environ.setdefault("MUJOCO_GL", "egl")
+    args = build_parser().parse_args(argv)
+    try:
+        return _run(args)
+    except _USER_ERRORS as exc:
+        if os.environ.get("ROBOMAZE_DEBUG"):
+            raise
+        msg = exc.args[0] if isinstance(exc, KeyError) and exc.args else str(exc)
+        print(f"robomaze {args.command}: error: {msg}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

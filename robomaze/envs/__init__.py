@@ -1,0 +1,1 @@
+"""Thin Gymnasium / PettingZoo classes over the worlds; each class docstring is its page."""

@@ -1,0 +1,188 @@
+"""`robomaze/TiltMaze-v0`: the thesis's tilt MDP on a grid."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from robomaze.maze import ACTION_NAMES, KINDS, Maze, as_maze, directions, generate, optimal_moves, roll, tilt_model
+from robomaze.maze.draw import draw_maze
+
+_RESET_OPTIONS = {"layout", "kind", "unsolvable"}
+
+
+class TiltMazeEnv(gym.Env):
+    """
+    ## Description
+
+    The control problem of the maze thesis (seeds/001, chapter 4) on a grid: a
+    ball lies in a maze of ``H`` x ``W`` cells; each action tilts the board, the
+    ball rolls (sliding along walls) until it rests against walls, in a corner of
+    the maze, and the board is levelled again. The goal cell is a pocket: the ball
+    is captured as soon as it rolls over it. The exact rolling rule, including
+    wall corners, is in `robomaze.maze.tilt` and is the same rule the physical
+    board (`robomaze/BallMaze-v0`) is checked against.
+
+    ## Action Space
+
+    ``Discrete(5)``: 0 random tilt, 1 NE, 2 NW, 3 SW, 4 SE (the thesis's control
+    space). With ``action_set="all"``, ``Discrete(9)`` adds 5 N, 6 E, 7 S, 8 W.
+
+    ## Observation Space
+
+    ``Dict``: ``ball`` (row, col) and ``goal`` (row, col) as ``MultiDiscrete([H, W])``
+    and ``walls`` as ``MultiBinary([H, W])`` (1 = wall). The wall grid is part of
+    the observation because ``reset`` may draw a new maze each episode.
+
+    ## Rewards
+
+    ``goal_reward`` (1.0) on capture, otherwise ``-step_cost`` (0.01) per tilt.
+    With ``gamma < 1`` the return is largest for the fewest tilts. ``info`` holds
+    the terms: ``reward_goal`` and ``reward_step``.
+
+    ## Starting State
+
+    The ball rests on the maze's start cell. Without a fixed ``layout`` each
+    ``reset`` generates a maze from ``self.np_random`` (labmaze, ``kind``), solvable
+    under tilt dynamics unless ``unsolvable=True`` (goal sealed off).
+
+    ## Episode End
+
+    Terminated when the ball is captured by the goal pocket. Truncated by the
+    registry's ``max_episode_steps`` (100 tilts). An unsolvable maze only ends by
+    truncation: an agent that checks ``info["solvable"]`` should refuse to start.
+
+    ## Arguments
+
+    ``layout``: a `Maze`, layout text, a layout file path or a list map (fixed
+    maze); ``size`` (16) and ``kind`` ("perfect", "rooms", "braided") for generated
+    mazes; ``unsolvable`` (False); ``action_set`` ("diagonal" or "all"); ``slip``
+    (0.0): probability that a tilt is replaced by a random one; ``goal_reward``,
+    ``step_cost``; ``min_moves`` (4): fewest tilts between generated start and
+    goal; ``render_mode`` ("rgb_array"); ``cell_px`` (16) pixels per cell.
+
+    ``reset(options=...)`` accepts ``layout`` (same shape as the env's), ``kind``
+    and ``unsolvable`` for that episode and later ones.
+
+    ``info`` always carries ``ball_cell``, ``moves``, ``solvable``,
+    ``optimal_moves`` (None when unsolvable) and ``layout_hash``; after a step also
+    ``executed`` (the tilt that happened) and ``path`` (the cells rolled through).
+
+    ## Version History
+
+    * v0: initial version.
+    """
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 4}
+
+    def __init__(self, layout: Any = None, *, size: int = 16, kind: str = "perfect", unsolvable: bool = False,
+                 action_set: str = "diagonal", slip: float = 0.0, goal_reward: float = 1.0,
+                 step_cost: float = 0.01, min_moves: int = 4, render_mode: str | None = None,
+                 cell_px: int = 16):
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"unknown render_mode {render_mode!r}: expected one of {self.metadata['render_modes']}")
+        if kind not in KINDS:
+            raise ValueError(f"unknown kind {kind!r}: expected one of {KINDS}")
+        if not 0.0 <= slip <= 1.0:
+            raise ValueError(f"slip must lie in [0, 1], got {slip}")
+        if cell_px < 2:
+            raise ValueError(f"cell_px must be >= 2, got {cell_px}")
+        self._dirs = directions(action_set)
+        self.action_set = action_set
+        self.fixed_layout = as_maze(layout) if layout is not None else None
+        if self.fixed_layout is None:
+            generate(size, kind=kind, seed=0, min_moves=min_moves)  # validates size early
+        self.shape = self.fixed_layout.shape if self.fixed_layout is not None else (int(size), int(size))
+        self.kind, self.unsolvable, self.slip = kind, bool(unsolvable), float(slip)
+        self.goal_reward, self.step_cost, self.min_moves = float(goal_reward), float(step_cost), int(min_moves)
+        self.render_mode, self.cell_px = render_mode, int(cell_px)
+        h, w = self.shape
+        self.action_space = spaces.Discrete(len(self._dirs) + 1)
+        self.observation_space = spaces.Dict({
+            "ball": spaces.MultiDiscrete([h, w]),
+            "goal": spaces.MultiDiscrete([h, w]),
+            "walls": spaces.MultiBinary([h, w]),
+        })
+        self.maze: Maze | None = None
+        self.ball = (0, 0)
+        self.moves = 0
+        self._last_path: list = []
+
+    # ----------------------------------------------------------------- gym API
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        super().reset(seed=seed)
+        options = dict(options or {})
+        unknown = set(options) - _RESET_OPTIONS
+        if unknown:
+            raise ValueError(f"unknown reset option(s) {sorted(unknown)}: expected some of {sorted(_RESET_OPTIONS)}")
+        if "kind" in options:
+            if options["kind"] not in KINDS:
+                raise ValueError(f"unknown kind {options['kind']!r}: expected one of {KINDS}")
+            self.kind = options["kind"]
+        if "unsolvable" in options:
+            self.unsolvable = bool(options["unsolvable"])
+        if "layout" in options:
+            maze = as_maze(options["layout"])
+            if maze.shape != self.shape:
+                raise ValueError(f"reset layout has shape {maze.shape}; this env's spaces are {self.shape} "
+                                 f"(make a new env for another size)")
+            self.fixed_layout = maze
+        if self.fixed_layout is not None:
+            self.maze = self.fixed_layout
+        else:
+            self.maze = generate(self.shape[0], kind=self.kind, seed=int(self.np_random.integers(2**31 - 1)),
+                                 min_moves=self.min_moves, unsolvable=self.unsolvable, action_set=self.action_set)
+        self._optimal = optimal_moves(self.maze, action_set=self.action_set)
+        self.ball = self.maze.start
+        self.moves = 0
+        self._last_path = [self.ball]
+        return self._obs(), self._info()
+
+    def step(self, action):
+        if self.maze is None:
+            raise RuntimeError("call reset() before step()")
+        if not self.action_space.contains(action):
+            raise ValueError(f"invalid action {action!r} for {self.action_space}")
+        a = int(action)
+        k = a - 1
+        if a == 0 or (self.slip > 0.0 and self.np_random.random() < self.slip):
+            k = int(self.np_random.integers(len(self._dirs)))
+        rest, path, captured = roll(self.maze, self.ball, self._dirs[k])
+        self.ball = rest
+        self.moves += 1
+        self._last_path = path
+        r_goal = self.goal_reward if captured else 0.0
+        r_step = 0.0 if captured else -self.step_cost
+        info = self._info()
+        info.update(executed=ACTION_NAMES[k + 1], path=path, reward_goal=r_goal, reward_step=r_step)
+        return self._obs(), r_goal + r_step, captured, False, info
+
+    def render(self):
+        if self.render_mode != "rgb_array" or self.maze is None:
+            return None
+        return draw_maze(self.maze, ball=self.ball, trail=self._last_path, cell_px=self.cell_px)
+
+    # ----------------------------------------------------------------- helpers
+    def tabular_model(self):
+        """The exact tilt model of the current maze (what a planner may know)."""
+        return tilt_model(self.maze, action_set=self.action_set, slip=self.slip,
+                          goal_reward=self.goal_reward, step_cost=self.step_cost)
+
+    @property
+    def solvable(self) -> bool:
+        """Whether the current maze can be solved (what the agent is told before it moves)."""
+        return self._optimal is not None
+
+    def _obs(self):
+        return {
+            "ball": np.array(self.ball, dtype=np.int64),
+            "goal": np.array(self.maze.goal, dtype=np.int64),
+            "walls": self.maze.walls.astype(np.int8),
+        }
+
+    def _info(self):
+        return {"ball_cell": tuple(self.ball), "moves": self.moves, "solvable": self._optimal is not None,
+                "optimal_moves": self._optimal, "layout_hash": self.maze.layout_hash}

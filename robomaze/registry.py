@@ -1,0 +1,43 @@
+"""Every environment robomaze registers, in one table.
+
+Registration is lazy (string entry points) and versioned. The test suite
+parametrises over this table, so a new row is covered by `check_env`, a
+same-seed determinism rollout and a pickle round trip without touching a test.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import gymnasium as gym
+
+
+@dataclass(frozen=True)
+class EnvEntry:
+    id: str
+    entry_point: str
+    max_episode_steps: int | None = None
+    reward_threshold: float | None = None
+    kwargs: dict = field(default_factory=dict)
+    family: str = ""
+
+
+ENVS: tuple[EnvEntry, ...] = (
+    EnvEntry("robomaze/TiltMaze-v0", "robomaze.envs.tilt_maze:TiltMazeEnv", max_episode_steps=100,
+             family="maze"),
+)
+
+# PettingZoo environments: module path -> family. Each module exposes parallel_env().
+PARALLEL_ENVS: dict[str, str] = {}
+
+
+def register_all() -> None:
+    for e in ENVS:
+        if e.id in gym.registry:
+            continue
+        gym.register(id=e.id, entry_point=e.entry_point, max_episode_steps=e.max_episode_steps,
+                     reward_threshold=e.reward_threshold, kwargs=dict(e.kwargs))
+
+
+def env_ids(family: str | None = None) -> list[str]:
+    return [e.id for e in ENVS if family is None or e.family == family]
