@@ -14,6 +14,9 @@ BALL_RGB = (210, 30, 30)
 START_RGB = (40, 90, 220)
 GOAL_RGB = (30, 30, 30)
 TRAIL_RGB = (245, 150, 120)
+# The four corner markers: the same red as the ball (the thesis finds both by one
+# HSV threshold and tells them apart by geometry and size).
+MARKER_RGB = BALL_RGB
 
 
 def draw_maze(maze: Maze, *, ball=None, trail=(), cell_px: int = 16) -> np.ndarray:
