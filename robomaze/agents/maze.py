@@ -18,6 +18,9 @@ import numpy as np
 from robomaze.agents.tabular import TabularPolicy, q_learning, sarsa, smooth_policy, value_iteration
 
 
+TD_BUDGET = 50_000  # default simulated tilts per maze for SARSA / Q-learning
+
+
 def plan(model, maze, agent: str, *, budget: int | None, seed: int, gamma: float = 0.99,
          smooth: bool = True) -> TabularPolicy:
     """A policy for ``maze`` from one of the tabular agents (budget: simulated tilts)."""
@@ -25,11 +28,13 @@ def plan(model, maze, agent: str, *, budget: int | None, seed: int, gamma: float
     if agent == "value-iteration":
         policy = value_iteration(model, gamma=gamma)
     elif agent in ("sarsa", "q-learning"):
-        steps = 20_000 if budget is None else int(budget)
-        max_steps = 100
-        episodes = max(1, steps // max_steps * 4)  # most episodes end well before max_steps
+        steps = TD_BUDGET if budget is None else int(budget)
+        if steps < 1:
+            raise ValueError(f"budget must be >= 1 simulated tilt, got {steps}")
         learn = sarsa if agent == "sarsa" else q_learning
-        policy = learn(model, start, episodes=episodes, gamma=gamma, max_steps=max_steps, seed=seed)
+        # The tilt budget, not an episode count, ends learning.
+        policy = learn(model, start, episodes=steps, gamma=gamma, max_steps=100, seed=seed,
+                       step_budget=steps)
     else:
         raise ValueError(f"unknown tabular agent {agent!r}")
     return smooth_policy(policy) if smooth else policy
@@ -139,7 +144,7 @@ def _runner(agent: str):
                               unsolvable=unsolvable, env_kwargs=env_kwargs)
         unit = "simulated tilts per maze" if agent in ("sarsa", "q-learning") else "none (planner)"
         return {"metrics": metrics, "budget": budget if budget is not None else
-                (20_000 if agent in ("sarsa", "q-learning") else 0), "budget_unit": unit}
+                (TD_BUDGET if agent in ("sarsa", "q-learning") else 0), "budget_unit": unit}
     run.__name__ = f"run_{agent.replace('-', '_')}"
     run.__doc__ = f"Plan/learn with {agent} on each evaluation maze, then act in the env."
     return run

@@ -86,7 +86,8 @@ def value_iteration(model: TabularModel, *, gamma: float = 0.99, tol: float = 1e
 
 def _td_learn(model: TabularModel, start: int, *, on_policy: bool, episodes: int, alpha: float,
               gamma: float, epsilon: float, epsilon_min: float, max_steps: int,
-              rng: np.random.Generator, q0: np.ndarray | None = None) -> TabularPolicy:
+              rng: np.random.Generator, q0: np.ndarray | None = None,
+              step_budget: int | None = None) -> TabularPolicy:
     if episodes < 1:
         raise ValueError(f"episodes must be >= 1, got {episodes}")
     for name, val in (("alpha", alpha), ("gamma", gamma)):
@@ -97,7 +98,11 @@ def _td_learn(model: TabularModel, start: int, *, on_policy: bool, episodes: int
     succ, prob, reward, terminal = model.succ, model.prob, model.reward, model.terminal
     # Cumulative successor probabilities: one uniform draw picks the successor.
     cdf = np.cumsum(prob, axis=2)
-    decay = (epsilon_min / epsilon) ** (1.0 / max(1, episodes - 1)) if epsilon > 0 else 1.0
+    # Epsilon decays geometrically to epsilon_min: over the episodes, or, with a
+    # tilt budget, over the first 70 % of the budget (then the greedy policy is
+    # what gets refined).
+    horizon = max(1, episodes - 1) if step_budget is None else max(1, int(0.7 * step_budget))
+    decay = (epsilon_min / epsilon) ** (1.0 / horizon) if epsilon > 0 else 1.0
     eps = epsilon
     returns = np.empty(episodes)
     lengths = np.empty(episodes, dtype=np.int64)
@@ -121,7 +126,12 @@ def _td_learn(model: TabularModel, start: int, *, on_policy: bool, episodes: int
         best = np.flatnonzero(row == row.max())
         return int(best[min(int(y * best.size), best.size - 1)])
 
+    total = 0
+    done_eps = episodes
     for ep in range(episodes):
+        if step_budget is not None and total >= step_budget:
+            done_eps = ep
+            break
         s = start
         x, y, _ = draw()
         a = choose(s, x, y)
@@ -142,28 +152,34 @@ def _td_learn(model: TabularModel, start: int, *, on_policy: bool, episodes: int
             s, a = s2, a2
         returns[ep] = g
         lengths[ep] = t
-        eps = max(epsilon_min, eps * decay)
+        total += t
+        eps = max(epsilon_min, eps * decay ** (t if step_budget is not None else 1))
     name = "sarsa" if on_policy else "q-learning"
-    return _policy_from_q(model, q, {"algorithm": name, "episodes": episodes, "returns": returns,
-                                     "lengths": lengths})
+    return _policy_from_q(model, q, {"algorithm": name, "episodes": done_eps, "steps": total,
+                                     "returns": returns[:done_eps], "lengths": lengths[:done_eps]})
 
 
 def q_learning(model: TabularModel, start: int, *, episodes: int = 2000, alpha: float = 0.99,
                gamma: float = 0.99, epsilon: float = 0.2, epsilon_min: float = 0.01, max_steps: int = 200,
-               seed: int | None = 0, rng: np.random.Generator | None = None) -> TabularPolicy:
-    """Off-policy TD control (thesis eq. 4.1) from ``start`` on a tabular model."""
+               seed: int | None = 0, rng: np.random.Generator | None = None,
+               step_budget: int | None = None) -> TabularPolicy:
+    """Off-policy TD control (thesis eq. 4.1) from ``start`` on a tabular model.
+
+    Learning stops after ``episodes`` episodes or once ``step_budget`` simulated
+    tilts have been spent, whichever comes first; epsilon decays over ``episodes``.
+    """
     return _td_learn(model, start, on_policy=False, episodes=episodes, alpha=alpha, gamma=gamma,
                      epsilon=epsilon, epsilon_min=epsilon_min, max_steps=max_steps,
-                     rng=rng if rng is not None else np.random.default_rng(seed))
+                     rng=rng if rng is not None else np.random.default_rng(seed), step_budget=step_budget)
 
 
 def sarsa(model: TabularModel, start: int, *, episodes: int = 2000, alpha: float = 0.99, gamma: float = 0.99,
           epsilon: float = 0.2, epsilon_min: float = 0.01, max_steps: int = 200, seed: int | None = 0,
-          rng: np.random.Generator | None = None) -> TabularPolicy:
-    """On-policy TD control, SARSA (thesis eq. 4.2), epsilon-greedy."""
+          rng: np.random.Generator | None = None, step_budget: int | None = None) -> TabularPolicy:
+    """On-policy TD control, SARSA (thesis eq. 4.2), epsilon-greedy; stopping as `q_learning`."""
     return _td_learn(model, start, on_policy=True, episodes=episodes, alpha=alpha, gamma=gamma,
                      epsilon=epsilon, epsilon_min=epsilon_min, max_steps=max_steps,
-                     rng=rng if rng is not None else np.random.default_rng(seed))
+                     rng=rng if rng is not None else np.random.default_rng(seed), step_budget=step_budget)
 
 
 def smooth_policy(policy: TabularPolicy, *, radius: int = 1, tolerance: float = 1e-3) -> TabularPolicy:

@@ -1,0 +1,112 @@
+"""The command line as a user runs it: exit codes, JSON keys, one-line errors."""
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+from robomaze.cli import main
+
+
+def run_cli(capsys, *argv):
+    code = main(list(argv))
+    out = capsys.readouterr()
+    return code, out.out, out.err
+
+
+def test_solve_json_keys(capsys):
+    code, out, _ = run_cli(capsys, "solve", "--size", "16", "--seed", "2", "--json")
+    row = json.loads(out)
+    assert code == 0
+    for key in ("solvable", "solved", "refused", "moves", "optimal_moves", "agent", "seed", "layout_hash",
+                "wall_time_s"):
+        assert key in row
+    assert row["solved"] and row["moves"] == row["optimal_moves"] and not row["refused"]
+
+
+def test_solve_text_prints_path(capsys):
+    code, out, _ = run_cli(capsys, "solve", "--size", "16", "--seed", "2")
+    assert code == 0 and "solved in" in out and "S" in out and "G" in out
+
+
+def test_solve_refuses_unsolvable(capsys):
+    code, out, _ = run_cli(capsys, "solve", "--unsolvable", "--json")
+    row = json.loads(out)
+    assert code == 0 and row["refused"] and row["moves"] == 0 and not row["solvable"]
+
+
+def test_solve_writes_figures(capsys, tmp_path):
+    code, out, _ = run_cli(capsys, "solve", "--size", "16", "--json", "--figures", str(tmp_path))
+    files = json.loads(out)["figures"]
+    assert code == 0 and len(files) == 3
+    for f in files:
+        with open(f, "rb") as fh:
+            assert fh.read(8) == b"\x89PNG\r\n\x1a\n"
+
+
+def test_solve_layout_file(capsys, tmp_path):
+    p = tmp_path / "m.txt"
+    p.write_text("#######\n#S..G.#\n#######\n")
+    code, out, _ = run_cli(capsys, "solve", "--layout", str(p), "--json")
+    assert code == 0 and json.loads(out)["moves"] == 1
+
+
+@pytest.mark.parametrize("text, where", [
+    ("####\n#S.#\n#..\n####\n", "line 3, column 4"),
+    ("####\n#S?#\n#.G#\n####\n", "line 2, column 3"),
+    ("####\n#..#\n#.G#\n####\n", "no start"),
+])
+def test_malformed_layout_is_one_line_error(tmp_path, text, where):
+    p = tmp_path / "bad.txt"
+    p.write_text(text)
+    proc = subprocess.run([sys.executable, "-m", "robomaze.cli", "solve", "--layout", str(p)],
+                          capture_output=True, text=True)
+    assert proc.returncode == 2
+    err = proc.stderr.strip()
+    assert "\n" not in err and "Traceback" not in err
+    assert str(p) in err and where in err
+
+
+def test_eval_json_keys(capsys):
+    code, out, _ = run_cli(capsys, "eval", "--world", "grid", "--mazes", "8", "--unsolvable", "2", "--seed", "0",
+                           "--json")
+    row = json.loads(out)
+    assert code == 0
+    for key in ("n", "solvable_n", "solve_rate", "moves_over_optimal", "unsolvable_n", "refusal_rate",
+                "wall_time_s"):
+        assert key in row
+    assert row["n"] == 10 and row["solve_rate"] == 1.0 and row["refusal_rate"] == 1.0
+    assert row["moves_over_optimal"] == 1.0
+
+
+def test_eval_layouts_dir(capsys, tmp_path):
+    from robomaze.maze import generate
+
+    for i in range(3):
+        (tmp_path / f"m{i}.txt").write_text(generate(12, seed=i).to_text())
+    code, out, _ = run_cli(capsys, "eval", "--layouts", str(tmp_path), "--json")
+    assert code == 0 and json.loads(out)["n"] == 3
+
+
+def test_run_row(capsys):
+    code, out, _ = run_cli(capsys, "run", "--env", "robomaze/TiltMaze-v0", "--agent", "q-learning", "--seed", "1",
+                           "--budget", "3000", "--json")
+    row = json.loads(out)
+    assert code == 0
+    assert row["env"] == "robomaze/TiltMaze-v0" and row["agent"] == "q-learning" and row["seed"] == 1
+    assert row["budget"] == 3000 and "solve_rate" in row["metrics"] and "versions" in row
+    assert row["versions"]["gymnasium"]
+
+
+def test_unknown_agent_and_env_are_clear_errors(capsys):
+    code, _, err = run_cli(capsys, "run", "--env", "robomaze/TiltMaze-v0", "--agent", "alphazero")
+    assert code == 2 and "unknown agent 'alphazero'" in err
+    code, _, err = run_cli(capsys, "run", "--env", "robomaze/Nope-v0", "--agent", "random")
+    assert code == 2 and "unknown env id" in err
+
+
+def test_list(capsys):
+    code, out, _ = run_cli(capsys, "list", "--json")
+    table = json.loads(out)
+    assert code == 0 and "value-iteration" in table["robomaze/TiltMaze-v0"]

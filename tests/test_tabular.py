@@ -1,0 +1,86 @@
+import numpy as np
+import pytest
+
+from robomaze.agents.tabular import q_learning, rollout, sarsa, smooth_policy, value_iteration
+from robomaze.maze import KINDS, generate, optimal_moves, tilt_model
+
+
+def test_value_iteration_is_optimal_on_many_mazes():
+    for seed in range(60):
+        m = generate(16 if seed % 2 else 24, kind=KINDS[seed % 3], seed=seed)
+        policy = value_iteration(tilt_model(m))
+        path, reached = rollout(policy, m)
+        assert reached and len(path) - 1 == optimal_moves(m), seed
+
+
+def test_value_iteration_values_match_moves_to_goal():
+    # Deterministic tilts, step cost c, goal reward R, gamma: V(s) is a known
+    # function of the number of moves k: -c(1-g^(k-1))/(1-g) + g^(k-1) R.
+    from robomaze.maze import moves_to_goal
+
+    m = generate(16, seed=4)
+    model = tilt_model(m)
+    pol = value_iteration(model, gamma=0.9)
+    k = moves_to_goal(m)
+    v = pol.value
+    for r, c in np.argwhere(k > 0):
+        kk = k[r, c]
+        assert v[r, c] == pytest.approx(-0.01 * (1 - 0.9 ** (kk - 1)) / 0.1 + 0.9 ** (kk - 1), abs=1e-9)
+
+
+def test_smoothing_keeps_optimality_and_reduces_changes():
+    m = generate(32, seed=2)
+    pol = value_iteration(tilt_model(m))
+    sm = smooth_policy(pol)
+    path, reached = rollout(sm, m)
+    assert reached and len(path) - 1 == optimal_moves(m)
+    # smoothing makes neighbouring cells agree at least as often as before
+    def agreement(a):
+        free = a >= 0
+        same = (a[1:, :] == a[:-1, :]) & free[1:, :] & free[:-1, :]
+        return same.sum()
+    assert agreement(sm.actions) >= agreement(pol.actions)
+    assert (sm.actions[m.walls] == -1).all()
+
+
+def test_sarsa_and_q_learning_reach_the_goal_on_small_mazes():
+    for seed in range(5):
+        m = generate(12, seed=seed)
+        model = tilt_model(m)
+        for learn in (sarsa, q_learning):
+            pol = learn(model, model.state(m.start), episodes=400, seed=seed)
+            assert rollout(pol, m)[1], (learn.__name__, seed)
+
+
+def test_q_learning_converges_to_optimal_moves():
+    m = generate(12, seed=7)
+    model = tilt_model(m)
+    pol = q_learning(model, model.state(m.start), episodes=1500, seed=0)
+    path, ok = rollout(pol, m)
+    assert ok and len(path) - 1 == optimal_moves(m)
+
+
+def test_td_learning_respects_step_budget():
+    m = generate(12, seed=1)
+    model = tilt_model(m)
+    pol = sarsa(model, model.state(m.start), episodes=10**6, step_budget=3000, seed=0)
+    assert 3000 <= pol.info["steps"] < 3000 + 200
+    assert pol.info["episodes"] == len(pol.info["returns"])
+
+
+def test_learners_validate_arguments():
+    m = generate(12, seed=1)
+    model = tilt_model(m)
+    with pytest.raises(ValueError, match="gamma"):
+        value_iteration(model, gamma=0.0)
+    with pytest.raises(ValueError, match="alpha"):
+        sarsa(model, 0, alpha=2.0)
+    with pytest.raises(ValueError, match="radius"):
+        smooth_policy(value_iteration(model), radius=0)
+
+
+def test_policy_rejects_wall_cells():
+    m = generate(12, seed=1)
+    pol = value_iteration(tilt_model(m))
+    with pytest.raises(ValueError, match="wall"):
+        pol((0, 0))
