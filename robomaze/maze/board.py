@@ -1,0 +1,287 @@
+"""The physical labyrinth board as a reusable `mujoco.MjSpec` part.
+
+`board_spec(maze)` returns a spec whose world body holds one body, ``board``: a
+flat board in the path colour, the maze's walls merged into few boxes, a rim
+that keeps the ball on the board, four red corner markers on the rim, start and
+goal pads, a goal pocket (a hole in the floor the ball drops into) and a
+handle. The ball is a child body of the board. MuJoCo 4 only allows free joints
+on top-level bodies, so the ball's six degrees of freedom are three slide joints
+along the board's axes plus a ball joint: the same freedom as a free body, but
+its coordinates are already in the board frame and the part stays attachable
+to any mount or hand (``parent_site.attach_body(spec.body("board"), prefix)`` or
+``parent.attach(spec, site=..., prefix=...)``).
+
+Board frame: origin at the centre of the floor's top surface (or at the handle's
+grip point with ``origin="handle"``), x towards the maze's east (column + 1), y
+towards its north (row - 1), z up. Cell ``(r, c)`` has its centre at
+``x = (c + 0.5 - W / 2) * cell``, ``y = (H / 2 - r - 0.5) * cell``.
+
+Physical sizes (defaults): board 0.30 m across including a 0.02 m rim, so a
+32 x 32 maze has 8.1 mm cells; ball radius 0.35 cells (below half a cell, so it
+fits every corridor), steel (7800 kg/m^3); walls 2.4 ball radii high with an
+invisible lid on top (collision group 3, never rendered by default) so a
+bouncing ball cannot hop a wall. Contact parameters follow the BRIO-like model
+of Lassahn & Hensel (REFERENCES.md): wall restitution 0.11 (MuJoCo's contact
+damping ratio 0.575 gives that coefficient of restitution for a spring-damper
+contact), sliding friction 0.3 and a rolling resistance coefficient of 0.00118
+(MuJoCo's rolling friction is a length: coefficient x ball radius).
+
+Collision bits: board geoms have contype 0 / conaffinity 2 and the ball contype
+2 / conaffinity 0, so the ball collides with the board and nothing else in a
+scene collides with either (an iCub hand holding the board does not fight it).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from .draw import BALL_RGB, GOAL_RGB, MARKER_RGB, PATH_RGB, START_RGB, WALL_RGB
+from .layout import Cell, Maze
+
+BOX = mujoco.mjtGeom.mjGEOM_BOX
+SPHERE = mujoco.mjtGeom.mjGEOM_SPHERE
+CYLINDER = mujoco.mjtGeom.mjGEOM_CYLINDER
+
+HANDLE_RGB = (120, 120, 128)
+BALL_DENSITY = 7800.0  # steel
+BOARD_DENSITY = 700.0  # wood
+WALL_RESTITUTION = 0.11
+ROLLING_RESISTANCE = 0.00118
+SLIDING_FRICTION = 0.3
+MARKER_NAMES = ("marker_nw", "marker_ne", "marker_se", "marker_sw")
+# geom group 3 is hidden by MuJoCo's default visual options: used for the lid.
+HIDDEN_GROUP = 3
+
+
+def rgba(rgb, alpha: float = 1.0) -> list[float]:
+    return [rgb[0] / 255.0, rgb[1] / 255.0, rgb[2] / 255.0, alpha]
+
+
+def damping_ratio_for_restitution(e: float) -> float:
+    """Damping ratio of a linear spring-damper contact whose restitution is ``e``."""
+    if not 0.0 < e < 1.0:
+        raise ValueError(f"restitution must lie in (0, 1), got {e}")
+    k = -math.log(e) / math.pi
+    return k / math.sqrt(1.0 + k * k)
+
+
+def merge_rectangles(walls: np.ndarray) -> list[tuple[int, int, int, int]]:
+    """Cover the True cells of ``walls`` with few disjoint rectangles.
+
+    Returns ``(r0, c0, r1, c1)`` inclusive. Greedy: grow a run along one axis,
+    then extend it along the other while the whole run stays wall; both axis
+    orders are tried and the smaller cover is kept. Exact cover, no overlap.
+    """
+    walls = np.asarray(walls, dtype=bool)
+
+    def cover(grid: np.ndarray) -> list[tuple[int, int, int, int]]:
+        h, w = grid.shape
+        used = np.zeros_like(grid)
+        out = []
+        for r in range(h):
+            c = 0
+            while c < w:
+                if not grid[r, c] or used[r, c]:
+                    c += 1
+                    continue
+                c2 = c
+                while c2 + 1 < w and grid[r, c2 + 1] and not used[r, c2 + 1]:
+                    c2 += 1
+                r2 = r
+                while r2 + 1 < h and grid[r2 + 1, c:c2 + 1].all() and not used[r2 + 1, c:c2 + 1].any():
+                    r2 += 1
+                used[r:r2 + 1, c:c2 + 1] = True
+                out.append((r, c, r2, c2))
+                c = c2 + 1
+        return out
+
+    rows_first = cover(walls)
+    cols_first = [(c0, r0, c1, r1) for (r0, c0, r1, c1) in cover(walls.T)]
+    return rows_first if len(rows_first) <= len(cols_first) else cols_first
+
+
+@dataclass(frozen=True)
+class BoardGeometry:
+    """Sizes of a built board and conversions between cells and board-frame metres."""
+
+    maze: Maze
+    cell: float
+    rim: float
+    ball_radius: float
+    wall_height: float
+    floor_thickness: float
+    pocket_depth: float
+    marker_radius: float
+    origin: tuple[float, float, float]  # board-frame position of the spec body's frame origin
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        return self.maze.shape
+
+    @property
+    def half_extent(self) -> tuple[float, float]:
+        """Half width (x) and half height (y) of the maze area, metres."""
+        h, w = self.maze.shape
+        return w * self.cell / 2.0, h * self.cell / 2.0
+
+    @property
+    def board_extent(self) -> tuple[float, float]:
+        """Full width and height of the board including the rim, metres."""
+        hx, hy = self.half_extent
+        return 2 * (hx + self.rim), 2 * (hy + self.rim)
+
+    def cell_center(self, cell: Cell) -> np.ndarray:
+        h, w = self.maze.shape
+        r, c = cell
+        return np.array([(c + 0.5 - w / 2.0) * self.cell, (h / 2.0 - r - 0.5) * self.cell])
+
+    def cell_of(self, xy) -> Cell:
+        """The (row, col) containing board-frame point ``xy``; may lie outside the grid."""
+        h, w = self.maze.shape
+        x, y = float(xy[0]), float(xy[1])
+        return int(math.floor(h / 2.0 - y / self.cell)), int(math.floor(x / self.cell + w / 2.0))
+
+    def inside_grid(self, xy) -> bool:
+        hx, hy = self.half_extent
+        return abs(float(xy[0])) < hx and abs(float(xy[1])) < hy
+
+    def marker_positions(self) -> np.ndarray:
+        """Board-frame centres of the four markers' top faces (NW, NE, SE, SW), shape (4, 3)."""
+        hx, hy = self.half_extent
+        ox, oy = hx + self.rim / 2.0, hy + self.rim / 2.0
+        z = self.wall_height
+        return np.array([[-ox, oy, z], [ox, oy, z], [ox, -oy, z], [-ox, -oy, z]])
+
+    def grid_corners(self) -> np.ndarray:
+        """Board-frame corners of the maze area on the floor plane (NW, NE, SE, SW), shape (4, 3)."""
+        hx, hy = self.half_extent
+        return np.array([[-hx, hy, 0.0], [hx, hy, 0.0], [hx, -hy, 0.0], [-hx, -hy, 0.0]])
+
+    def handle_grip(self) -> np.ndarray:
+        """Board-frame point where a hand grips the handle (south of the board)."""
+        _, hy = self.half_extent
+        return np.array([0.0, -(hy + self.rim + 0.05), -self.floor_thickness / 2.0])
+
+
+def board_geometry(maze: Maze, *, board_size: float = 0.30, rim: float = 0.02, ball_frac: float = 0.35,
+                   origin: str = "center") -> BoardGeometry:
+    if not 0.05 <= board_size <= 2.0:
+        raise ValueError(f"board_size must lie in [0.05, 2.0] m, got {board_size}")
+    if not 0.0 < rim < board_size / 4:
+        raise ValueError(f"rim must lie in (0, board_size / 4), got {rim}")
+    if not 0.1 <= ball_frac < 0.5:
+        raise ValueError(f"ball_frac (ball radius / cell) must lie in [0.1, 0.5), got {ball_frac}")
+    if origin not in ("center", "handle"):
+        raise ValueError(f"origin must be 'center' or 'handle', got {origin!r}")
+    cell = (board_size - 2 * rim) / max(maze.shape)
+    r = ball_frac * cell
+    geo = BoardGeometry(maze=maze, cell=cell, rim=rim, ball_radius=r, wall_height=2.4 * r,
+                        floor_thickness=max(0.004, 1.2 * r), pocket_depth=0.8 * r,
+                        marker_radius=0.4 * rim, origin=(0.0, 0.0, 0.0))
+    if origin == "handle":
+        g = geo.handle_grip()
+        geo = BoardGeometry(**{**geo.__dict__, "origin": (float(g[0]), float(g[1]), float(g[2]))})
+    return geo
+
+
+def board_spec(maze: Maze, **kwargs) -> tuple[mujoco.MjSpec, BoardGeometry]:
+    """A spec holding the board body (with its ball) for ``maze``; see the module docstring.
+
+    Keyword arguments go to `board_geometry` (``board_size``, ``rim``, ``ball_frac``,
+    ``origin``). Body names: ``board``, ``ball``; joints ``ball_x``, ``ball_y``,
+    ``ball_z``, ``ball_rot``; sites ``marker_nw`` ... ``marker_sw``, ``handle_grip``,
+    ``board_center``; the ball geom ``ball``.
+    """
+    geo = board_geometry(maze, **kwargs)
+    spec = mujoco.MjSpec()
+    spec.modelname = "ball_maze_board"
+    build_board(spec.worldbody, geo)
+    return spec, geo
+
+
+def build_board(parent, geo: BoardGeometry):
+    """Add the ``board`` body (and its ball) under ``parent`` (an MjsBody); returns the board body."""
+    maze = geo.maze
+    h, w = maze.shape
+    o = -np.asarray(geo.origin)
+    cell, rim, r = geo.cell, geo.rim, geo.ball_radius
+    hx, hy = geo.half_extent
+    ft, wh = geo.floor_thickness, geo.wall_height
+    dr = damping_ratio_for_restitution(WALL_RESTITUTION)
+    solid = dict(contype=0, conaffinity=2, condim=3, friction=[SLIDING_FRICTION, 0.005, ROLLING_RESISTANCE * r])
+    wall_solref = [0.004, dr]
+    board = parent.add_body(name="board", pos=list(o * 0))  # frame at the parent's site/frame
+    board.add_site(name="board_center", pos=list(o), size=[0.002, 0, 0], group=HIDDEN_GROUP)
+
+    def box(name, centre, half, colour, **extra):
+        kw = dict(solid)
+        kw.update(extra)
+        return board.add_geom(name=name, type=BOX, size=list(half), pos=list(np.asarray(centre) + o),
+                              rgba=rgba(colour), density=BOARD_DENSITY, **kw)
+
+    # Floor: the whole board except the goal cell (the pocket's mouth), four boxes.
+    ex, ey = hx + rim, hy + rim
+    gx, gy = geo.cell_center(maze.goal)
+    c2 = cell / 2.0
+    zc = -ft / 2.0
+    pieces = [  # (x0, x1, y0, y1) around the goal hole
+        (-ex, ex, gy + c2, ey), (-ex, ex, -ey, gy - c2), (-ex, gx - c2, gy - c2, gy + c2), (gx + c2, ex, gy - c2, gy + c2)]
+    for i, (x0, x1, y0, y1) in enumerate(pieces):
+        if x1 - x0 > 1e-9 and y1 - y0 > 1e-9:
+            box(f"floor{i}", ((x0 + x1) / 2, (y0 + y1) / 2, zc), ((x1 - x0) / 2, (y1 - y0) / 2, ft / 2), PATH_RGB)
+    # Goal pocket: a dark floor sunk by pocket_depth under the hole.
+    pz = -geo.pocket_depth
+    box("goal_pocket", (gx, gy, pz - ft / 2), (c2, c2, ft / 2), GOAL_RGB)
+    # Start pad: visual only, a hair above the floor (no bump for the ball).
+    sx, sy = geo.cell_center(maze.start)
+    board.add_geom(name="start_pad", type=BOX, size=[c2 * 0.9, c2 * 0.9, 0.0002], pos=[sx + o[0], sy + o[1], 0.0002 + o[2]],
+                   rgba=rgba(START_RGB), contype=0, conaffinity=0, mass=0)
+    # Walls: merged rectangles of the wall grid, plus the rim.
+    for i, (r0, k0, r1, k1) in enumerate(merge_rectangles(maze.walls)):
+        x0, x1 = (k0 - w / 2.0) * cell, (k1 + 1 - w / 2.0) * cell
+        y1, y0 = (h / 2.0 - r0) * cell, (h / 2.0 - r1 - 1) * cell
+        box(f"wall{i}", ((x0 + x1) / 2, (y0 + y1) / 2, wh / 2), ((x1 - x0) / 2, (y1 - y0) / 2, wh / 2), WALL_RGB,
+            solref=wall_solref)
+    rims = [((0, hy + rim / 2), (ex, rim / 2)), ((0, -hy - rim / 2), (ex, rim / 2)),
+            ((hx + rim / 2, 0), (rim / 2, hy)), ((-hx - rim / 2, 0), (rim / 2, hy))]
+    for i, ((x, y), (ax, ay)) in enumerate(rims):
+        box(f"rim{i}", (x, y, wh / 2), (ax, ay, wh / 2), WALL_RGB, solref=wall_solref)
+    # Lid: keeps a bouncing ball below the wall tops; hidden from cameras.
+    board.add_geom(name="lid", type=BOX, size=[ex, ey, 0.001], pos=[o[0], o[1], wh + 0.001 + o[2]],
+                   rgba=[1, 1, 1, 0.0], group=HIDDEN_GROUP, mass=0, contype=0, conaffinity=2, condim=1)
+    # Corner markers: flat red discs on the rim's corners, visual only.
+    for name, p in zip(MARKER_NAMES, geo.marker_positions()):
+        board.add_geom(name=name, type=CYLINDER, size=[geo.marker_radius, 0.0005, 0],
+                       pos=list(p + o + [0, 0, 0.0005]), rgba=rgba(MARKER_RGB), contype=0, conaffinity=0, mass=0)
+        board.add_site(name=name, pos=list(p + o + [0, 0, 0.001]), size=[0.001, 0, 0], group=HIDDEN_GROUP)
+    # Handle: a grey bar south of the rim, what a hand grips.
+    grip = geo.handle_grip()
+    board.add_geom(name="handle_arm", type=BOX, size=[0.012, 0.025 + 0.001, ft / 2],
+                   pos=[o[0], -(ey + 0.025) + o[1], zc + o[2]], rgba=rgba(HANDLE_RGB), contype=0, conaffinity=0,
+                   density=BOARD_DENSITY)
+    board.add_geom(name="handle", type=CYLINDER, size=[0.008, 0.04, 0], pos=list(grip + o),
+                   quat=[math.sqrt(0.5), 0, math.sqrt(0.5), 0], rgba=rgba(HANDLE_RGB), contype=0, conaffinity=0,
+                   density=BOARD_DENSITY)
+    board.add_site(name="handle_grip", pos=list(grip + o), size=[0.003, 0, 0], group=HIDDEN_GROUP)
+    # Ball: three slides along the board axes and a ball joint (see module docstring).
+    # Joint refs equal the body's start offsets, so the slides' qpos is the ball's
+    # board-frame position (MuJoCo displaces a slide by qpos - qpos0 = qpos - ref).
+    # MuJoCo drops contacts between a body and its parent (filterparent), so the
+    # x slide sits in a carriage body of negligible mass (1e-7 kg against the
+    # ball's 1e-4 kg or more) and the ball is the carriage's child.
+    bx, by = geo.cell_center(maze.start)
+    carriage = board.add_body(name="ball_carriage", pos=[bx + o[0], by + o[1], r + o[2]], mass=1e-7,
+                              inertia=[1e-12, 1e-12, 1e-12])
+    carriage.add_joint(name="ball_x", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[1, 0, 0], ref=float(bx))
+    ball = carriage.add_body(name="ball")
+    for name, axis, ref in (("ball_y", (0, 1, 0), by), ("ball_z", (0, 0, 1), r)):
+        ball.add_joint(name=name, type=mujoco.mjtJoint.mjJNT_SLIDE, axis=list(axis), ref=float(ref))
+    ball.add_joint(name="ball_rot", type=mujoco.mjtJoint.mjJNT_BALL)
+    ball.add_geom(name="ball", type=SPHERE, size=[r, 0, 0], rgba=rgba(BALL_RGB), density=BALL_DENSITY,
+                  contype=2, conaffinity=0, condim=3,
+                  friction=[SLIDING_FRICTION, 0.005, ROLLING_RESISTANCE * r])
+    return board
