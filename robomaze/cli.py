@@ -61,6 +61,32 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--budget", type=int, default=None)
     p.add_argument("--json", action="store_true")
 
+    p = sub.add_parser("leaderboard", help="score every agent on every env over seeds; write pages and videos")
+    p.add_argument("--preset", default="quick", help="quick or full (robomaze/bench/presets/presets.toml)")
+    p.add_argument("--envs", default="*", metavar="PATTERN", help="fnmatch pattern of env ids")
+    p.add_argument("--agents", default="*", metavar="PATTERN", help="fnmatch pattern of agent names")
+    p.add_argument("--seeds", type=int, default=None, help="override the preset's number of seeds")
+    p.add_argument("--backend", choices=("local", "ray"), default="local")
+    p.add_argument("--ray-address", default=None, help="address of a running Ray cluster (default: start one)")
+    p.add_argument("--workers", type=int, default=None, help="parallel runs (default: all cores)")
+    p.add_argument("--out", default="out/leaderboard", metavar="DIR")
+    p.add_argument("--pages", default="envs", metavar="DIR",
+                   help="write <family>/results.md and plots here (default: envs); 'none' to skip")
+    p.add_argument("--no-videos", action="store_true", help="do not film the best agent of each env")
+    p.add_argument("--no-progress", action="store_true")
+
+    p = sub.add_parser("video", help="film one episode of an agent on an env (off-screen)")
+    p.add_argument("--env", required=True)
+    p.add_argument("--agent", required=True)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--budget", type=int, default=None)
+    p.add_argument("--out", required=True, metavar="FILE.mp4")
+    p.add_argument("--json", action="store_true")
+
+    p = sub.add_parser("perf", help="throughput of every family side by side with its peers")
+    p.add_argument("--json", action="store_true")
+    p.add_argument("--only", default="*", metavar="PATTERN", help="fnmatch pattern of benchmark names")
+
     p = sub.add_parser("list", help="list registered envs and the agents that run on them")
     p.add_argument("--json", action="store_true")
     return parser
@@ -84,6 +110,21 @@ def _run(args) -> int:
             for k, v in row["metrics"].items():
                 print(f"  {k:>22}: {v}")
         return 0
+    if args.command == "leaderboard":
+        from robomaze.bench.leaderboard_cli import leaderboard
+
+        return leaderboard(args)
+    if args.command == "video":
+        from robomaze.bench.video import record_agent_video
+
+        info = record_agent_video(args.env, args.agent, args.seed, args.out, budget=args.budget)
+        print(json.dumps(info) if args.json else f"wrote {info['video']} ({info['frames']} frames, "
+              f"{info['steps']} steps, return {info['return']:.3f})")
+        return 0
+    if args.command == "perf":
+        from robomaze.bench.perf import perf
+
+        return perf(args)
     if args.command == "list":
         import robomaze  # noqa: F401  (registers the envs)
         from robomaze.agents.catalog import agents_for

@@ -21,26 +21,40 @@ class AgentEntry:
     envs: tuple[str, ...]  # env ids or fnmatch patterns
     extra: str | None = None  # pip extra the agent needs, if any
     summary: str = ""
+    # "module:function" returning a policy for videos:
+    # fn(env, agent_name, *, seed, budget, **hyperparameters) -> policy_fn(obs, info) -> action,
+    # called on an env already reset with ``seed``.
+    policy: str | None = None
 
     def supports(self, env_id: str) -> bool:
         return any(fnmatch.fnmatchcase(env_id, pat) for pat in self.envs)
 
     def load(self) -> Callable[..., dict]:
-        module, fn = self.runner.split(":")
-        return getattr(importlib.import_module(module), fn)
+        return _resolve(self.runner)
+
+    def load_policy(self) -> Callable:
+        if self.policy is None:
+            raise ValueError(f"agent {self.name!r} has no policy hook, so it cannot be filmed")
+        return _resolve(self.policy)
+
+
+def _resolve(ref: str) -> Callable:
+    module, fn = ref.split(":")
+    return getattr(importlib.import_module(module), fn)
 
 
 _MAZE_GRID = ("robomaze/TiltMaze-v0",)
+_MAZE_POLICY = "robomaze.agents.maze:make_policy"
 
 AGENTS: tuple[AgentEntry, ...] = (
     AgentEntry("value-iteration", "robomaze.agents.maze:run_value_iteration", _MAZE_GRID,
-               summary="value iteration on the maze's tilt model, then policy smoothing"),
+               summary="value iteration on the maze's tilt model, then policy smoothing", policy=_MAZE_POLICY),
     AgentEntry("sarsa", "robomaze.agents.maze:run_sarsa", _MAZE_GRID,
-               summary="SARSA (epsilon-greedy) on simulated tilts of the maze's model"),
+               summary="SARSA (epsilon-greedy) on simulated tilts of the maze's model", policy=_MAZE_POLICY),
     AgentEntry("q-learning", "robomaze.agents.maze:run_q_learning", _MAZE_GRID,
-               summary="Q-learning on simulated tilts of the maze's model"),
+               summary="Q-learning on simulated tilts of the maze's model", policy=_MAZE_POLICY),
     AgentEntry("random", "robomaze.agents.maze:run_random", _MAZE_GRID,
-               summary="uniformly random tilts (a floor)"),
+               summary="uniformly random tilts (a floor)", policy=_MAZE_POLICY),
 )
 
 

@@ -80,6 +80,12 @@ def _make_policy_fn(env, agent: str, *, budget: int | None, seed: int):
     return lambda obs, info: policy.act(obs)
 
 
+def make_policy(env, agent: str, *, seed: int, budget: int | None = None, **_hyperparameters):
+    """The catalog's policy hook: a policy for the maze the env was just reset to
+    (None = refuse). Evaluation-only hyperparameters (eval_mazes, ...) are ignored."""
+    return _make_policy_fn(env, agent, budget=budget, seed=seed)
+
+
 def evaluate(env_id: str, agent: str, *, seed: int, budget: int | None = None, mazes: int = 20,
              unsolvable: int = 0, layouts: list | None = None, env_kwargs: dict | None = None,
              progress=None) -> tuple[dict, list[dict]]:

@@ -48,3 +48,35 @@ class VideoRecorder:
                     f = np.pad(f, ((0, ph - f.shape[0]), (0, pw - f.shape[1]), (0, 0)))
                 writer.append_data(f)
         return self.path
+
+
+def record_agent_video(env_id: str, agent: str, seed: int, out: str, *, budget: int | None = None,
+                       hyperparameters: dict | None = None, max_steps: int = 2000, fps: int = 8) -> dict:
+    """Film one episode of ``agent`` (planned or trained by its catalog policy hook) on ``env_id``."""
+    import gymnasium as gym
+
+    import robomaze  # noqa: F401
+    from robomaze.agents.catalog import get_agent
+
+    entry = get_agent(agent)
+    if not entry.supports(env_id):
+        raise ValueError(f"agent {agent!r} does not run on {env_id}")
+    env = gym.make(env_id, render_mode="rgb_array")
+    if "rgb_array" not in env.metadata.get("render_modes", []):
+        raise ValueError(f"{env_id} has no rgb_array render mode, so it cannot be filmed")
+    env.reset(seed=seed)
+    policy_fn = entry.load_policy()(env, agent, seed=seed, budget=budget, **(hyperparameters or {}))
+    rec = VideoRecorder(out, fps=fps)
+    obs, info = env.reset(seed=seed)
+    rec(env)
+    steps, ret, term, trunc = 0, 0.0, False, False
+    if policy_fn is not None:  # None: the agent refuses to act (e.g. unsolvable maze)
+        while not (term or trunc) and steps < max_steps:
+            obs, r, term, trunc, info = env.step(policy_fn(obs, info))
+            ret += float(r)
+            steps += 1
+            rec(env)
+    env.close()
+    rec.close()
+    return {"video": out, "env": env_id, "agent": agent, "seed": seed, "steps": steps, "return": ret,
+            "terminated": bool(term), "truncated": bool(trunc), "frames": len(rec.frames)}
