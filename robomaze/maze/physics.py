@@ -137,7 +137,8 @@ class BallMazeWorld:
     """
 
     def __init__(self, maze: Maze, *, timestep: float = TIMESTEP, tilt_deg: float = 6.0, max_wait: float = 3.0,
-                 rest_speed: float = 0.01, tilt_limit_deg: float = TILT_LIMIT_DEG, **board_kwargs):
+                 rest_speed: float = 0.01, tilt_limit_deg: float = TILT_LIMIT_DEG, diagonal_ratio: float = 1.0,
+                 **board_kwargs):
         if not 0.0 < tilt_deg <= tilt_limit_deg:
             raise ValueError(f"tilt_deg must lie in (0, {tilt_limit_deg}], got {tilt_deg}")
         if max_wait <= 0:
@@ -149,6 +150,9 @@ class BallMazeWorld:
         self.tilt_rad = math.radians(tilt_deg)
         self.tilt_limit = math.radians(tilt_limit_deg)
         self.max_wait, self.rest_speed = float(max_wait), float(rest_speed)
+        if not 0.0 < diagonal_ratio <= 1.0:
+            raise ValueError(f"diagonal_ratio must lie in (0, 1], got {diagonal_ratio}")
+        self.diagonal_ratio = float(diagonal_ratio)
         m = self.model
         self._qb = np.array([m.joint(n).qposadr[0] for n in ("ball_x", "ball_y", "ball_z")])
         self._vb = np.array([m.joint(n).dofadr[0] for n in ("ball_x", "ball_y", "ball_z")])
@@ -230,7 +234,8 @@ class BallMazeWorld:
         """Servo targets that roll the ball towards ``(d_row, d_col)``."""
         a = self.tilt_rad if angle is None else float(angle)
         dr, dc = direction
-        return a * float(dr), a * float(dc)
+        h = self.diagonal_ratio if dr != 0 and dc != 0 else 1.0
+        return a * float(dr), a * h * float(dc)
 
     def step(self, n: int = 1) -> None:
         mujoco.mj_step(self.model, self.data, nstep=int(n))

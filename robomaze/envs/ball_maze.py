@@ -1,0 +1,341 @@
+"""`robomaze/BallMaze-v0`: the maze board in MuJoCo, tilted by a two-axis mount."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from robomaze.maze import ACTION_NAMES, KINDS, Maze, as_maze, directions, generate, optimal_moves, roll, tilt_model
+from robomaze.maze.physics import CAMERAS, TIMESTEP, BallMazeWorld
+
+_RESET_OPTIONS = {"layout", "kind", "unsolvable"}
+ACTION_MODES = ("macro", "continuous")
+OBS_MODES = ("state", "pixels")
+MODELS = ("mdp", "sampled")
+
+
+class BallMazeEnv(gym.Env):
+    """
+    ## Description
+
+    The thesis's labyrinth as a physical board (seeds/001): a steel ball rolls in
+    a MuJoCo maze built from any `robomaze.maze.Maze` (`robomaze.maze.board`),
+    on a mount that tilts the board about two axes with position servos
+    (`robomaze.maze.physics`). The goal cell is a pocket; the episode ends when
+    the ball's centre enters it. Walls are merged boxes, a rim and an invisible
+    lid keep the ball on the board, and the time step keeps the ball's travel
+    per step under a third of its radius, so the ball never passes a wall
+    (tested over 10^5 steps of random tilts).
+
+    ## Action Space
+
+    ``action_mode="macro"`` (default): ``Discrete(5)``, the thesis's control
+    space, 0 a random tilt, 1 NE, 2 NW, 3 SW, 4 SE (``action_set="all"``:
+    ``Discrete(9)`` adds 5 N, 6 E, 7 S, 8 W). One step tilts the board by
+    ``tilt_deg`` per axis (diagonals: ``diagonal_ratio`` times that on the
+    east-west axis), waits until the ball rests (speed below 1 cm/s for 0.1 s)
+    or ``max_wait`` seconds pass, and levels the board.
+
+    ``action_mode="continuous"``: ``Box(-1, 1, (2,))``, target tilt rates
+    (CyberRunner-style): component 0 lowers the east side, component 1 the north
+    side, at up to ``max_tilt_rate`` degrees per second; the servo targets are
+    integrated and held inside the +-10 degree tilt limits (the mount's end
+    stops). One step lasts ``frame_skip`` physics steps (``dt`` = 0.02 s).
+
+    ## Observation Space
+
+    ``obs_mode="state"``: ``Dict`` with ``ball`` (row, col) and ``goal`` (row,
+    col) as ``MultiDiscrete([H, W])``, ``ball_xy`` (board frame, m), ``ball_vel``
+    (m/s), ``tilt`` (servo angles about x and y, rad) and ``goal_xy`` (m).
+    ``obs_mode="pixels"``: ``Box(0, 255, (height, width, 3), uint8)`` from
+    ``camera`` ("top" or "eye"), shadows off.
+
+    ## Rewards
+
+    Macro: ``goal_reward`` (1.0) on capture, otherwise ``-step_cost`` (0.01) per
+    tilt, as in `robomaze/TiltMaze-v0`. Continuous: a dense progress term along
+    the shortest path, ``reward_progress = (d(cell_t) - d(cell_t+1)) / d(start)``
+    with ``d`` the 4-connected path distance to the goal in cells (a potential
+    difference: it sums to 1 from start to goal and does not change the optimal
+    policy), ``-time_cost`` (0.001) per step, and ``goal_reward`` on capture.
+    ``info`` holds the terms (``reward_goal``, ``reward_step``,
+    ``reward_progress``).
+
+    ## Starting State
+
+    Board level and at rest; the ball at rest on the centre of the start cell.
+    Without a fixed ``layout`` each ``reset`` generates a maze from
+    ``self.np_random`` (labmaze, ``kind``), solvable under tilt dynamics unless
+    ``unsolvable=True``.
+
+    ## Episode End
+
+    Terminated when the ball enters the goal pocket. Truncated after
+    ``max_steps`` steps (default 100 tilts in macro mode, 1500 steps = 30 s in
+    continuous mode); the registry adds no other limit.
+
+    ## Arguments
+
+    ``layout`` (a `Maze`, layout text, a file path or a list map), or ``size``
+    (16) and ``kind`` ("perfect", "rooms", "braided") for generated mazes;
+    ``unsolvable`` (False); ``action_mode`` ("macro"); ``obs_mode`` ("state");
+    ``render_mode`` ("rgb_array" or None); ``action_set`` ("diagonal");
+    ``model`` ("mdp": `tabular_model()` is the exact tilt MDP; "sampled": a
+    model estimated from ``samples`` physics runs per cell and tilt,
+    `robomaze.maze.sampled`); ``tilt_deg`` (6.0), ``diagonal_ratio`` (0.8),
+    ``max_wait`` (3.0 s); ``max_tilt_rate`` (40 deg/s), ``frame_skip`` (10);
+    ``camera`` ("top"), ``width`` / ``height`` (84) for pixel observations;
+    ``render_camera`` ("eye"), ``render_width`` / ``render_height`` (480 / 360),
+    ``render_dt`` (1/8 s: in macro mode ``render()`` returns the frames taken
+    every ``render_dt`` simulated seconds during the last tilt);
+    ``goal_reward``, ``step_cost``, ``time_cost``; ``min_moves`` (4);
+    ``board_size`` (0.30 m); ``timestep`` (0.002 s); ``max_steps``.
+
+    ``reset(options=...)`` accepts ``layout`` (same shape), ``kind`` and
+    ``unsolvable``. ``info`` always carries ``ball_cell``, ``ball_xy``,
+    ``moves``, ``solvable``, ``optimal_moves``, ``layout_hash`` and
+    ``sim_time``; a macro step adds ``executed``, ``path``, ``settled``,
+    ``mdp_rest_cell`` (the tilt MDP's prediction) and ``mdp_agrees``.
+    ``env.unwrapped.sim_time`` is the simulated time since reset and
+    ``env.unwrapped.dt`` the simulated time of a continuous step.
+
+    ## Version History
+
+    * v0: initial version.
+    """
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 8}
+
+    def __init__(self, layout: Any = None, *, size: int = 16, kind: str = "perfect", unsolvable: bool = False,
+                 action_mode: str = "macro", obs_mode: str = "state", render_mode: str | None = None,
+                 action_set: str = "diagonal", model: str = "mdp", samples: int = 1, tilt_deg: float = 6.0,
+                 diagonal_ratio: float = 0.8, max_wait: float = 3.0, max_tilt_rate: float = 40.0,
+                 frame_skip: int = 10, camera: str = "top", width: int = 84, height: int = 84,
+                 render_camera: str = "eye", render_width: int = 480, render_height: int = 360,
+                 render_dt: float = 1 / 8, goal_reward: float = 1.0, step_cost: float = 0.01,
+                 time_cost: float = 0.001, min_moves: int = 4, board_size: float = 0.30,
+                 timestep: float = TIMESTEP, max_steps: int | None = None):
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"unknown render_mode {render_mode!r}: expected one of {self.metadata['render_modes']}")
+        for label, value, allowed in (("action_mode", action_mode, ACTION_MODES), ("obs_mode", obs_mode, OBS_MODES),
+                                      ("kind", kind, KINDS), ("model", model, MODELS),
+                                      ("camera", camera, tuple(CAMERAS)),
+                                      ("render_camera", render_camera, tuple(CAMERAS))):
+            if value not in allowed:
+                raise ValueError(f"unknown {label} {value!r}: expected one of {allowed}")
+        if int(frame_skip) != frame_skip or frame_skip < 1:
+            raise ValueError(f"frame_skip must be an integer >= 1, got {frame_skip!r}")
+        if max_tilt_rate <= 0:
+            raise ValueError(f"max_tilt_rate must be > 0 deg/s, got {max_tilt_rate}")
+        if render_dt <= 0:
+            raise ValueError(f"render_dt must be > 0 s, got {render_dt}")
+        if samples < 1:
+            raise ValueError(f"samples must be >= 1, got {samples}")
+        if max_steps is not None and max_steps < 1:
+            raise ValueError(f"max_steps must be >= 1, got {max_steps}")
+        self._dirs = directions(action_set)
+        self.action_set, self.action_mode, self.obs_mode, self.model_kind = action_set, action_mode, obs_mode, model
+        self.samples = int(samples)
+        self.fixed_layout = as_maze(layout) if layout is not None else None
+        if self.fixed_layout is None:
+            generate(size, kind=kind, seed=0, min_moves=min_moves)  # validates size early
+        self.shape = self.fixed_layout.shape if self.fixed_layout is not None else (int(size), int(size))
+        self.kind, self.unsolvable = kind, bool(unsolvable)
+        self.goal_reward, self.step_cost, self.time_cost = float(goal_reward), float(step_cost), float(time_cost)
+        self.min_moves = int(min_moves)
+        self.render_mode = render_mode
+        self.camera, self.width, self.height = camera, int(width), int(height)
+        self.render_camera, self.render_width, self.render_height = render_camera, int(render_width), int(render_height)
+        self.render_dt = float(render_dt)
+        self.frame_skip = int(frame_skip)
+        self.max_tilt_rate = float(np.radians(max_tilt_rate))
+        self.max_steps = int(max_steps) if max_steps is not None else (100 if action_mode == "macro" else 1500)
+        self._world_kwargs = dict(timestep=float(timestep), tilt_deg=float(tilt_deg), max_wait=float(max_wait),
+                                  diagonal_ratio=float(diagonal_ratio), board_size=float(board_size))
+        self.dt = float(timestep) * self.frame_skip
+        # A probe world validates the physical arguments and sizes the spaces.
+        probe = BallMazeWorld(self.fixed_layout or generate(self.shape[0], kind=kind, seed=0, min_moves=min_moves),
+                              **self._world_kwargs)
+        h, w = self.shape
+        hx, hy = probe.geo.half_extent
+        lim = probe.tilt_limit
+        if action_mode == "macro":
+            self.action_space = spaces.Discrete(len(self._dirs) + 1)
+        else:
+            self.action_space = spaces.Box(-1.0, 1.0, (2,), dtype=np.float32)
+        if obs_mode == "state":
+            xy = spaces.Box(np.array([-hx, -hy]), np.array([hx, hy]), dtype=np.float64)
+            self.observation_space = spaces.Dict({
+                "ball": spaces.MultiDiscrete([h, w]),
+                "ball_xy": xy,
+                "ball_vel": spaces.Box(-10.0, 10.0, (2,), dtype=np.float64),
+                "tilt": spaces.Box(-lim - 0.05, lim + 0.05, (2,), dtype=np.float64),
+                "goal": spaces.MultiDiscrete([h, w]),
+                "goal_xy": xy,
+            })
+        else:
+            self.observation_space = spaces.Box(0, 255, (self.height, self.width, 3), dtype=np.uint8)
+        self.world: BallMazeWorld | None = probe if self.fixed_layout is not None else None
+        self.maze: Maze | None = None
+        self.moves = 0
+        self._t0 = 0.0
+        self._frames: list[np.ndarray] = []
+        self._model_cache = None
+
+    # ----------------------------------------------------------------- gym API
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        super().reset(seed=seed)
+        options = dict(options or {})
+        unknown = set(options) - _RESET_OPTIONS
+        if unknown:
+            raise ValueError(f"unknown reset option(s) {sorted(unknown)}: expected some of {sorted(_RESET_OPTIONS)}")
+        if "kind" in options:
+            if options["kind"] not in KINDS:
+                raise ValueError(f"unknown kind {options['kind']!r}: expected one of {KINDS}")
+            self.kind = options["kind"]
+        if "unsolvable" in options:
+            self.unsolvable = bool(options["unsolvable"])
+        if "layout" in options:
+            maze = as_maze(options["layout"])
+            if maze.shape != self.shape:
+                raise ValueError(f"reset layout has shape {maze.shape}; this env's spaces are {self.shape} "
+                                 f"(make a new env for another size)")
+            self.fixed_layout = maze
+        if self.fixed_layout is not None:
+            maze = self.fixed_layout
+        else:
+            maze = generate(self.shape[0], kind=self.kind, seed=int(self.np_random.integers(2**31 - 1)),
+                            min_moves=self.min_moves, unsolvable=self.unsolvable, action_set=self.action_set)
+        if self.world is None or self.world.maze != maze:
+            if self.world is not None:
+                self.world.close()
+            self.world = BallMazeWorld(maze, **self._world_kwargs)
+            self._model_cache = None
+        self.maze = maze
+        self.world.reset()
+        self._t0 = self.world.time
+        self._optimal = optimal_moves(maze, action_set=self.action_set)
+        self._dist = maze.bfs_distances(maze.goal)
+        self.moves = 0
+        self._captured = False
+        self._frames = []
+        return self._obs(), self._info()
+
+    def step(self, action):
+        if self.maze is None:
+            raise RuntimeError("call reset() before step()")
+        if not self.action_space.contains(action if self.action_mode == "macro"
+                                          else np.asarray(action, dtype=np.float32)):
+            raise ValueError(f"invalid action {action!r} for {self.action_space}")
+        if self._captured:
+            raise RuntimeError("the episode has ended (ball captured): call reset()")
+        self.moves += 1
+        return self._step_macro(int(action)) if self.action_mode == "macro" else self._step_continuous(action)
+
+    def _step_macro(self, a: int):
+        w = self.world
+        k = a - 1 if a > 0 else int(self.np_random.integers(len(self._dirs)))
+        start = w.ball_cell
+        expected, _, _ = roll(self.maze, start, self._dirs[k])
+        self._frames = []
+        on_frame = self._grab if self.render_mode == "rgb_array" else None
+        res = w.macro_tilt(self._dirs[k], on_frame=on_frame, frame_dt=self.render_dt)
+        if on_frame is not None:
+            self._grab(w)
+        self._captured = res.captured
+        r_goal = self.goal_reward if res.captured else 0.0
+        r_step = 0.0 if res.captured else -self.step_cost
+        info = self._info()
+        info.update(executed=ACTION_NAMES[k + 1], path=res.path, settled=res.settled, mdp_rest_cell=expected,
+                    mdp_agrees=res.rest_cell == expected, reward_goal=r_goal, reward_step=r_step,
+                    reward_progress=0.0)
+        trunc = not res.captured and self.moves >= self.max_steps
+        return self._obs(), r_goal + r_step, res.captured, trunc, info
+
+    def _step_continuous(self, action):
+        w = self.world
+        a = np.asarray(action, dtype=np.float64)
+        before = w.ball_cell
+        # Component 0 lowers the east side (+tilt_y), component 1 the north side (-tilt_x).
+        tx, ty = w.tilt_target
+        step = self.max_tilt_rate * self.dt
+        lim = w.tilt_limit
+        tx = float(np.clip(tx - a[1] * step, -lim, lim))
+        ty = float(np.clip(ty + a[0] * step, -lim, lim))
+        w.set_tilt_target(tx, ty)
+        w.step(self.frame_skip)
+        cell = w.ball_cell
+        self._captured = cell == self.maze.goal
+        d0 = max(1, int(self._dist[self.maze.start]))
+        d_before, d_after = int(self._dist[before]), int(self._dist[cell])
+        r_prog = (d_before - d_after) / d0 if d_before >= 0 and d_after >= 0 else 0.0
+        r_goal = self.goal_reward if self._captured else 0.0
+        r_step = -self.time_cost
+        info = self._info()
+        info.update(reward_goal=r_goal, reward_step=r_step, reward_progress=r_prog)
+        trunc = not self._captured and self.moves >= self.max_steps
+        return self._obs(), r_goal + r_step + r_prog, self._captured, trunc, info
+
+    def render(self):
+        if self.render_mode != "rgb_array" or self.world is None:
+            return None
+        if self.action_mode == "macro" and self._frames:
+            frames, self._frames = self._frames, []
+            return frames
+        return self.world.render(self.render_camera, self.render_width, self.render_height)
+
+    def close(self):
+        if self.world is not None:
+            self.world.close()
+
+    # ----------------------------------------------------------------- helpers
+    def _grab(self, world) -> None:
+        self._frames.append(world.render(self.render_camera, self.render_width, self.render_height))
+
+    @property
+    def sim_time(self) -> float:
+        """Simulated seconds since the last reset."""
+        return 0.0 if self.world is None else self.world.time - self._t0
+
+    @property
+    def solvable(self) -> bool:
+        """Whether the current maze can be solved under the tilt MDP."""
+        return self._optimal is not None
+
+    def tabular_model(self):
+        """A model to plan on: the exact tilt MDP, or one sampled from this board's physics."""
+        if self.model_kind == "mdp":
+            return tilt_model(self.maze, action_set=self.action_set, goal_reward=self.goal_reward,
+                              step_cost=self.step_cost)
+        if self._model_cache is None:
+            from robomaze.maze.sampled import sample_model
+
+            probe = BallMazeWorld(self.maze, **self._world_kwargs)  # keeps the episode's world untouched
+            self._model_cache = sample_model(probe, action_set=self.action_set, samples=self.samples,
+                                             goal_reward=self.goal_reward, step_cost=self.step_cost)
+        return self._model_cache
+
+    def _obs(self):
+        w = self.world
+        if self.obs_mode == "pixels":
+            return w.render(self.camera, self.width, self.height)
+        hx, hy = w.geo.half_extent
+        cell = w.ball_cell
+        return {
+            "ball": np.array([min(max(cell[0], 0), self.shape[0] - 1), min(max(cell[1], 0), self.shape[1] - 1)],
+                             dtype=np.int64),
+            "ball_xy": np.clip(w.ball_xy, [-hx, -hy], [hx, hy]),
+            "ball_vel": np.clip(w.ball_vel, -10.0, 10.0),
+            "tilt": w.tilt,
+            "goal": np.array(self.maze.goal, dtype=np.int64),
+            "goal_xy": w.geo.cell_center(self.maze.goal),
+        }
+
+    def _info(self):
+        w = self.world
+        return {"ball_cell": tuple(w.ball_cell), "ball_xy": w.ball_xy, "moves": self.moves,
+                "solvable": self._optimal is not None, "optimal_moves": self._optimal,
+                "layout_hash": self.maze.layout_hash, "sim_time": self.sim_time}
