@@ -25,6 +25,7 @@ class EnvEntry:
 ENVS: tuple[EnvEntry, ...] = (
     EnvEntry("robomaze/TiltMaze-v0", "robomaze.envs.tilt_maze:TiltMazeEnv", max_episode_steps=100,
              family="maze"),
+    EnvEntry("robomaze/BallMaze-v0", "robomaze.envs.ball_maze:BallMazeEnv", family="maze"),
 )
 
 # PettingZoo environments: module path -> family. Each module exposes parallel_env().

@@ -12,7 +12,7 @@ from robomaze.agents.maze import evaluate, plan, run_episode
 from robomaze.maze import ACTION_NAMES, Maze, generate, load_layouts
 
 # --world NAME -> the env id that world is. Later worlds (physics, icub) add rows.
-WORLDS: dict[str, str] = {"grid": "robomaze/TiltMaze-v0"}
+WORLDS: dict[str, str] = {"grid": "robomaze/TiltMaze-v0", "physics": "robomaze/BallMaze-v0"}
 TABULAR_AGENTS = ("value-iteration", "sarsa", "q-learning")
 
 
