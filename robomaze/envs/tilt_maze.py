@@ -22,9 +22,17 @@ class TiltMazeEnv(gym.Env):
     ball lies in a maze of ``H`` x ``W`` cells; each action tilts the board, the
     ball rolls (sliding along walls) until it rests against walls, in a corner of
     the maze, and the board is levelled again. The goal cell is a pocket: the ball
-    is captured as soon as it rolls over it. The exact rolling rule, including
-    wall corners, is in `robomaze.maze.tilt` and is the same rule the physical
-    board (`robomaze/BallMaze-v0`) is checked against.
+    is captured as soon as it rolls over it.
+
+    The rolling rule (`robomaze.maze.tilt`, the same rule the physical board is
+    checked against): cells outside the grid are walls; north is row - 1. An
+    axis tilt rolls the ball straight until the next cell is a wall. A diagonal
+    tilt ``(dr, dc)`` looks at the vertical neighbour V, the horizontal one H and
+    the diagonal one D: all three free -> move to D; only V (or only H) free ->
+    slide along the wall to it; V and H free but D a wall (a wall corner met head
+    on) -> keep the previous orthogonal direction, vertical if there is none yet;
+    V and H both walls -> rest (a corner of the maze). So the ball never squeezes
+    diagonally between two touching wall cells and never cuts a wall's corner.
 
     ## Action Space
 

@@ -27,21 +27,38 @@ def _plt():
 
 
 def normalised_log_value(value: np.ndarray) -> np.ndarray:
-    """log(V - min V + eps), scaled to [0, 1] over free cells (NaN stays NaN)."""
+    """The value function on a log scale, 1 = best cell, 0 = worst (NaN stays NaN).
+
+    Values of a discounted shortest-path task crowd near their maximum, so the
+    figure shows the log of each cell's shortfall from the best value,
+    ``log(max V - V + eps)``, flipped and scaled to [0, 1].
+    """
     v = np.asarray(value, dtype=float)
     finite = np.isfinite(v)
     if not finite.any():
         raise ValueError("the value array has no finite entries")
-    lo = np.nanmin(v)
-    lv = np.log(v - lo + 1e-3)
-    lv_lo, lv_hi = np.nanmin(lv), np.nanmax(lv)
-    return (lv - lv_lo) / (lv_hi - lv_lo) if lv_hi > lv_lo else np.where(finite, 1.0, np.nan)
+    # Cells at the floor value (never reaching the goal) would stretch the scale
+    # over one outlier: they are drawn at 0 and left out of the normalisation.
+    floor = np.nanmin(v)
+    live = finite & (v > floor + 1e-12)
+    if not live.any():
+        return np.where(finite, 1.0, np.nan)
+    gap = np.nanmax(v) - v
+    pos = gap[live & (gap > 0)]
+    eps = 0.5 * pos.min() if pos.size else 1.0
+    lg = np.log(gap + eps)
+    lo, hi = np.nanmin(lg[live]), np.nanmax(lg[live])
+    out = 1.0 - (lg - lo) / (hi - lo) if hi > lo else np.ones_like(v)
+    out[finite & ~live] = 0.0
+    return np.where(finite, out, np.nan)
 
 
 def value_figure(maze: Maze, value: np.ndarray, path: str, *, title: str = "normalised log value") -> str:
     plt = _plt()
-    img = normalised_log_value(value)
-    img = np.where(maze.walls, np.nan, img)
+    value = np.array(value, dtype=float)
+    # The goal is absorbing (its own value is 0 by convention): draw it as the best cell.
+    value[maze.goal] = np.nanmax(np.where(maze.walls, np.nan, value))
+    img = normalised_log_value(np.where(maze.walls, np.nan, value))
     fig, ax = plt.subplots(figsize=(5, 5))
     cmap = plt.get_cmap("viridis").copy()
     cmap.set_bad((0.15, 0.45, 0.2))
