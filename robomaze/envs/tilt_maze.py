@@ -70,7 +70,7 @@ class TiltMazeEnv(gym.Env):
     mazes; ``unsolvable`` (False); ``action_set`` ("diagonal" or "all"); ``slip``
     (0.0): probability that a tilt is replaced by a random one; ``goal_reward``,
     ``step_cost``; ``min_moves`` (4): fewest tilts between generated start and
-    goal; ``render_mode`` ("rgb_array"); ``cell_px`` (16) pixels per cell.
+    goal; ``render_mode`` (None), or "rgb_array"; ``cell_px`` (16) pixels per cell.
 
     ``reset(options=...)`` accepts ``layout`` (same shape as the env's), ``kind``
     and ``unsolvable`` for that episode and later ones.
