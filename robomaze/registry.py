@@ -26,10 +26,14 @@ ENVS: tuple[EnvEntry, ...] = (
     EnvEntry("robomaze/TiltMaze-v0", "robomaze.envs.tilt_maze:TiltMazeEnv", max_episode_steps=100,
              family="maze"),
     EnvEntry("robomaze/BallMaze-v0", "robomaze.envs.ball_maze:BallMazeEnv", family="maze"),
+    EnvEntry("robomaze/PedestrianRoom-v0", "robomaze.envs.pedestrian_gym:PedestrianGymEnv",
+             kwargs={"scenario": "room"}, family="pedestrians"),
+    EnvEntry("robomaze/PedestrianCorridor-v0", "robomaze.envs.pedestrian_gym:PedestrianGymEnv",
+             kwargs={"scenario": "corridor"}, family="pedestrians"),
 )
 
 # PettingZoo environments: module path -> family. Each module exposes parallel_env().
-PARALLEL_ENVS: dict[str, str] = {}
+PARALLEL_ENVS: dict[str, str] = {"robomaze.envs.pedestrians_v0": "pedestrians"}
 
 
 def register_all() -> None:

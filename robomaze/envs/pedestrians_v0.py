@@ -1,0 +1,217 @@
+"""`pedestrians_v0`: the pedestrian crowd of seeds/000 as a native PettingZoo ParallelEnv."""
+
+from __future__ import annotations
+
+import functools
+import warnings
+
+import numpy as np
+from gymnasium import spaces
+from gymnasium.utils import seeding
+from pettingzoo import ParallelEnv
+
+from robomaze.crowd import ACTIONS, CrowdWorld, Rewards, make_scenario, obs_names
+from robomaze.crowd.draw import draw_scene
+
+DEFAULT_AGENTS = {"room": 90, "corridor": 8, "rimea1": 1}
+_RESET_OPTIONS = {"positions", "headings"}
+
+
+def obs_bounds(dim: int) -> tuple[np.ndarray, np.ndarray]:
+    lo, hi = np.full(dim, -1.0, dtype=np.float32), np.full(dim, 1.0, dtype=np.float32)
+    lo[0], lo[5], hi[5] = 0.0, 0.0, 2.0
+    nb_v = np.arange(10, dim).reshape(-1, 4)[:, 2:].ravel()
+    lo[nb_v], hi[nb_v] = -2.0, 2.0
+    return lo, hi
+
+
+class PedestrianParallelEnv(ParallelEnv):
+    """
+    ## Description
+
+    Independent pedestrians (seeds/000, Martinez-Gil, Lozano, Fernandez) on a
+    continuous plane with walls as segments. ``scenario="room"``: a 15 x 15 m room,
+    one door of ``door_width`` (0.8 m) in the east wall, agents placed at random
+    inside, all leaving through the door. ``scenario="corridor"``: a 15 x 2 m
+    corridor, two groups starting at opposite ends, each crossing to the other's
+    start area (the first 3 m of the far end). Agents are discs of radius 0.3 m,
+    speed 0..1.8 m/s. The world is `robomaze.crowd.CrowdWorld`: every decision
+    each agent's action changes its velocity, then everyone moves at constant
+    velocity for ``dt``; a move into a wall slides along it, agents in contact are
+    pushed apart (the one farther from its goal gives way) and whoever still
+    conflicts stays in place; every such event is a crash. Discs never overlap
+    each other or a wall at any decision.
+
+    ## Action Space
+
+    ``Discrete(5)`` per agent: 0 speed up (+``dv`` = 0.3 m/s), 1 slow down
+    (-``dv``), 2 turn clockwise (-``dtheta`` = pi/8), 3 turn counter-clockwise
+    (+``dtheta``), 4 keep. Speed is clipped to 0..1.8 m/s. The increments are
+    robomaze's choices (the source's are not public).
+
+    ## Observation Space
+
+    ``Box(float32, (10 + 4k,))`` per agent, deictic and egocentric (x ahead, y
+    left): own speed / 1.8; heading (cos, sin) in the world frame; unit goal
+    direction and goal distance / scenario extent; the two nearest walls and the
+    ``k`` nearest neighbours (k = 2 room, 3 corridor) as proximity vectors
+    (direction times ``max(0, 1 - gap / 3 m)``, 0 when absent or out of range);
+    each neighbour also gives its velocity relative to the agent / 1.8, scaled by
+    the same factor. Names in ``env.obs_names``.
+
+    ## Rewards
+
+    robomaze's choices (the source's values are not public), all in
+    `robomaze.crowd.Rewards`: +1 on reaching the goal; -0.2 per crash with a wall
+    and -0.2 per crash with an agent; -0.005 per decision; +0.1 per metre of goal
+    distance gained. ``infos[agent]`` carries each term (``reward_goal``,
+    ``reward_crash_wall``, ``reward_crash_agent``, ``reward_step``,
+    ``reward_progress``) and the crash flags.
+
+    ## Starting State
+
+    Room: positions uniform inside the room without overlap, headings uniform.
+    Corridor: positions uniform in each group's start area, headings within
+    pi/4 of the corridor axis towards the goal. Speeds 0. ``reset(options=...)``
+    accepts ``positions`` (N, 2) and ``headings`` (N,) to fix the start.
+
+    ## Episode End
+
+    An agent terminates (and leaves ``agents``) when it reaches its goal. All
+    remaining agents are truncated after ``max_cycles`` decisions (default: 700
+    room, 80 corridor, the source's simulation budgets; 150 is its learning
+    episode).
+
+    ## Arguments
+
+    ``scenario`` ("room", "corridor", "rimea1"), ``n_agents`` (90 room, 8
+    corridor), ``max_cycles``, ``dt`` (0.2 s), ``dv``, ``dtheta``, ``sensing``
+    (3 m), ``rewards`` (a `Rewards`), ``render_mode`` ("rgb_array"),
+    ``trail`` (20 decisions of trail in the picture), scenario keyword
+    arguments through ``scenario_kwargs`` (e.g. ``{"door_width": 1.2}``).
+
+    ## Version History
+
+    * v0: initial version.
+    """
+
+    metadata = {"render_modes": ["rgb_array"], "name": "pedestrians_v0", "render_fps": 5}
+
+    def __init__(self, scenario: str = "room", n_agents: int | None = None, *, max_cycles: int | None = None,
+                 dt: float = 0.2, dv: float = 0.3, dtheta: float = np.pi / 8, sensing: float = 3.0,
+                 rewards: Rewards | None = None, render_mode: str | None = None, trail: int = 20,
+                 scenario_kwargs: dict | None = None):
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"unknown render_mode {render_mode!r}: expected one of {self.metadata['render_modes']}")
+        if scenario not in DEFAULT_AGENTS:
+            raise ValueError(f"unknown scenario {scenario!r}: expected one of {sorted(DEFAULT_AGENTS)}")
+        self.scenario_name = scenario
+        self.scenario = make_scenario(scenario, **dict(scenario_kwargs or {}))
+        n = DEFAULT_AGENTS[scenario] if n_agents is None else int(n_agents)
+        self.world = CrowdWorld(self.scenario, n, dt=dt, dv=dv, dtheta=dtheta, sensing=sensing, rewards=rewards)
+        self.max_cycles = self.scenario.decisions if max_cycles is None else int(max_cycles)
+        if self.max_cycles < 1:
+            raise ValueError(f"max_cycles must be >= 1, got {self.max_cycles}")
+        if trail < 0:
+            raise ValueError(f"trail must be >= 0, got {trail}")
+        self.render_mode, self.trail = render_mode, int(trail)
+        self.possible_agents = [f"ped_{i}" for i in range(n)]
+        self.agent_index = {a: i for i, a in enumerate(self.possible_agents)}
+        self.agents: list[str] = []
+        self.obs_names = obs_names(self.scenario.k_neighbours)
+        lo, hi = obs_bounds(self.world.dim)
+        self._obs_space = spaces.Box(lo, hi, dtype=np.float32)
+        self._act_space = spaces.Discrete(len(ACTIONS))
+        self.np_random, _ = seeding.np_random(None)
+        self._trail: list[np.ndarray] = []
+        self.cycles = 0
+
+    @functools.lru_cache(maxsize=None)
+    def observation_space(self, agent):
+        return self._obs_space
+
+    @functools.lru_cache(maxsize=None)
+    def action_space(self, agent):
+        return self._act_space
+
+    def reset(self, seed: int | None = None, options: dict | None = None):
+        if seed is not None:
+            self.np_random, _ = seeding.np_random(seed)
+        options = dict(options or {})
+        unknown = set(options) - _RESET_OPTIONS
+        if unknown:
+            # PettingZoo's parallel_api_test resets with options={"options": 1} and
+            # requires success, so unknown keys warn here instead of raising
+            # (the Gymnasium envs raise).
+            warnings.warn(f"ignoring unknown reset option(s) {sorted(unknown)}: this env knows "
+                          f"{sorted(_RESET_OPTIONS)}", stacklevel=2)
+        self.world.reset(self.np_random, positions=options.get("positions"), headings=options.get("headings"))
+        self.agents = list(self.possible_agents)
+        self.cycles = 0
+        self._trail = [self.world.pos.copy()]
+        self._last_obs = self._clip(self.world.observe())
+        return ({a: self._last_obs[i] for i, a in enumerate(self.possible_agents)},
+                {a: {} for a in self.agents})
+
+    def _clip(self, obs):
+        return np.clip(obs, self._obs_space.low, self._obs_space.high)
+
+    def step_array(self, actions: np.ndarray):
+        """Array form of `step` for batched learners: ``actions`` (N,) over all
+        possible agents (entries of departed agents ignored). Returns (obs (N, D),
+        rewards (N,), arrived (N,), truncated (bool), the world's `StepResult`)."""
+        res = self.world.step(np.asarray(actions, dtype=np.int64))
+        self.cycles += 1
+        self._last_obs = self._clip(self.world.observe())
+        if self.trail:
+            self._trail.append(np.where(self.world.active[:, None], self.world.pos, np.nan))
+            del self._trail[:-self.trail]
+        trunc = self.cycles >= self.max_cycles
+        return self._last_obs, res.rewards, res.arrived, trunc, res
+
+    def step(self, actions: dict):
+        if not self.agents:
+            raise RuntimeError("all agents are done: call reset()")
+        missing = [a for a in self.agents if a not in actions]
+        if missing:
+            raise ValueError(f"actions missing for live agents {missing[:5]}{'...' if len(missing) > 5 else ''}")
+        act = np.full(self.world.n, 4, dtype=np.int64)
+        for a, v in actions.items():
+            if a not in self.agent_index:
+                raise ValueError(f"unknown agent {a!r}")
+            if a not in self.agents:
+                continue
+            if not self._act_space.contains(v):
+                raise ValueError(f"invalid action {v!r} for {a}: expected an int in 0..{len(ACTIONS) - 1}")
+            act[self.agent_index[a]] = int(v)
+        live = list(self.agents)
+        obs_all, rew, arrived, trunc, res = self.step_array(act)
+        obs, rews, terms, truncs, infos = {}, {}, {}, {}, {}
+        for a in live:
+            i = self.agent_index[a]
+            obs[a] = obs_all[i]
+            rews[a] = float(rew[i])
+            terms[a] = bool(arrived[i])
+            truncs[a] = bool(trunc and not arrived[i])
+            infos[a] = {"crash_wall": bool(res.crash_wall[i]), "crash_agent": bool(res.crash_agent[i]),
+                        **{f"reward_{k}": float(v[i]) for k, v in res.terms.items()}}
+        self.agents = [a for a in live if not (terms[a] or truncs[a])]
+        return obs, rews, terms, truncs, infos
+
+    def render(self):
+        if self.render_mode != "rgb_array":
+            return None
+        w = self.world
+        return draw_scene(self.scenario.walls, self.scenario.bounds, w.pos, w.heading, w.active, w.group,
+                          w.r, trails=self._trail, px_per_m=40.0 if self.scenario_name != "rimea1" else 20.0)
+
+    def close(self):
+        return None
+
+    def state(self):
+        w = self.world
+        return np.concatenate([w.pos.ravel(), w.heading, w.speed, w.active.astype(float)]).astype(np.float32)
+
+
+def parallel_env(scenario: str = "room", n_agents: int | None = None, **kwargs) -> PedestrianParallelEnv:
+    return PedestrianParallelEnv(scenario=scenario, n_agents=n_agents, **kwargs)
