@@ -20,12 +20,16 @@ class EnvEntry:
     reward_threshold: float | None = None
     kwargs: dict = field(default_factory=dict)
     family: str = ""
+    vector_entry_point: str | None = None  # a native gymnasium VectorEnv, for gym.make_vec
 
 
 ENVS: tuple[EnvEntry, ...] = (
     EnvEntry("robomaze/TiltMaze-v0", "robomaze.envs.tilt_maze:TiltMazeEnv", max_episode_steps=100,
              family="maze"),
     EnvEntry("robomaze/BallMaze-v0", "robomaze.envs.ball_maze:BallMazeEnv", family="maze"),
+    EnvEntry("robomaze/SwingyMonkey-v0", "robomaze.envs.swingy_monkey:SwingyMonkeyEnv",
+             max_episode_steps=100_000, family="swingy",
+             vector_entry_point="robomaze.envs.swingy_monkey:SwingyMonkeyVectorEnv"),
     EnvEntry("robomaze/PedestrianRoom-v0", "robomaze.envs.pedestrian_gym:PedestrianGymEnv",
              kwargs={"scenario": "room"}, family="pedestrians"),
     EnvEntry("robomaze/PedestrianCorridor-v0", "robomaze.envs.pedestrian_gym:PedestrianGymEnv",
@@ -41,7 +45,8 @@ def register_all() -> None:
         if e.id in gym.registry:
             continue
         gym.register(id=e.id, entry_point=e.entry_point, max_episode_steps=e.max_episode_steps,
-                     reward_threshold=e.reward_threshold, kwargs=dict(e.kwargs))
+                     reward_threshold=e.reward_threshold, kwargs=dict(e.kwargs),
+                     vector_entry_point=e.vector_entry_point)
 
 
 def env_ids(family: str | None = None) -> list[str]:
