@@ -1,0 +1,14 @@
+"""The thesis's vision pipeline: camera frame (RGB uint8) in, maze grid and ball cell out.
+
+OpenCV and NumPy only; no Gymnasium, no agents (see DESIGN.md, "Imports run one way").
+"""
+
+from .errors import (BallNotFoundError, BoardNotFoundError, EmptyImageError, ImageFormatError, MarkerGeometryError,
+                     MarkersNotFoundError, NotCalibratedError, PadNotFoundError, SaturatedImageError, VisionError)
+from .pipeline import DEFAULT_GRID, GRID_SIZES, VisionPipeline, VisionResult, read_board
+
+__all__ = [
+    "BallNotFoundError", "BoardNotFoundError", "DEFAULT_GRID", "EmptyImageError", "GRID_SIZES", "ImageFormatError",
+    "MarkerGeometryError", "MarkersNotFoundError", "NotCalibratedError", "PadNotFoundError", "SaturatedImageError",
+    "VisionError", "VisionPipeline", "VisionResult", "read_board",
+]

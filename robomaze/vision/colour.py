@@ -1,0 +1,132 @@
+"""Colour thresholds in HSV (OpenCV's H in [0, 180), S and V in [0, 255]).
+
+The board's palette (`robomaze.maze.draw`): yellow path, green walls, red ball
+and corner markers, blue start pad, dark goal pad. Hue separates the four
+saturated colours whatever the brightness; the goal pad is the only dark thing on
+the maze, and the board's border and the table are unsaturated. Thresholds are
+relative where lighting moves them (the dark threshold follows the frame's
+brightness), absolute where it does not (hue).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from .errors import EmptyImageError, ImageFormatError, SaturatedImageError
+
+# Pixel classes of a rectified board. SIDE: a wall's vertical face (green, but
+# much darker than the lit wall tops); seen only in perspective, it lies over the
+# neighbouring cell in a top-down rectification, so it does not vote.
+OTHER, PATH, WALL, RED, START, GOAL, SIDE = 0, 1, 2, 3, 4, 5, 6
+CLASS_NAMES = ("other", "path", "wall", "red", "start", "goal", "side")
+
+
+@dataclass(frozen=True)
+class ColourThresholds:
+    """Hue bands (inclusive, OpenCV units) and saturation / brightness floors.
+
+    Palette hues: red 0, yellow 25, green 66, blue 112 (see `robomaze.maze.draw`).
+    Band edges sit half-way between neighbours so a hue shift of a lighting
+    colour cast (±10 units measured on renders) stays inside its band.
+    """
+
+    red_low_max: int = 9  # red wraps around 0: [0, 9] and [red_high_min, 179]
+    red_high_min: int = 166
+    yellow: tuple[int, int] = (13, 42)
+    green: tuple[int, int] = (43, 94)
+    blue: tuple[int, int] = (95, 140)
+    min_saturation: int = 90  # below: border, table, highlights (unsaturated)
+    red_min_saturation: int = 120  # markers / ball; excludes pale reds
+    red_min_value: int = 45
+    dark_fraction: float = 0.30  # goal pad: V below this fraction of the bright level
+    dark_max_saturation: int = 130  # the goal pad is dark *grey*; dark saturated green is a wall face
+    side_fraction: float = 0.6  # wall face: green with V below this fraction of the lit wall tops
+
+    def __post_init__(self):
+        if not (0 <= self.red_low_max < self.yellow[0] <= self.yellow[1] < self.green[0] <= self.green[1]
+                < self.blue[0] <= self.blue[1] < self.red_high_min <= 179):
+            raise ValueError(f"hue bands must be ordered red < yellow < green < blue < red(wrap): {self}")
+        if not 0.0 < self.dark_fraction < 1.0:
+            raise ValueError(f"dark_fraction must lie in (0, 1), got {self.dark_fraction}")
+
+    def hue_lut(self) -> np.ndarray:
+        lut = np.full(256, OTHER, dtype=np.uint8)
+        lut[: self.red_low_max + 1] = RED
+        lut[self.red_high_min:180] = RED
+        lut[self.yellow[0]: self.yellow[1] + 1] = PATH
+        lut[self.green[0]: self.green[1] + 1] = WALL
+        lut[self.blue[0]: self.blue[1] + 1] = START
+        return lut
+
+
+DEFAULT_THRESHOLDS = ColourThresholds()
+
+
+def check_frame(frame, *, min_size: int = 32) -> np.ndarray:
+    """Validate a camera frame: an (H, W, 3) uint8 RGB array, not blank, not blown out."""
+    if not isinstance(frame, np.ndarray):
+        raise ImageFormatError(f"expected a numpy array, got {type(frame).__name__}")
+    if frame.dtype != np.uint8:
+        raise ImageFormatError(f"expected dtype uint8 (RGB 0..255), got {frame.dtype}")
+    if frame.ndim != 3 or frame.shape[2] != 3:
+        raise ImageFormatError(f"expected shape (H, W, 3) RGB, got {frame.shape}")
+    if frame.shape[0] < min_size or frame.shape[1] < min_size:
+        raise ImageFormatError(f"image {frame.shape[1]}x{frame.shape[0]} is smaller than {min_size}x{min_size}")
+    # A strided sample (1 pixel in 64) is enough to see blank or saturated frames, in ~0.1 ms.
+    sample = np.ascontiguousarray(frame[::8, ::8])
+    mean, std = cv2.meanStdDev(sample)  # per channel
+    if float(std.max()) < 3.0:
+        raise EmptyImageError(f"the image has no contrast (largest channel std {float(std.max()):.2f}, mean "
+                              f"{float(mean.mean()):.1f}): blank, black or one flat colour")
+    white = cv2.countNonZero(cv2.inRange(sample, (250, 250, 250), (255, 255, 255))) / float(sample.shape[0] *
+                                                                                            sample.shape[1])
+    if white > 0.5:
+        raise SaturatedImageError(f"{100 * white:.0f}% of the pixels are clipped to white: over-exposed image")
+    return np.ascontiguousarray(frame)
+
+
+def to_hsv(rgb: np.ndarray) -> np.ndarray:
+    return cv2.cvtColor(rgb, cv2.COLOR_RGB2HSV)
+
+
+def red_mask(rgb: np.ndarray, th: ColourThresholds = DEFAULT_THRESHOLDS) -> np.ndarray:
+    """255 where a pixel is marker/ball red, else 0 (uint8, same H x W); input RGB.
+
+    Red straddles OpenCV's hue origin (two ranges). Converting with R and B
+    swapped maps hue h to 120 - h (mod 180), which puts all of red in one band
+    around 120: one ``inRange`` instead of two, the same pixels (~0.3 ms saved
+    per 640x480 frame, which matters to the online budget).
+    """
+    swapped = cv2.cvtColor(rgb, cv2.COLOR_BGR2HSV)
+    lo = 120 - th.red_low_max
+    hi = 120 + (180 - th.red_high_min)
+    return cv2.inRange(swapped, (lo, th.red_min_saturation, th.red_min_value), (hi, 255, 255))
+
+
+def classify(hsv: np.ndarray, th: ColourThresholds = DEFAULT_THRESHOLDS, *, bright_level: float | None = None
+             ) -> np.ndarray:
+    """A class per pixel (OTHER, PATH, WALL, RED, START, GOAL, SIDE) of a rectified board.
+
+    ``bright_level`` is the V of a well-lit path pixel; by default the 90th
+    percentile of V, so the dark (goal) threshold follows exposure. Measured on
+    the MuJoCo board's top camera: path V 255, wall tops 180, wall faces 73,
+    goal pocket 39 (S 0), start pad 255.
+    """
+    h, s, v = hsv[..., 0], hsv[..., 1], hsv[..., 2]
+    labels = th.hue_lut()[h]
+    red_ok = (s >= th.red_min_saturation) & (v >= th.red_min_value)
+    labels[(labels == RED) & ~red_ok] = OTHER
+    labels[s < th.min_saturation] = OTHER
+    if bright_level is None:
+        bright_level = float(np.percentile(v, 90))
+    green = labels == WALL
+    if green.any():
+        wall_level = float(np.percentile(v[green], 75))
+        labels[green & (v < th.side_fraction * wall_level)] = SIDE
+    dark = v < th.dark_fraction * bright_level
+    labels[dark & (s < th.dark_max_saturation)] = GOAL
+    labels[dark & (s >= th.dark_max_saturation) & ~green] = OTHER
+    return labels

@@ -1,0 +1,72 @@
+"""Why the vision pipeline refused a frame.
+
+Every failure is a `VisionError` (a ``ValueError``) with a short ``reason`` code,
+so that callers (and `robomaze vision-eval`) can count failures by reason. The
+pipeline never returns a grid it could not justify: it raises one of these.
+"""
+
+from __future__ import annotations
+
+
+class VisionError(ValueError):
+    """Base class: ``reason`` is a stable short code, the message says what was seen."""
+
+    reason = "vision_error"
+
+    def __init__(self, message: str, **details):
+        super().__init__(message)
+        self.details = details
+
+
+class ImageFormatError(VisionError):
+    """Not an (H, W, 3) uint8 array of a usable size."""
+
+    reason = "bad_image"
+
+
+class EmptyImageError(VisionError):
+    """An image with (almost) no contrast: black, blank, or one flat colour."""
+
+    reason = "empty_image"
+
+
+class SaturatedImageError(VisionError):
+    """Most pixels clipped to white: colours cannot be told apart."""
+
+    reason = "saturated_image"
+
+
+class MarkersNotFoundError(VisionError):
+    """Fewer than four corner markers (``details['found']`` says how many)."""
+
+    reason = "markers_missing"
+
+
+class MarkerGeometryError(VisionError):
+    """Four markers were found but do not form a convex, non-degenerate quadrilateral."""
+
+    reason = "markers_not_convex"
+
+
+class BoardNotFoundError(VisionError):
+    """The rectified view holds no plausible maze (no path/wall area, or a bad crop)."""
+
+    reason = "board_not_found"
+
+
+class PadNotFoundError(VisionError):
+    """The start or the goal pad is not visible (``details['pad']``)."""
+
+    reason = "pad_missing"
+
+
+class BallNotFoundError(VisionError):
+    """Online analysis found the four markers but no ball."""
+
+    reason = "ball_missing"
+
+
+class NotCalibratedError(VisionError):
+    """Online analysis was asked for before any offline analysis."""
+
+    reason = "not_calibrated"

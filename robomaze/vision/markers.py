@@ -1,0 +1,212 @@
+"""Red regions, the four corner markers and the ball among them.
+
+The thesis labels connected red regions with a raster scan and keeps the four
+largest (offline) or five largest (online: four markers and the ball). Here
+OpenCV's ``connectedComponentsWithStats`` does the raster-scan labelling. Two
+guards the thesis leaves implicit are explicit: a region must be blob-shaped
+(an arm or a red strip is not a marker), and the corners must form a convex
+quadrilateral, else the frame is refused.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from .errors import MarkerGeometryError, MarkersNotFoundError
+
+CORNER_NAMES = ("top-left", "top-right", "bottom-right", "bottom-left")
+_OPEN_KERNEL = np.ones((3, 3), np.uint8)
+_NEXT = np.array([1, 2, 3, 0])
+
+
+@dataclass(frozen=True)
+class Region:
+    """One connected red region: centroid (x, y) in pixels, area, bounding box."""
+
+    centroid: tuple[float, float]
+    area: int
+    bbox: tuple[int, int, int, int]  # x, y, w, h
+
+    @property
+    def fill(self) -> float:
+        """Area over bounding-box area: pi/4 for a disc, 1 for a box, small for a thin diagonal strip."""
+        return self.area / float(self.bbox[2] * self.bbox[3])
+
+    @property
+    def aspect(self) -> float:
+        w, h = self.bbox[2], self.bbox[3]
+        return max(w, h) / float(max(1, min(w, h)))
+
+    @property
+    def blob_like(self) -> bool:
+        return self.fill >= 0.45 and self.aspect <= 2.5
+
+
+def red_regions(mask: np.ndarray, *, min_area: int, step: int = 1) -> list[Region]:
+    """Connected regions of a binary mask (speckle removed), largest first.
+
+    ``step=2`` labels a half-resolution copy (labelling is the online analysis's
+    costliest stage: ~0.9 ms at 640x480 on this CPU, ~0.25 ms at half size) and
+    then measures each region's area and centroid on the full-resolution mask,
+    so the centroids keep full precision.
+    """
+    if mask.ndim != 2 or mask.dtype != np.uint8:
+        raise ValueError(f"mask must be a 2-D uint8 array, got {mask.dtype} {mask.shape}")
+    if step not in (1, 2):
+        raise ValueError(f"step must be 1 or 2, got {step}")
+    clean = cv2.morphologyEx(mask, cv2.MORPH_OPEN, _OPEN_KERNEL)
+    small = clean if step == 1 else clean[::2, ::2]
+    out = cv2.connectedComponentsWithStats(small, connectivity=8)
+    # OpenCV returns (n, labels, stats, centroids); stats is (n, 5), centroids (n, 2).
+    # Reshape defensively: 5.x has changed return shapes of other functions before.
+    n = int(out[0])
+    labels = out[1]
+    stats = np.asarray(out[2]).reshape(n, -1)
+    cents = np.asarray(out[3], dtype=float).reshape(n, 2)
+    regions = []
+    for i in range(1, n):  # 0 is the background
+        x, y, w, h, area = (int(v) for v in stats[i, :5])
+        if area * step * step < min_area:
+            continue
+        if step == 1:
+            regions.append(Region((float(cents[i, 0]), float(cents[i, 1])), area, (x, y, w, h)))
+            continue
+        # Full-resolution pixels of this component: its upsampled low-res footprint,
+        # grown by one pixel (the low-res grid samples every other pixel).
+        x0, y0 = max(0, 2 * x - 2), max(0, 2 * y - 2)  # even, so low-res index = full-res // 2
+        x1, y1 = min(mask.shape[1], 2 * (x + w) + 2), min(mask.shape[0], 2 * (y + h) + 2)
+        lab = labels[y0 // 2:(y1 + 1) // 2, x0 // 2:(x1 + 1) // 2] == i
+        foot = np.repeat(np.repeat(lab, 2, axis=0), 2, axis=1)[: y1 - y0, : x1 - x0].astype(np.uint8)
+        foot = cv2.dilate(foot, _OPEN_KERNEL)
+        crop = cv2.bitwise_and(clean[y0:y1, x0:x1], clean[y0:y1, x0:x1], mask=foot[: y1 - y0, : x1 - x0])
+        mom = cv2.moments(crop, binaryImage=True)
+        if mom["m00"] <= 0:
+            continue
+        cx, cy = x0 + mom["m10"] / mom["m00"], y0 + mom["m01"] / mom["m00"]
+        pts = cv2.findNonZero(crop)
+        bx, by, bw, bh = cv2.boundingRect(pts)
+        regions.append(Region((float(cx), float(cy)), int(mom["m00"]), (x0 + bx, y0 + by, bw, bh)))
+    regions.sort(key=lambda r: -r.area)
+    return regions
+
+
+def min_region_area(shape: tuple[int, ...]) -> int:
+    """Smallest region worth considering: ~0.004 % of the frame (12 px at 640x480)."""
+    return max(6, int(4e-5 * shape[0] * shape[1]))
+
+
+def order_corners(points: np.ndarray) -> np.ndarray:
+    """Label four points top-left, top-right, bottom-right, bottom-left (image y down).
+
+    Sorted by angle around their mean (clockwise on screen), then rotated so the
+    first is the one with the smallest x + y. Assumes the camera is upright within
+    ±45° of roll (the thesis's labelling by geometry cannot tell a board turned
+    by 90° from an upright one). Raises `MarkerGeometryError` if the four do not
+    form a convex quadrilateral of usable area.
+    """
+    pts = np.asarray(points, dtype=float).reshape(-1, 2)
+    if pts.shape != (4, 2):
+        raise MarkerGeometryError(f"need exactly 4 corner points, got {len(pts)}")
+    centre = pts.mean(axis=0)
+    ang = np.arctan2(pts[:, 1] - centre[1], pts[:, 0] - centre[0])
+    pts = pts[np.argsort(ang)]  # increasing angle = clockwise on screen (y down)
+    first = int(np.argmin(pts[:, 0] + pts[:, 1]))
+    pts = pts[(np.arange(4) + first) % 4]
+    nxt = pts[_NEXT]
+    edges = nxt - pts
+    turn = edges[_NEXT]
+    cross = edges[:, 0] * turn[:, 1] - edges[:, 1] * turn[:, 0]
+    area = 0.5 * abs(float(np.sum(pts[:, 0] * nxt[:, 1] - nxt[:, 0] * pts[:, 1])))
+    span = float((pts.max(axis=0) - pts.min(axis=0)).max())
+    if span <= 0 or area < 0.05 * span * span:
+        raise MarkerGeometryError(f"the four markers are (nearly) collinear: quadrilateral area {area:.1f} px²",
+                                  corners=pts.tolist())
+    if not (np.all(cross > 0) or np.all(cross < 0)):
+        raise MarkerGeometryError("the four markers do not form a convex quadrilateral "
+                                  f"(turn signs {np.sign(cross).astype(int).tolist()})", corners=pts.tolist())
+    return pts
+
+
+def find_markers(mask: np.ndarray, *, min_area: int | None = None, max_area_ratio: float = 6.0
+                 ) -> tuple[np.ndarray, list[Region]]:
+    """The four corner markers of an offline frame: ordered corners (4, 2) and their regions.
+
+    The four largest blob-shaped red regions; their areas must agree within
+    ``max_area_ratio`` (perspective shrinks far markers, but not six-fold).
+    """
+    min_area = min_region_area(mask.shape) if min_area is None else min_area
+    regions = [r for r in red_regions(mask, min_area=min_area) if r.blob_like]
+    if len(regions) < 4:
+        raise MarkersNotFoundError(f"found {len(regions)} of the 4 red corner markers "
+                                   f"(blob-shaped red regions of >= {min_area} px)", found=len(regions))
+    four = regions[:4]
+    areas = np.array([r.area for r in four], dtype=float)
+    if areas.max() > max_area_ratio * areas.min():
+        raise MarkersNotFoundError(f"the four largest red regions differ in size {int(areas.max())} vs "
+                                   f"{int(areas.min())} px (> x{max_area_ratio}): not four markers",
+                                   found=int((areas * max_area_ratio >= areas.max()).sum()))
+    corners = order_corners(np.array([r.centroid for r in four]))
+    by_corner = [min(four, key=lambda r, c=c: (r.centroid[0] - c[0]) ** 2 + (r.centroid[1] - c[1]) ** 2)
+                 for c in corners]
+    return corners, by_corner
+
+
+def split_markers_and_ball(regions: list[Region], *, marker_area: float | None = None,
+                           expected_corners: np.ndarray | None = None, max_area_ratio: float = 6.0,
+                           area_tolerance: float = 1.6) -> tuple[np.ndarray, Region]:
+    """Online: among the five largest blob-shaped red regions, the ball is the one
+    inside the quadrilateral of the other four. Returns (ordered corners, ball).
+
+    ``marker_area`` (the mean marker area of the offline frame, each marker
+    within ``area_tolerance`` of it) and ``expected_corners`` (the offline
+    corners) tell "a marker is hidden" from "the ball is not on the board" when
+    only four regions show. The ball's area is ~0.5 of a marker's on both boards,
+    so the area test alone separates them.
+    """
+    from .errors import BallNotFoundError
+
+    blobs = [r for r in regions if r.blob_like][:5]
+    if len(blobs) < 4:
+        raise MarkersNotFoundError(f"found {len(blobs)} red regions: need the 4 corner markers and the ball",
+                                   found=len(blobs))
+    if len(blobs) == 4:
+        areas = np.array([b.area for b in blobs], dtype=float)
+        consistent = areas.max() <= max_area_ratio * areas.min()
+        if marker_area is not None:
+            consistent = consistent and bool(np.all(np.abs(np.log(areas / marker_area)) < np.log(area_tolerance)))
+        try:
+            corners = order_corners(np.array([b.centroid for b in blobs]))
+        except MarkerGeometryError:
+            consistent = False
+        else:
+            if expected_corners is not None:
+                side = float(np.ptp(expected_corners, axis=0).max())
+                consistent = consistent and float(np.abs(corners - expected_corners).max()) < 0.1 * side
+        if consistent:
+            raise BallNotFoundError("the 4 corner markers are visible but no ball is", found=4)
+        raise MarkersNotFoundError("found 4 red regions that are not 4 markers: a marker is hidden "
+                                   "(need the 4 corner markers and the ball)", found=3)
+    inside = []
+    for i, cand in enumerate(blobs):
+        others = [b for j, b in enumerate(blobs) if j != i]
+        try:
+            corners = order_corners(np.array([b.centroid for b in others]))
+        except MarkerGeometryError:
+            continue
+        poly = corners.astype(np.float32).reshape(-1, 1, 2)
+        if cv2.pointPolygonTest(poly, cand.centroid, False) > 0:
+            inside.append((i, corners))
+    if len(inside) != 1:
+        raise MarkerGeometryError(f"cannot tell the ball from the markers: {len(inside)} of the 5 red regions "
+                                  "lie inside the quadrilateral of the other four")
+    i, corners = inside[0]
+    if marker_area is not None:
+        areas = np.array([b.area for j, b in enumerate(blobs) if j != i], dtype=float)
+        if np.any(np.abs(np.log(areas / marker_area)) >= np.log(area_tolerance)):
+            raise MarkersNotFoundError("the red regions around the ball do not match the offline markers' size "
+                                       f"({areas.astype(int).tolist()} px vs {marker_area:.0f}): a marker is "
+                                       "hidden or the board left the view", found=3)
+    return corners, blobs[i]

@@ -1,0 +1,204 @@
+"""The vision pipeline of the thesis (chapter 3): offline board reading, online ball reading.
+
+Offline (no ball on the board): HSV, red threshold, connected regions, the four
+largest are the corner markers, labelled by geometry; inverse homography to a
+top-down view; border crop; path/wall thresholds; an n x n grid by cell
+majority; start and goal from their pads.
+
+Online (ball on the board): the five largest red regions are the four markers
+and the ball (the one inside the other four's quadrilateral); the homography is
+recomputed from this frame's markers (the board may have tilted), the ball is
+mapped through it and confirmed by a Hough circle on the rectified patch.
+
+Frames are RGB uint8 arrays (what MuJoCo renders); anything else, and any frame
+the pipeline cannot justify a reading of, raises a `VisionError` subclass.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field, replace
+
+import cv2
+import numpy as np
+
+from robomaze.maze import Maze
+
+from .ball import BallReading, read_ball
+from .colour import DEFAULT_THRESHOLDS, ColourThresholds, check_frame, classify, red_mask, to_hsv
+from .colour import GOAL as GOAL_CLASS
+from .colour import START as START_CLASS
+from .errors import BoardNotFoundError, NotCalibratedError, VisionError
+from .geometry import BoardLayout, CameraModel, camera_pose, metric_to_grid, plane_homography
+from .markers import find_markers, min_region_area, red_regions, split_markers_and_ball
+from .rectify import (BOARD_PX, extract_grid, find_maze_box, find_pad, grid_homography, marker_square_homography,
+                      px_per_cell, warp_grid)
+
+GRID_SIZES = (16, 32, 50)
+DEFAULT_GRID = 32
+
+
+@dataclass(frozen=True, eq=False)
+class VisionResult:
+    """What the pipeline read from a frame.
+
+    Attributes:
+        grid: (n, n) bool, True = wall, ``[row, col]``.
+        start, goal: pad cells ``(row, col)`` in the grid.
+        homography: 3x3, image pixels (x, y) -> grid units (col, row) of this frame.
+        corners: (4, 2) marker centres in pixels: top-left, top-right, bottom-right, bottom-left.
+        maze_box: the maze area (x0, y0, x1, y1) in the marker-square view (a board property).
+        ball_cell, ball_position: the ball's cell and (row, col) in grid units (online only).
+        ball_confirmed: a Hough circle agrees with the ball's red region.
+        confidence: 0..1 (share of cells whose majority vote is clear, halved if the
+            ball's Hough confirmation failed).
+        diagnostics: timings and per-stage figures.
+    """
+
+    grid: np.ndarray
+    start: tuple[int, int]
+    goal: tuple[int, int]
+    homography: np.ndarray
+    corners: np.ndarray
+    maze_box: tuple[float, float, float, float]
+    grid_size: int
+    ball_cell: tuple[int, int] | None = None
+    ball_position: tuple[float, float] | None = None
+    ball_confirmed: bool | None = None
+    confidence: float = 1.0
+    diagnostics: dict = field(default_factory=dict)
+
+    @property
+    def maze(self) -> Maze:
+        """The extracted grid as a `Maze` (what the planners of robomaze.agents.maze take)."""
+        try:
+            return Maze(self.grid, self.start, self.goal, name=f"vision-{self.grid_size}")
+        except ValueError as exc:
+            raise BoardNotFoundError(f"the extracted grid is not a valid maze: {exc}") from exc
+
+
+class VisionPipeline:
+    """Keeps the offline reading of a board; reads the ball on each online frame.
+
+    ``layout`` (board geometry) and ``camera`` (intrinsics) are optional: see
+    `robomaze.vision.geometry`. Without them the maze's border is found by colour
+    and the board is treated as flat.
+
+    >>> pipe = VisionPipeline(grid_size=32)
+    >>> board = pipe.analyse_offline(empty_board_frame)   # doctest: +SKIP
+    >>> now = pipe.analyse_online(frame_with_ball)        # doctest: +SKIP
+    >>> now.ball_cell, now.maze                           # doctest: +SKIP
+    """
+
+    def __init__(self, grid_size: int = DEFAULT_GRID, *, thresholds: ColourThresholds = DEFAULT_THRESHOLDS,
+                 layout: BoardLayout | None = None, camera: CameraModel | None = None, cell_px: int | None = None,
+                 keep_images: bool = False):
+        if int(grid_size) != grid_size or grid_size < 4:
+            raise ValueError(f"grid_size must be an integer >= 4, got {grid_size!r}")
+        if camera is not None and layout is None:
+            raise ValueError("a CameraModel needs a BoardLayout too (the markers' metric positions)")
+        self.grid_size = int(grid_size)
+        self.thresholds = thresholds
+        self.layout, self.camera = layout, camera
+        self.cell_px = px_per_cell(self.grid_size) if cell_px is None else int(cell_px)
+        if self.cell_px < 2:
+            raise ValueError(f"cell_px must be >= 2, got {cell_px}")
+        self.keep_images = keep_images
+        self.offline: VisionResult | None = None
+        self.images: dict[str, np.ndarray] = {}
+        self._marker_area: float | None = None
+
+    def _homographies(self, corners: np.ndarray, box) -> dict[str, np.ndarray]:
+        """Image -> grid units for the wall tops ("grid"), the floor and the ball's centre."""
+        n = self.grid_size
+        if self.camera is not None:
+            lay = self.layout
+            rot, t = camera_pose(corners, lay, self.camera)
+            to_grid = metric_to_grid(lay, n)
+            return {"grid": to_grid @ plane_homography(rot, t, self.camera, lay.wall_height),
+                    "floor": to_grid @ plane_homography(rot, t, self.camera, 0.0),
+                    "ball": to_grid @ plane_homography(rot, t, self.camera, lay.ball_radius)}
+        h = grid_homography(marker_square_homography(corners, BOARD_PX), box, n)
+        return {"grid": h, "floor": h, "ball": h}
+
+    # ---------------------------------------------------------------- offline
+    def analyse_offline(self, frame: np.ndarray) -> VisionResult:
+        t0 = time.perf_counter()
+        frame = check_frame(frame)
+        n, th = self.grid_size, self.thresholds
+        hsv = to_hsv(frame)
+        mask = red_mask(frame, th)
+        min_area = min_region_area(frame.shape)
+        corners, regions = find_markers(mask, min_area=min_area)
+        board = None
+        if self.layout is not None:
+            box = self.layout.maze_box(BOARD_PX)
+        else:
+            board = cv2.warpPerspective(frame, marker_square_homography(corners, BOARD_PX), (BOARD_PX, BOARD_PX),
+                                        flags=cv2.INTER_LINEAR)
+            box = find_maze_box(board, th)
+        hs = self._homographies(corners, box)
+        rect = warp_grid(frame, hs["grid"], n, self.cell_px)
+        labels = classify(to_hsv(rect), th)
+        walls, diag = extract_grid(labels, n)
+        if diag["classified_fraction"] < 0.6:
+            raise BoardNotFoundError(f"only {100 * diag['classified_fraction']:.0f}% of the maze area has path or "
+                                     "wall colour: not a maze board, or badly lit")
+        if self.camera is not None:
+            floor = warp_grid(frame, hs["floor"], n, self.cell_px)
+            floor_labels = classify(to_hsv(floor), th)
+        else:
+            floor, floor_labels = rect, labels
+        start, start_area = find_pad(floor_labels, walls, START_CLASS, "start")
+        goal, goal_area = find_pad(floor_labels, walls, GOAL_CLASS, "goal")
+        if start == goal:
+            raise BoardNotFoundError(f"start and goal pads read as the same cell {start}")
+        ms = 1e3 * (time.perf_counter() - t0)
+        diag.update(offline_ms=ms, marker_areas=[r.area for r in regions], start_pad_cells=start_area,
+                    goal_pad_cells=goal_area, n_red_regions=len(red_regions(mask, min_area=min_area)),
+                    mode="camera+layout" if self.camera is not None else
+                    ("layout" if self.layout is not None else "colour-crop"))
+        result = VisionResult(grid=walls, start=start, goal=goal, homography=hs["grid"], corners=corners,
+                              maze_box=box, grid_size=n,
+                              confidence=1.0 - diag["uncertain_cells"] / float(n * n), diagnostics=diag)
+        self.offline = result
+        self._marker_area = float(np.mean([r.area for r in regions]))
+        if self.keep_images:
+            self.images = {"frame": frame, "hsv": hsv, "red_mask": mask, "rectified": rect, "labels": labels,
+                           "floor": floor, "floor_labels": floor_labels}
+            if board is not None:
+                self.images["board"] = board
+        return result
+
+    # ----------------------------------------------------------------- online
+    def analyse_online(self, frame: np.ndarray) -> VisionResult:
+        if self.offline is None:
+            raise NotCalibratedError("run analyse_offline on a frame of the empty board first")
+        t0 = time.perf_counter()
+        frame = check_frame(frame)
+        off, n = self.offline, self.grid_size
+        mask = red_mask(frame, self.thresholds)
+        regions = red_regions(mask, min_area=min_region_area(frame.shape), step=2)
+        corners, ball_region = split_markers_and_ball(regions, marker_area=self._marker_area,
+                                                      expected_corners=off.corners)
+        hs = self._homographies(corners, off.maze_box)
+        ball: BallReading = read_ball(frame, ball_region, hs["ball"], n)
+        ms = 1e3 * (time.perf_counter() - t0)
+        drift = float(np.abs(corners - off.corners).max())
+        diag = dict(off.diagnostics, online_ms=ms, marker_drift_px=drift, ball_radius_cells=ball.radius_cells,
+                    hough_offset_cells=ball.hough_offset_cells, ball_on_wall=bool(off.grid[ball.cell]))
+        conf = off.confidence * (1.0 if ball.hough_confirmed else 0.5)
+        return replace(off, homography=hs["grid"], corners=corners, ball_cell=ball.cell,
+                       ball_position=ball.position, ball_confirmed=ball.hough_confirmed, confidence=conf,
+                       diagnostics=diag)
+
+    def ball_cell(self, frame: np.ndarray) -> tuple[int, int]:
+        return self.analyse_online(frame).ball_cell  # type: ignore[return-value]
+
+
+def read_board(frame: np.ndarray, grid_size: int = DEFAULT_GRID) -> Maze:
+    """One frame of the empty board -> the `Maze` the planners use."""
+    return VisionPipeline(grid_size).analyse_offline(frame).maze
+
+
+__all__ = ["DEFAULT_GRID", "GRID_SIZES", "VisionError", "VisionPipeline", "VisionResult", "read_board"]

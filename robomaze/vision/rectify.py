@@ -1,0 +1,157 @@
+"""Inverse homography, top-down rectification, border crop and the n x n grid.
+
+Coordinates: the homography ``H`` maps image pixels (x right, y down) to *grid
+units* of the maze area: ``(u, v)`` with u = column, v = row, the maze spanning
+[0, n) x [0, n). A cell is ``(int(v), int(u))`` = ``(row, col)``, the convention
+of `robomaze.maze.Maze` (row 0 at the top of the board as the camera sees it).
+"""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+
+from .colour import GOAL, PATH, RED, START, WALL, ColourThresholds, classify, to_hsv
+from .errors import BoardNotFoundError, PadNotFoundError
+
+BOARD_PX = 480  # side of the marker-square view used to find the maze's border
+
+
+def marker_square_homography(corners: np.ndarray, side: int = BOARD_PX) -> np.ndarray:
+    """Image -> a ``side`` x ``side`` view whose corners are the marker centres."""
+    dst = np.array([[0, 0], [side, 0], [side, side], [0, side]], dtype=np.float32)
+    return cv2.getPerspectiveTransform(np.asarray(corners, dtype=np.float32).reshape(4, 2), dst)
+
+
+def scale_translate(sx: float, sy: float, tx: float, ty: float) -> np.ndarray:
+    """The affine map (x, y) -> (sx * x + tx, sy * y + ty) as a 3x3 matrix."""
+    return np.array([[sx, 0, tx], [0, sy, ty], [0, 0, 1]], dtype=float)
+
+
+def _run_bounds(profile: np.ndarray, level: float = 0.5) -> tuple[float, float] | None:
+    """The longest run of ``profile >= level``, its ends refined to the sub-pixel crossing."""
+    above = profile >= level
+    if not above.any():
+        return None
+    padded = np.concatenate([[False], above, [False]])
+    edges = np.flatnonzero(np.diff(padded.astype(np.int8)))
+    starts, stops = edges[0::2], edges[1::2]
+    k = int(np.argmax(stops - starts))
+    a, b = int(starts[k]), int(stops[k])  # profile[a:b] >= level
+    lo = float(a)
+    if a > 0:
+        p0, p1 = profile[a - 1], profile[a]
+        lo = a - 1 + (level - p0) / (p1 - p0) + 0.5 if p1 != p0 else float(a)
+    hi = float(b)
+    if b < len(profile):
+        p0, p1 = profile[b - 1], profile[b]
+        hi = b - 1 + (p0 - level) / (p0 - p1) + 0.5 if p1 != p0 else float(b)
+    return lo, hi
+
+
+def find_maze_box(board_rgb: np.ndarray, th: ColourThresholds) -> tuple[float, float, float, float]:
+    """Crop the border: the maze area (x0, y0, x1, y1) in the marker-square view.
+
+    The maze is where path and wall colours cover at least half of a row and of a
+    column; the border between maze and markers is neither.
+    """
+    labels = classify(to_hsv(board_rgb), th)
+    maze_px = np.isin(labels, (PATH, WALL, START)).astype(float)
+    side = board_rgb.shape[0]
+    cols = _run_bounds(maze_px.mean(axis=0))
+    rows = _run_bounds(maze_px.mean(axis=1))
+    if cols is None or rows is None:
+        raise BoardNotFoundError("no maze between the markers: path and wall colours cover no row or column")
+    (x0, x1), (y0, y1) = cols, rows
+    w, h = x1 - x0, y1 - y0
+    if w < 0.25 * side or h < 0.25 * side:
+        raise BoardNotFoundError(f"the maze area between the markers is too small ({w:.0f}x{h:.0f} of "
+                                 f"{side}x{side} px): markers misplaced or maze hidden")
+    if not 0.5 <= w / h <= 2.0:
+        raise BoardNotFoundError(f"the maze area's aspect ratio {w / h:.2f} is implausible (expected ~1)")
+    edge = 0.01 * side
+    if min(x0, y0) < edge or max(x1, y1) > side - edge:
+        # Path/wall colour reaches the markers: the border is maze-coloured (the
+        # MuJoCo board's green rim), so colour cannot say where the maze ends.
+        raise BoardNotFoundError("the maze colours reach the markers, so the border cannot be cropped by colour: "
+                                 "give the board's layout (BoardLayout)")
+    return x0, y0, x1, y1
+
+
+def grid_homography(h_board: np.ndarray, box: tuple[float, float, float, float], n: int) -> np.ndarray:
+    """Image pixels -> grid units of an n x n maze (see the module docstring)."""
+    x0, y0, x1, y1 = box
+    return scale_translate(n / (x1 - x0), n / (y1 - y0), -x0 * n / (x1 - x0), -y0 * n / (y1 - y0)) @ h_board
+
+
+def warp_grid(frame: np.ndarray, h_grid: np.ndarray, n: int, px_per_cell: int) -> np.ndarray:
+    """The rectified maze, ``n * px_per_cell`` pixels square."""
+    side = n * px_per_cell
+    h = scale_translate(px_per_cell, px_per_cell, 0, 0) @ h_grid
+    return cv2.warpPerspective(frame, h, (side, side), flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+
+
+def cell_fractions(labels: np.ndarray, n: int, classes) -> np.ndarray:
+    k = labels.shape[0] // n
+    hit = np.isin(labels[: n * k, : n * k], classes).astype(np.float32)
+    return hit.reshape(n, k, n, k).mean(axis=(1, 3))
+
+
+def extract_grid(labels: np.ndarray, n: int) -> tuple[np.ndarray, dict]:
+    """Walls by cell majority: a cell is a wall if wall pixels are at least as many
+    as open-floor pixels (path, pads, red); ties count as wall, as in
+    `robomaze.maze.rasterize`. Returns (walls, diagnostics)."""
+    wall = cell_fractions(labels, n, (WALL,))
+    open_ = cell_fractions(labels, n, (PATH, START, GOAL, RED))
+    walls = wall >= open_
+    seen = wall + open_
+    margin = np.abs(wall - open_)
+    diag = {
+        "classified_fraction": float(seen.mean()),
+        "min_cell_margin": float(margin.min()),
+        "uncertain_cells": int((margin < 0.25).sum()),
+        "unclassified_cells": int((seen < 0.5).sum()),
+    }
+    return walls, diag
+
+
+def find_pad(labels: np.ndarray, walls: np.ndarray, cls: int, name: str) -> tuple[tuple[int, int], float]:
+    """The pad of colour ``cls``: the largest compact region of that colour, and the
+    free cell holding most of it. Returns (cell, pad area in cells).
+
+    Compact (fill >= 0.5, aspect <= 2.5) rules out thin strips such as a wall's
+    dark face seen in perspective; the largest of the rest is the pad.
+    """
+    n = walls.shape[0]
+    k = labels.shape[0] // n
+    mask = (labels == cls).astype(np.uint8)
+    out = cv2.connectedComponentsWithStats(mask, connectivity=8)
+    count = int(out[0])
+    stats = np.asarray(out[2]).reshape(count, -1)
+    best, best_area = -1, 0
+    for i in range(1, count):
+        x, y, w, h, area = (int(v) for v in stats[i, :5])
+        fill = area / float(w * h)
+        aspect = max(w, h) / float(max(1, min(w, h)))
+        if fill >= 0.5 and aspect <= 2.5 and area > best_area:
+            best, best_area = i, area
+    area_cells = best_area / float(k * k)
+    if best < 0 or area_cells < 0.15:
+        raise PadNotFoundError(f"no {name} pad: no compact region of its colour covers 0.15 cells or more "
+                               f"(largest {area_cells:.2f})", pad=name)
+    comp = (np.asarray(out[1]) == best).astype(np.float32)[: n * k, : n * k]
+    frac = comp.reshape(n, k, n, k).mean(axis=(1, 3))
+    # Pads sit on the path; a cell the majority vote made a wall cannot hold one.
+    frac = np.where(walls, -1.0, frac)
+    r, c = np.unravel_index(int(np.argmax(frac)), frac.shape)
+    if frac[r, c] <= 0:
+        raise PadNotFoundError(f"the {name} pad lies only on wall cells", pad=name)
+    return (int(r), int(c)), area_cells
+
+
+def px_per_cell(n: int, target: int = 512) -> int:
+    return max(4, int(round(target / n)))
+
+
+__all__ = ["BOARD_PX", "GOAL", "START", "cell_fractions", "extract_grid", "find_maze_box", "find_pad",
+           "grid_homography", "marker_square_homography", "px_per_cell", "scale_translate", "warp_grid"]
