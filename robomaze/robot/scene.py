@@ -1,0 +1,374 @@
+"""The iCub holding the maze board in its right hand, with an eye camera.
+
+`icub_board_spec(maze)` builds one `mujoco.MjSpec`: the reduced iCub of
+`robomaze.robot.model`, the board part of `robomaze.maze.board` (built with its
+frame at the handle's grip point) fixed in the right hand by its handle, an eye
+camera in the head, a scene camera, a light and a floor. `IcubBoardWorld` steps
+it and runs the thesis's macro action with the arm: tilt by IK about the
+board's centre, wait until the ball rests, level again (`robomaze.robot.tilt`).
+Its interface mirrors `robomaze.maze.physics.BallMazeWorld` (``ball_xy``,
+``ball_cell``, ``macro_tilt``, ``ground_truth``, ``render``). No Gymnasium here.
+
+Geometry (robomaze's choices, iCub root frame: x backwards, y right, z up):
+
+* The hand grips the handle bar palm down, the bar across the palm, the fingers
+  towards the board, the hand rolled `GRIP_ROLL_DEG` about the bar (a flat
+  iCub hand of this model has no finger joints; the grip is a rigid mount).
+* The level board's centre sits at `BOARD_CENTER` (in front of the robot, below
+  its eyes); its north points `BOARD_YAW_OFFSET_DEG` away from the eye's line of
+  sight, the orientation in which the arm has the most room to tilt it
+  (at least ~0.1 rad to every joint limit through all four diagonal tilts).
+  The arm's level configuration is solved by IK from `HOME_SEED`.
+* The iCubGazeboV2_7 model ships a head without eyes: the eye camera sits where
+  the right eye would be, `EYE_POS` (on the face, 34 mm right of the midline),
+  looks at the board's centre and is rolled so that the board's north is up in
+  the image (the vision pipeline labels markers assuming an upright board).
+"""
+
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+import pinocchio as pin
+
+from robomaze.maze.board import HIDDEN_GROUP, MARKER_NAMES, BoardGeometry, board_geometry, build_board
+from robomaze.maze.layout import Cell, Maze
+from robomaze.maze.physics import MacroResult
+
+from . import model as rm
+from .kinematics import ArmKinematics
+from .tilt import BOARD_FRAME, TiltController
+
+BASE_POS = (0.0, 0.0, 0.60)  # root_link (waist) height above the floor
+BOARD_SIZE = 0.24  # m: an iCub-sized board (the physics board's default is 0.30)
+BOARD_CENTER = (-0.34, 0.0, -0.10)  # root frame, level board
+BOARD_YAW_OFFSET_DEG = 30.0
+GRIP_ROLL_DEG = -30.0
+PALM_TO_BAR = 0.011  # m from the hand frame's origin (palm) to the bar's axis
+# The palm sits this far south of the bar (towards the robot), so that the
+# fingers end on the handle's arm instead of lying over the maze in the eye's view.
+PALM_SOUTH = 0.04
+HOME_SEED = (-0.154, 0.894, 1.172, 1.466, 0.695, -0.094, 0.104)
+EYE_POS = (-0.095, 0.034, 0.340)  # root frame
+EYE_FOVY = 34.0
+SCENE_CAMERA = dict(lookat=(-0.22, 0.02, 0.62), distance=1.2, azimuth=-35.0, elevation=-20.0)  # lookat: root frame
+OFFSCREEN = (960, 720)
+CAMERAS = ("eye", "scene")
+
+
+def _rx(a: float) -> np.ndarray:
+    c, s = math.cos(a), math.sin(a)
+    return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
+
+
+def _rz(a: float) -> np.ndarray:
+    c, s = math.cos(a), math.sin(a)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def grip_pose() -> pin.SE3:
+    """The hand frame (``r_hand_dh_frame``) in the board frame whose origin is the grip point."""
+    # Palm down (hand z = -board z), fingers north (hand x = board y), bar along hand y = board x.
+    r0 = np.column_stack([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])
+    rot = _rx(math.radians(GRIP_ROLL_DEG)) @ r0
+    return pin.SE3(rot, -rot[:, 2] * PALM_TO_BAR - rot[:, 0] * PALM_SOUTH)
+
+
+def board_center_in_hand(geo: BoardGeometry) -> pin.SE3:
+    """The board centre's frame in the hand frame (fixed: the board is rigidly held)."""
+    centre_in_board = pin.SE3(np.eye(3), -np.asarray(geo.origin, dtype=float))
+    return grip_pose().inverse() * centre_in_board
+
+
+def _look_rotation(eye, target, up_hint) -> np.ndarray:
+    """MuJoCo camera axes (x right, y up, z backwards) looking from ``eye`` at ``target``."""
+    fwd = np.asarray(target, dtype=float) - np.asarray(eye, dtype=float)
+    fwd /= np.linalg.norm(fwd)
+    up = np.asarray(up_hint, dtype=float) - np.dot(up_hint, fwd) * fwd
+    up /= np.linalg.norm(up)
+    right = np.cross(fwd, up)
+    return np.column_stack([right, up, -fwd])
+
+
+def _quat(rot: np.ndarray) -> list[float]:
+    q = np.zeros(4)
+    mujoco.mju_mat2Quat(q, np.ascontiguousarray(rot).ravel())
+    return q.tolist()
+
+
+def arm_setup(geo: BoardGeometry, *, base_pos=BASE_POS):
+    """Kinematics with the ``board_center`` frame, the level configuration and the
+    level board pose (world). Raises if the level pose cannot be reached."""
+    kin = ArmKinematics(base_pos)
+    kin.add_frame(BOARD_FRAME, rm.HAND_FRAME, board_center_in_hand(geo))
+    base = np.asarray(base_pos, dtype=float)
+    centre = base + np.asarray(BOARD_CENTER)
+    eye = base + np.asarray(EYE_POS)
+    view = centre - eye
+    yaw = math.atan2(view[1], view[0]) + math.radians(BOARD_YAW_OFFSET_DEG)
+    level = pin.SE3(_rz(yaw - math.pi / 2), centre)  # board +y (north) along yaw
+    res = kin.ik(level, np.array(HOME_SEED), BOARD_FRAME, margin=0.05)
+    if not res.success:
+        raise RuntimeError(f"the level board pose is out of the arm's reach (errors {res.position_error:.2e} m, "
+                           f"{res.rotation_error:.2e} rad)")
+    return kin, res.q, level
+
+
+def icub_board_spec(maze: Maze, *, base_pos=BASE_POS, board_size: float = BOARD_SIZE, **board_kwargs):
+    """Robot + board + cameras. Returns ``(spec, geo, kin, q_level)``."""
+    if "origin" in board_kwargs:
+        raise ValueError("origin is fixed to 'handle' for a board held by the hand")
+    geo = board_geometry(maze, board_size=board_size, origin="handle", **board_kwargs)
+    kin, q_level, level = arm_setup(geo, base_pos=base_pos)
+    spec = rm.icub_spec(base_pos=base_pos)
+    spec.modelname = "icub_ball_maze"
+    # Solver settings of the physics board (robomaze.maze.physics), which the ball needs.
+    spec.option.cone = mujoco.mjtCone.mjCONE_PYRAMIDAL
+    spec.option.iterations = 20
+    spec.option.ls_iterations = 10
+    spec.visual.global_.offwidth, spec.visual.global_.offheight = OFFSCREEN
+    spec.visual.quality.shadowsize = 0
+    # Depth precision: the start pad lies 0.4 mm above the floor and z-fights at
+    # the default clip planes (znear 0.01, zfar 50 model extents).
+    spec.visual.map.znear = 0.03
+    spec.visual.map.zfar = 4.0
+    spec.visual.headlight.ambient = [0.35, 0.35, 0.35]
+    spec.visual.headlight.diffuse = [0.45, 0.45, 0.45]
+    spec.visual.headlight.specular = [0.0, 0.0, 0.0]
+    world = spec.worldbody
+    world.add_geom(name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[2.0, 2.0, 0.05],
+                   rgba=[0.42, 0.43, 0.47, 1.0], contype=0, conaffinity=0)
+    world.add_light(name="sun", pos=[-0.6, 0.3, 2.2], dir=[0.2, -0.1, -1.0], diffuse=[0.55, 0.55, 0.55],
+                    specular=[0.0, 0.0, 0.0], castshadow=False)
+    # The board, fixed in the hand: its frame is the grip point.
+    hand = spec.body(rm.HAND_FRAME)
+    mount_pose = grip_pose().inverse()
+    mount = hand.add_body(name="board_mount", pos=mount_pose.translation.tolist(), quat=_quat(mount_pose.rotation))
+    board = build_board(mount, geo)
+    # The arm's servos hold the board like the real robot's position loops: its
+    # weight (not the ball's) is compensated, as on the physics board's mount.
+    board.gravcomp = 1.0
+    mount.gravcomp = 1.0
+    # Eye camera: world pose from the level board, expressed in the (fixed) head frame.
+    eye = np.asarray(base_pos, dtype=float) + np.asarray(EYE_POS)
+    cam_rot = _look_rotation(eye, level.translation, level.rotation[:, 1])
+    pin.forwardKinematics(kin.model, kin.data, q_level)
+    head = kin.world_from_universe * pin.updateFramePlacement(kin.model, kin.data, kin.frame_id(rm.HEAD_BODY))
+    local = head.inverse() * pin.SE3(cam_rot, eye)
+    spec.body(rm.HEAD_BODY).add_camera(name="eye", pos=local.translation.tolist(), quat=_quat(local.rotation),
+                                       fovy=EYE_FOVY)
+    sc = SCENE_CAMERA
+    az, el = math.radians(sc["azimuth"]), math.radians(sc["elevation"])
+    fwd = np.array([math.cos(az) * math.cos(el), math.sin(az) * math.cos(el), math.sin(el)])
+    look = np.asarray(base_pos, dtype=float) + np.asarray(sc["lookat"]) - [0.0, 0.0, BASE_POS[2]]
+    pos = look - sc["distance"] * fwd
+    world.add_camera(name="scene", pos=pos.tolist(), quat=_quat(_look_rotation(pos, look, [0, 0, 1])), fovy=45.0)
+    return spec, geo, kin, q_level
+
+
+class IcubBoardWorld:
+    """The iCub and its board: reset, macro tilts by the arm, ground truth, rendering.
+
+    ``tilt_deg`` per board axis (a diagonal tilt turns the board by ``tilt_deg *
+    sqrt(2)``), ``move_time`` per arm motion (tilt, and back to level),
+    ``max_wait`` for the ball to rest, ``rest_speed`` the speed under which it
+    counts as resting (for 0.1 s).
+    """
+
+    def __init__(self, maze: Maze, *, tilt_deg: float = 6.0, move_time: float = 0.5, max_wait: float = 3.0,
+                 rest_speed: float = 0.01, settle_time: float = 0.3, board_size: float = BOARD_SIZE,
+                 **board_kwargs):
+        if max_wait <= 0:
+            raise ValueError(f"max_wait must be > 0 s, got {max_wait}")
+        if settle_time < 0:
+            raise ValueError(f"settle_time must be >= 0 s, got {settle_time}")
+        spec, self.geo, self.kin, self.q_level = icub_board_spec(maze, board_size=board_size, **board_kwargs)
+        self._spec = spec  # the compiled model refers to the spec's buffers
+        self.model = spec.compile()
+        self.data = mujoco.MjData(self.model)
+        self.maze = maze
+        self.controller = TiltController(self.kin, self.q_level, tilt_deg=tilt_deg, move_time=move_time)
+        self.max_wait, self.rest_speed, self.settle_time = float(max_wait), float(rest_speed), float(settle_time)
+        m = self.model
+        self._qa, self._act = rm.arm_qpos_adr(m), rm.arm_actuators(m)
+        self._qb = np.array([m.joint(n).qposadr[0] for n in ("ball_x", "ball_y", "ball_z")])
+        self._vb = np.array([m.joint(n).dofadr[0] for n in ("ball_x", "ball_y", "ball_z")])
+        self._qrot = int(m.joint("ball_rot").qposadr[0])
+        self._vrot = int(m.joint("ball_rot").dofadr[0])
+        self._board = m.body("board").id
+        self._centre_site = m.site("board_center").id
+        self._renderers: dict = {}
+        self.last_stats: dict = {}
+        self.reset()
+
+    # ------------------------------------------------------------------ state
+    def reset(self, ball_xy=None) -> None:
+        """Arm at the level configuration, at rest; ball at rest at ``ball_xy`` (board frame; default start)."""
+        mujoco.mj_resetData(self.model, self.data)
+        self.data.qpos[self._qa] = self.q_level
+        self.data.ctrl[self._act] = self.q_level
+        self.set_ball(self.geo.cell_center(self.maze.start) if ball_xy is None else ball_xy)
+
+    def set_ball(self, xy, vel=(0.0, 0.0)) -> None:
+        xy = np.asarray(xy, dtype=float)
+        if not self.geo.inside_grid(xy):
+            raise ValueError(f"ball position {tuple(xy)} lies outside the maze area")
+        cell = self.geo.cell_of(xy)
+        if self.maze.walls[cell]:
+            raise ValueError(f"ball position {tuple(xy)} lies inside wall cell {cell}")
+        d = self.data
+        sunk = self.geo.pocket_depth if cell == self.maze.goal else 0.0
+        d.qpos[self._qb] = [xy[0], xy[1], self.geo.ball_radius - sunk]
+        d.qpos[self._qrot:self._qrot + 4] = [1, 0, 0, 0]
+        d.qvel[self._vb] = [vel[0], vel[1], 0.0]
+        d.qvel[self._vrot:self._vrot + 3] = 0.0
+        mujoco.mj_forward(self.model, self.data)
+
+    @property
+    def time(self) -> float:
+        return float(self.data.time)
+
+    @property
+    def ball_xy(self) -> np.ndarray:
+        return self.data.qpos[self._qb[:2]].copy()
+
+    @property
+    def ball_vel(self) -> np.ndarray:
+        return self.data.qvel[self._vb[:2]].copy()
+
+    @property
+    def ball_cell(self) -> Cell:
+        return self.geo.cell_of(self.ball_xy)
+
+    @property
+    def arm_q(self) -> np.ndarray:
+        return self.data.qpos[self._qa].copy()
+
+    @property
+    def board_center(self) -> np.ndarray:
+        return self.data.site_xpos[self._centre_site].copy()
+
+    def board_tilt_deg(self) -> float:
+        """Angle between the board's normal and the vertical, degrees."""
+        z = self.data.xmat[self._board].reshape(3, 3)[:, 2]
+        return float(np.degrees(np.arccos(np.clip(z[2], -1.0, 1.0))))
+
+    def step(self, n: int = 1) -> None:
+        mujoco.mj_step(self.model, self.data, nstep=int(n))
+
+    # ------------------------------------------------------------------ macro
+    def macro_tilt(self, direction, *, on_frame=None, frame_dt: float = 1 / 15) -> MacroResult:
+        """Tilt towards ``(d_row, d_col)`` with the arm, wait until the ball rests
+        (or ``max_wait``), level. ``last_stats`` then holds the phase durations,
+        the board centre's largest drift and the largest tilt reached."""
+        m, d = self.model, self.data
+        dt = m.opt.timestep
+        goal = self.maze.goal
+        out = self.controller.tilt_trajectory(direction)
+        back = self.controller.level_trajectory(direction)
+        t0 = self.time
+        c0 = self.board_center
+        path = [self.ball_cell]
+        state = {"captured": path[0] == goal, "drift": 0.0, "tilt": 0.0, "next_frame": t0}
+
+        def advance(ctrl=None):
+            if ctrl is not None:
+                d.ctrl[self._act] = ctrl
+            mujoco.mj_step(m, d)
+            cell = self.ball_cell
+            if cell != path[-1]:
+                path.append(cell)
+            if cell == goal:
+                state["captured"] = True
+            state["drift"] = max(state["drift"], float(np.linalg.norm(self.board_center - c0)))
+            state["tilt"] = max(state["tilt"], self.board_tilt_deg())
+            if on_frame is not None and self.time >= state["next_frame"]:
+                state["next_frame"] += frame_dt
+                on_frame(self)
+
+        n_move = int(round(out.duration / dt))
+        for i in range(1, n_move + 1):
+            advance(out(i * dt))
+        t_tilted = self.time
+        settled, rest = False, 0
+        need = max(1, int(round(0.1 / dt)))
+        while not state["captured"] and self.time - t_tilted < self.max_wait:
+            advance()
+            if float(np.hypot(*self.ball_vel)) < self.rest_speed:
+                rest += 1
+                if rest >= need:
+                    settled = True
+                    break
+            else:
+                rest = 0
+        t_wait = self.time
+        for i in range(1, n_move + 1):
+            advance(back(i * dt))
+        for _ in range(int(round(self.settle_time / dt))):
+            advance()
+        captured = state["captured"]
+        self.last_stats = {"tilt_s": t_tilted - t0, "wait_s": t_wait - t_tilted, "level_s": self.time - t_wait,
+                           "duration_s": self.time - t0, "centre_drift_m": state["drift"],
+                           "max_tilt_deg": state["tilt"], "settled": settled or captured}
+        return MacroResult(rest_cell=goal if captured else self.ball_cell, path=path, captured=captured,
+                           settled=settled or captured, duration=self.time - t0)
+
+    # ------------------------------------------------------------ ground truth
+    def board_to_world(self, points) -> np.ndarray:
+        p = np.atleast_2d(np.asarray(points, dtype=float)) - np.asarray(self.geo.origin)
+        rot = self.data.xmat[self._board].reshape(3, 3)
+        return p @ rot.T + self.data.xpos[self._board]
+
+    def ground_truth(self) -> dict:
+        d, m = self.data, self.model
+        return {
+            "maze": self.maze,
+            "cell_size": self.geo.cell,
+            "ball_radius": self.geo.ball_radius,
+            "markers_world": np.array([d.site_xpos[m.site(n).id] for n in MARKER_NAMES]),
+            "marker_names": MARKER_NAMES,
+            "grid_corners_world": self.board_to_world(self.geo.grid_corners()),
+            "board_rot": d.xmat[self._board].reshape(3, 3).copy(),
+            "ball_xy": self.ball_xy,
+            "ball_cell": self.ball_cell,
+            "arm_q": self.arm_q,
+        }
+
+    # -------------------------------------------------------------- rendering
+    def scene_option(self, camera: str) -> mujoco.MjvOption:
+        """The eye camera skips the robot's body group (it only needs the board and the hand)."""
+        opt = mujoco.MjvOption()
+        if camera == "eye":
+            opt.geomgroup[rm.BODY_GROUP] = 0
+        opt.geomgroup[HIDDEN_GROUP] = 0
+        return opt
+
+    def project(self, camera: str, points, width: int, height: int) -> np.ndarray:
+        """Pixel coordinates (x right, y down) of world ``points`` in a named camera."""
+        cid = self.model.camera(camera).id
+        pos = self.data.cam_xpos[cid]
+        rot = self.data.cam_xmat[cid].reshape(3, 3)
+        p = (np.atleast_2d(points) - pos) @ rot  # camera frame: x right, y up, -z forward
+        f = 0.5 * height / math.tan(math.radians(self.model.cam_fovy[cid]) / 2)
+        return np.column_stack([width / 2 + f * p[:, 0] / -p[:, 2], height / 2 - f * p[:, 1] / -p[:, 2]])
+
+    def render(self, camera: str = "eye", width: int = 320, height: int = 240) -> np.ndarray:
+        if camera not in CAMERAS:
+            raise ValueError(f"unknown camera {camera!r}: expected one of {CAMERAS}")
+        w, h = int(width), int(height)
+        if not (1 <= w <= OFFSCREEN[0] and 1 <= h <= OFFSCREEN[1]):
+            raise ValueError(f"render size {w}x{h} outside 1x1 .. {OFFSCREEN[0]}x{OFFSCREEN[1]}")
+        r = self._renderers.get((w, h))
+        if r is None:
+            r = self._renderers[(w, h)] = mujoco.Renderer(self.model, height=h, width=w)
+        r.update_scene(self.data, camera=camera, scene_option=self.scene_option(camera))
+        r.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = False
+        r.scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = False
+        return r.render().copy()
+
+    def close(self) -> None:
+        for r in self._renderers.values():
+            r.close()
+        self._renderers.clear()

@@ -1,0 +1,124 @@
+"""The iCub holding the board: level pose, tilt trajectories, macro tilts, eye camera, colours."""
+
+import math
+
+import mujoco
+import numpy as np
+import pytest
+
+from robomaze.maze import generate, roll
+from robomaze.maze.tilt import DIAGONAL_DIRECTIONS
+from robomaze.robot import scene as sc
+from robomaze.robot.tilt import BOARD_FRAME, TiltController, min_jerk
+from robomaze.vision.colour import red_mask
+from robomaze.vision.markers import min_region_area, red_regions
+
+W, H = 320, 240
+
+
+@pytest.fixture(scope="module")
+def world():
+    w = sc.IcubBoardWorld(generate(16, seed=3))
+    yield w
+    w.close()
+
+
+def test_level_pose_holds_the_board_level_at_its_centre(world):
+    world.reset()
+    world.step(250)
+    assert world.board_tilt_deg() < 0.1
+    want = np.asarray(sc.BASE_POS) + np.asarray(sc.BOARD_CENTER)
+    np.testing.assert_allclose(world.board_center, want, atol=1e-3)
+    # MuJoCo's board centre and Pinocchio's operational frame are the same point.
+    np.testing.assert_allclose(world.kin.fk(world.arm_q, BOARD_FRAME).translation, world.board_center, atol=1e-6)
+    assert world.kin.within_limits(world.q_level, margin=0.05)
+
+
+@pytest.mark.parametrize("direction", DIAGONAL_DIRECTIONS)
+def test_tilt_trajectory_smooth_inside_limits_centre_still(world, direction):
+    ctl = world.controller
+    traj = ctl.tilt_trajectory(direction)
+    ts, qs = traj.sample(201)
+    kin = world.kin
+    assert np.all(qs >= kin.lower) and np.all(qs <= kin.upper)
+    np.testing.assert_allclose(qs[0], world.q_level, atol=1e-9)
+    vel = np.gradient(qs, ts, axis=0)
+    acc = np.gradient(vel, ts, axis=0)
+    assert np.abs(vel[[0, -1]]).max() < 0.05 and np.abs(vel).max() < 2.0  # rad/s: starts and ends at rest
+    assert np.abs(acc).max() < 30.0  # no jumps
+    centre = ctl.level_pose.translation
+    for q in qs[::20]:
+        assert np.linalg.norm(kin.fk(q, BOARD_FRAME).translation - centre) < 2e-4
+    # The final pose is the commanded tilt: the corner towards `direction` goes down.
+    end = kin.fk(qs[-1], BOARD_FRAME)
+    tilt = math.degrees(math.acos(end.rotation[2, 2]))
+    assert tilt == pytest.approx(6.0 * math.sqrt(2), abs=0.05)
+    dr, dc = direction
+    corner_board = np.array([dc, -dr, 0.0]) * 0.1
+    assert (end.rotation @ corner_board)[2] < -0.01
+    back = ctl.level_trajectory(direction)
+    np.testing.assert_allclose(back(back.duration), world.q_level, atol=1e-9)
+    assert min_jerk(0.0) == 0.0 and min_jerk(1.0) == 1.0
+
+
+def test_macro_tilts_roll_the_ball_like_the_tilt_mdp(world):
+    world.reset()
+    maze = world.maze
+    agree = 0
+    for name in ("NE", "SW", "NW", "SE"):
+        d = world.controller.direction_of(name)
+        predicted = roll(maze, world.ball_cell, d)[0]
+        res = world.macro_tilt(d)
+        agree += res.rest_cell == predicted
+        st = world.last_stats
+        assert res.settled and st["centre_drift_m"] < 3e-3  # the servo lags the IK path by ~1 mm
+        assert st["max_tilt_deg"] == pytest.approx(6.0 * math.sqrt(2), abs=0.3)
+        assert 1.0 < res.duration < 0.5 + 3.0 + 0.5 + 0.3 + 1e-6
+        assert world.board_tilt_deg() < 0.2  # levelled again
+    assert agree >= 3
+    assert int(world.data.warning.number.sum()) == 0
+
+
+def test_eye_camera_sees_the_whole_board_through_every_tilt(world):
+    world.reset()
+    ctl = world.controller
+    for direction in (None,) + DIAGONAL_DIRECTIONS:
+        q = world.q_level if direction is None else ctl.tilt_trajectory(direction).waypoints[-1]
+        world.data.qpos[world._qa] = q
+        mujoco.mj_kinematics(world.model, world.data)
+        mujoco.mj_camlight(world.model, world.data)
+        gt = world.ground_truth()
+        for pts in (gt["markers_world"], gt["grid_corners_world"]):
+            px = world.project("eye", pts, W, H)
+            assert np.all(px[:, 0] > 8) and np.all(px[:, 0] < W - 8)
+            assert np.all(px[:, 1] > 8) and np.all(px[:, 1] < H - 8)
+    world.reset()
+
+
+def test_red_in_the_eye_view_is_only_markers_and_ball(world):
+    world.reset()
+    img = world.render("eye", W, H)
+    regions = red_regions(red_mask(img), min_area=min_region_area(img.shape))
+    assert len(regions) == 5  # four markers and the ball, nothing on the robot
+    # The whole robot from the scene camera, with the board made invisible: no red at all.
+    m = world.model
+    board_geoms = [i for i in range(m.ngeom) if m.body(m.geom_bodyid[i]).name in ("board", "ball")]
+    saved = m.geom_rgba[board_geoms].copy()
+    m.geom_rgba[board_geoms, 3] = 0.0
+    try:
+        full = world.render("scene", W, H)
+    finally:
+        m.geom_rgba[board_geoms] = saved
+    assert red_mask(full).sum() == 0
+    assert full.std() > 10  # the robot is there
+
+
+def test_bad_arguments_are_refused(world):
+    with pytest.raises(ValueError, match="tilt_deg"):
+        TiltController(world.kin, world.q_level, tilt_deg=25.0)
+    with pytest.raises(ValueError, match="random"):
+        world.controller.direction_of(0)
+    with pytest.raises(ValueError, match="unknown camera"):
+        world.render("nope")
+    with pytest.raises(ValueError, match="origin"):
+        sc.icub_board_spec(world.maze, origin="center")
