@@ -174,16 +174,20 @@ class IcubBoardWorld:
     ``tilt_deg`` per board axis (a diagonal tilt turns the board by ``tilt_deg *
     sqrt(2)``), ``move_time`` per arm motion (tilt, and back to level),
     ``max_wait`` for the ball to rest, ``rest_speed`` the speed under which it
-    counts as resting (for 0.1 s).
+    counts as resting (for 0.1 s). The arm's targets are updated every
+    ``control_dt`` (100 Hz, the rate of iCub's position-direct interface).
     """
 
     def __init__(self, maze: Maze, *, tilt_deg: float = 6.0, move_time: float = 0.5, max_wait: float = 3.0,
-                 rest_speed: float = 0.01, settle_time: float = 0.3, board_size: float = BOARD_SIZE,
-                 **board_kwargs):
+                 rest_speed: float = 0.01, settle_time: float = 0.3, control_dt: float = 0.01,
+                 board_size: float = BOARD_SIZE, **board_kwargs):
         if max_wait <= 0:
             raise ValueError(f"max_wait must be > 0 s, got {max_wait}")
         if settle_time < 0:
             raise ValueError(f"settle_time must be >= 0 s, got {settle_time}")
+        if not 0.0 < control_dt <= 0.05:
+            raise ValueError(f"control_dt must lie in (0, 0.05] s, got {control_dt}")
+        self.control_dt = float(control_dt)
         spec, self.geo, self.kin, self.q_level = icub_board_spec(maze, board_size=board_size, **board_kwargs)
         self._spec = spec  # the compiled model refers to the spec's buffers
         self.model = spec.compile()
@@ -265,6 +269,8 @@ class IcubBoardWorld:
         the board centre's largest drift and the largest tilt reached."""
         m, d = self.model, self.data
         dt = m.opt.timestep
+        chunk = max(1, int(round(self.control_dt / dt)))
+        cdt = chunk * dt
         goal = self.maze.goal
         out = self.controller.tilt_trajectory(direction)
         back = self.controller.level_trajectory(direction)
@@ -274,9 +280,10 @@ class IcubBoardWorld:
         state = {"captured": path[0] == goal, "drift": 0.0, "tilt": 0.0, "next_frame": t0}
 
         def advance(ctrl=None):
+            # One control period: new servo targets, then `chunk` physics steps.
             if ctrl is not None:
                 d.ctrl[self._act] = ctrl
-            mujoco.mj_step(m, d)
+            mujoco.mj_step(m, d, nstep=chunk)
             cell = self.ball_cell
             if cell != path[-1]:
                 path.append(cell)
@@ -284,17 +291,17 @@ class IcubBoardWorld:
                 state["captured"] = True
             state["drift"] = max(state["drift"], float(np.linalg.norm(self.board_center - c0)))
             state["tilt"] = max(state["tilt"], self.board_tilt_deg())
-            if on_frame is not None and self.time >= state["next_frame"]:
+            if on_frame is not None and self.time >= state["next_frame"] - 1e-9:
                 state["next_frame"] += frame_dt
                 on_frame(self)
 
-        n_move = int(round(out.duration / dt))
+        n_move = int(round(out.duration / cdt))
         for i in range(1, n_move + 1):
-            advance(out(i * dt))
+            advance(out(i * cdt))
         t_tilted = self.time
         settled, rest = False, 0
-        need = max(1, int(round(0.1 / dt)))
-        while not state["captured"] and self.time - t_tilted < self.max_wait:
+        need = max(1, int(round(0.1 / cdt)))
+        while not state["captured"] and self.time - t_tilted < self.max_wait - 1e-9:
             advance()
             if float(np.hypot(*self.ball_vel)) < self.rest_speed:
                 rest += 1
@@ -305,8 +312,8 @@ class IcubBoardWorld:
                 rest = 0
         t_wait = self.time
         for i in range(1, n_move + 1):
-            advance(back(i * dt))
-        for _ in range(int(round(self.settle_time / dt))):
+            advance(back(i * cdt))
+        for _ in range(int(round(self.settle_time / cdt))):
             advance()
         captured = state["captured"]
         self.last_stats = {"tilt_s": t_tilted - t0, "wait_s": t_wait - t_tilted, "level_s": self.time - t_wait,

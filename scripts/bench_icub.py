@@ -1,0 +1,86 @@
+"""Time per macro tilt, physics and render cost of the iCub holding the board,
+side by side with the physics board on its two-axis mount (robomaze.maze.physics).
+
+    MUJOCO_GL=egl python scripts/bench_icub.py [--mazes 3] [--size 16] [--json]
+
+Simulated seconds per tilt are the same for both worlds by design only if the
+arm's motions take as long as the mount's servo moves; the figures show it.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import time
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+import numpy as np  # noqa: E402
+
+from robomaze.maze import generate  # noqa: E402
+from robomaze.maze.physics import BallMazeWorld  # noqa: E402
+from robomaze.maze.tilt import DIAGONAL_DIRECTIONS  # noqa: E402
+from robomaze.robot.scene import IcubBoardWorld  # noqa: E402
+
+
+def bench(make, mazes, seed, size, tilts):
+    rows = {"build_s": [], "sim_s_per_tilt": [], "wall_s_per_tilt": [], "steps_per_s": [], "eye_ms": [],
+            "scene_ms": []}
+    rng = np.random.default_rng(seed)
+    for i in range(mazes):
+        maze = generate(size, seed=seed + i)
+        t = time.perf_counter()
+        w = make(maze)
+        rows["build_s"].append(time.perf_counter() - t)
+        t0, w0 = w.time, time.perf_counter()
+        for _ in range(tilts):
+            w.macro_tilt(DIAGONAL_DIRECTIONS[int(rng.integers(4))])
+        wall, sim = time.perf_counter() - w0, w.time - t0
+        rows["sim_s_per_tilt"].append(sim / tilts)
+        rows["wall_s_per_tilt"].append(wall / tilts)
+        rows["steps_per_s"].append(sim / w.model.opt.timestep / wall)
+        for cam, key, size_px in (("eye", "eye_ms", (320, 240)), (None, "scene_ms", (480, 360))):
+            name = cam or ("scene" if isinstance(w, IcubBoardWorld) else "top")
+            w.render(name, *size_px)
+            t = time.perf_counter()
+            for _ in range(5):
+                w.render(name, *size_px)
+            rows[key].append(1e3 * (time.perf_counter() - t) / 5)
+        w.close()
+    return {k: float(np.mean(v)) for k, v in rows.items()}
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--mazes", type=int, default=3)
+    ap.add_argument("--size", type=int, default=16)
+    ap.add_argument("--tilts", type=int, default=8)
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--json", action="store_true")
+    args = ap.parse_args(argv)
+    icub = bench(lambda m: IcubBoardWorld(m), args.mazes, args.seed, args.size, args.tilts)
+    world = IcubBoardWorld(generate(args.size, seed=args.seed))
+    per_direction = {}
+    for d in DIAGONAL_DIRECTIONS:
+        world.reset()
+        world.macro_tilt(d)
+        per_direction[str(d)] = {k: round(v, 4) if isinstance(v, float) else v for k, v in world.last_stats.items()}
+    world.close()
+    mount = bench(lambda m: BallMazeWorld(m), args.mazes, args.seed, args.size, args.tilts)
+    out = {"icub_arm": icub, "physics_mount": mount, "icub_tilt_phases": per_direction,
+           "note": "scene_ms: icub 'scene' camera (whole robot) vs the mount's 'top' camera; eye 320x240"}
+    if args.json:
+        print(json.dumps(out))
+        return
+    print(f"{'':>16} {'iCub arm':>12} {'2-axis mount':>12}")
+    for k in icub:
+        print(f"{k:>16} {icub[k]:>12.4g} {mount[k]:>12.4g}")
+    print("per-tilt phases of the iCub (s): tilt / wait / level+settle, centre drift, max tilt")
+    for d, st in per_direction.items():
+        print(f"  {d:>8}: {st['tilt_s']:.2f} / {st['wait_s']:.2f} / {st['level_s']:.2f}  "
+              f"drift {1e3 * st['centre_drift_m']:.2f} mm  tilt {st['max_tilt_deg']:.2f} deg")
+
+
+if __name__ == "__main__":
+    main()
