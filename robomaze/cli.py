@@ -45,6 +45,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--unsolvable", action="store_true", help="generate a maze whose goal is sealed off")
     p.add_argument("--figures", metavar="DIR", help="write the value-function and policy PNGs here")
     p.add_argument("--video", metavar="FILE.mp4", help="render the solve off-screen to an mp4")
+    p.add_argument("--observe", choices=("state", "camera"), default="state",
+                   help="camera: plan and act only on the vision pipeline's reading of the top camera "
+                        "(needs --world physics)")
+    p.add_argument("--grid", type=int, default=32, help="vision grid size n for --observe camera (default 32)")
 
     p = sub.add_parser("eval", help="solve many mazes and report solve and refusal rates")
     _add_maze_args(p, layout=False)
@@ -89,10 +93,18 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("list", help="list registered envs and the agents that run on them")
     p.add_argument("--json", action="store_true")
+
+    from robomaze.bench.vision_cli import add_parsers as add_vision_parsers
+
+    add_vision_parsers(sub)
     return parser
 
 
 def _run(args) -> int:
+    if args.command == "solve" and args.observe == "camera":
+        from robomaze.bench import vision_cli
+
+        return vision_cli.solve_camera(args)
     if args.command in ("solve", "eval"):
         from robomaze.bench import maze_cli
 
@@ -125,6 +137,10 @@ def _run(args) -> int:
         from robomaze.bench.perf import perf
 
         return perf(args)
+    if args.command in ("vision", "vision-eval"):
+        from robomaze.bench import vision_cli
+
+        return vision_cli.image_command(args) if args.command == "vision" else vision_cli.eval_command(args)
     if args.command == "list":
         import robomaze  # noqa: F401  (registers the envs)
         from robomaze.agents.catalog import agents_for

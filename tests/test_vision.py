@@ -17,7 +17,7 @@ from robomaze.vision import (BallNotFoundError, BoardNotFoundError, EmptyImageEr
 from robomaze.vision.ball import hough_circles
 from robomaze.vision.colour import GOAL, PATH, SIDE, START, WALL, check_frame, classify, red_mask, to_hsv
 from robomaze.vision.geometry import BoardLayout, CameraModel
-from robomaze.vision.markers import find_markers, order_corners, red_regions
+from robomaze.vision.markers import find_markers, order_corners, red_regions, red_regions_coarse
 from robomaze.vision.synth import BoardSpec, CameraPose, Lighting, board_homography, random_scene, render
 
 MAZE = generate(16, seed=5)
@@ -110,13 +110,19 @@ def test_connected_components_shapes_and_blob_filter():
     cv2.circle(mask, (250, 150), 6, 255, -1)
     cv2.rectangle(mask, (100, 90), (220, 100), 255, -1)  # a red strip, as an arm would be
     mask[5, 5] = 255  # speckle
-    for step in (1, 2):
-        regions = red_regions(mask, min_area=10, step=step)
-        assert len(regions) == 3
-        disc = [r for r in regions if r.blob_like]
-        assert len(disc) == 2
-        assert abs(disc[0].centroid[0] - 50) < 0.3 and abs(disc[0].centroid[1] - 50) < 0.3
-        assert abs(disc[0].area - np.pi * 10.5 ** 2) < 40
+    regions = red_regions(mask, min_area=10)
+    assert len(regions) == 3
+    disc = [r for r in regions if r.blob_like]
+    assert len(disc) == 2
+    assert abs(disc[0].centroid[0] - 50) < 0.3 and abs(disc[0].centroid[1] - 50) < 0.3
+    assert abs(disc[0].area - np.pi * 10.5 ** 2) < 40
+    # The same regions from an RGB frame via the half-resolution search, measured at full size.
+    frame = np.full((200, 300, 3), (230, 200, 40), np.uint8)
+    frame[mask > 0] = MARKER_RGB
+    coarse = red_regions_coarse(frame, min_area=10)
+    assert len(coarse) == 3
+    for a, b in zip(regions, coarse):
+        assert a.area == b.area and np.allclose(a.centroid, b.centroid, atol=1e-6)
 
 
 def test_hough_circles_returns_n_by_3():

@@ -45,50 +45,53 @@ class Region:
         return self.fill >= 0.45 and self.aspect <= 2.5
 
 
-def red_regions(mask: np.ndarray, *, min_area: int, step: int = 1) -> list[Region]:
-    """Connected regions of a binary mask (speckle removed), largest first.
-
-    ``step=2`` labels a half-resolution copy (labelling is the online analysis's
-    costliest stage: ~0.9 ms at 640x480 on this CPU, ~0.25 ms at half size) and
-    then measures each region's area and centroid on the full-resolution mask,
-    so the centroids keep full precision.
-    """
+def red_regions(mask: np.ndarray, *, min_area: int) -> list[Region]:
+    """Connected regions of a binary mask (speckle removed), largest first."""
     if mask.ndim != 2 or mask.dtype != np.uint8:
         raise ValueError(f"mask must be a 2-D uint8 array, got {mask.dtype} {mask.shape}")
-    if step not in (1, 2):
-        raise ValueError(f"step must be 1 or 2, got {step}")
     clean = cv2.morphologyEx(mask, cv2.MORPH_OPEN, _OPEN_KERNEL)
-    small = clean if step == 1 else clean[::2, ::2]
-    out = cv2.connectedComponentsWithStats(small, connectivity=8)
+    out = cv2.connectedComponentsWithStats(clean, connectivity=8)
     # OpenCV returns (n, labels, stats, centroids); stats is (n, 5), centroids (n, 2).
     # Reshape defensively: 5.x has changed return shapes of other functions before.
     n = int(out[0])
-    labels = out[1]
     stats = np.asarray(out[2]).reshape(n, -1)
     cents = np.asarray(out[3], dtype=float).reshape(n, 2)
     regions = []
     for i in range(1, n):  # 0 is the background
         x, y, w, h, area = (int(v) for v in stats[i, :5])
-        if area * step * step < min_area:
-            continue
-        if step == 1:
+        if area >= min_area:
             regions.append(Region((float(cents[i, 0]), float(cents[i, 1])), area, (x, y, w, h)))
-            continue
-        # Full-resolution pixels of this component: its upsampled low-res footprint,
-        # grown by one pixel (the low-res grid samples every other pixel).
-        x0, y0 = max(0, 2 * x - 2), max(0, 2 * y - 2)  # even, so low-res index = full-res // 2
-        x1, y1 = min(mask.shape[1], 2 * (x + w) + 2), min(mask.shape[0], 2 * (y + h) + 2)
-        lab = labels[y0 // 2:(y1 + 1) // 2, x0 // 2:(x1 + 1) // 2] == i
-        foot = np.repeat(np.repeat(lab, 2, axis=0), 2, axis=1)[: y1 - y0, : x1 - x0].astype(np.uint8)
-        foot = cv2.dilate(foot, _OPEN_KERNEL)
-        crop = cv2.bitwise_and(clean[y0:y1, x0:x1], clean[y0:y1, x0:x1], mask=foot[: y1 - y0, : x1 - x0])
+    regions.sort(key=lambda r: -r.area)
+    return regions
+
+
+def red_regions_coarse(frame: np.ndarray, th=None, *, min_area: int, keep: int = 8) -> list[Region]:
+    """Red regions of an RGB frame, found at half resolution and measured at full resolution.
+
+    Thresholding and labelling the whole 640x480 frame is most of the online
+    analysis's cost; on a half-size copy it is a quarter. Each of the ``keep``
+    largest coarse regions is then re-thresholded on its full-resolution
+    bounding box (grown by 3 px), so areas and centroids keep full precision.
+    """
+    from .colour import DEFAULT_THRESHOLDS, red_mask
+
+    th = DEFAULT_THRESHOLDS if th is None else th
+    small = cv2.resize(frame, (frame.shape[1] // 2, frame.shape[0] // 2), interpolation=cv2.INTER_NEAREST)
+    coarse = red_regions(red_mask(small, th), min_area=max(2, min_area // 4))[:keep]
+    regions = []
+    hgt, wid = frame.shape[:2]
+    for r in coarse:
+        x, y, w, h = r.bbox
+        x0, y0 = max(0, 2 * x - 3), max(0, 2 * y - 3)
+        x1, y1 = min(wid, 2 * (x + w) + 3), min(hgt, 2 * (y + h) + 3)
+        crop = cv2.morphologyEx(red_mask(np.ascontiguousarray(frame[y0:y1, x0:x1]), th), cv2.MORPH_OPEN,
+                                _OPEN_KERNEL)
         mom = cv2.moments(crop, binaryImage=True)
-        if mom["m00"] <= 0:
+        if mom["m00"] < min_area:
             continue
-        cx, cy = x0 + mom["m10"] / mom["m00"], y0 + mom["m01"] / mom["m00"]
-        pts = cv2.findNonZero(crop)
-        bx, by, bw, bh = cv2.boundingRect(pts)
-        regions.append(Region((float(cx), float(cy)), int(mom["m00"]), (x0 + bx, y0 + by, bw, bh)))
+        bx, by, bw, bh = cv2.boundingRect(crop)
+        regions.append(Region((x0 + mom["m10"] / mom["m00"], y0 + mom["m01"] / mom["m00"]), int(mom["m00"]),
+                              (x0 + bx, y0 + by, bw, bh)))
     regions.sort(key=lambda r: -r.area)
     return regions
 
@@ -189,20 +192,15 @@ def split_markers_and_ball(regions: list[Region], *, marker_area: float | None =
             raise BallNotFoundError("the 4 corner markers are visible but no ball is", found=4)
         raise MarkersNotFoundError("found 4 red regions that are not 4 markers: a marker is hidden "
                                    "(need the 4 corner markers and the ball)", found=3)
-    inside = []
-    for i, cand in enumerate(blobs):
-        others = [b for j, b in enumerate(blobs) if j != i]
-        try:
-            corners = order_corners(np.array([b.centroid for b in others]))
-        except MarkerGeometryError:
-            continue
-        poly = corners.astype(np.float32).reshape(-1, 1, 2)
-        if cv2.pointPolygonTest(poly, cand.centroid, False) > 0:
-            inside.append((i, corners))
+    # The ball is the one region that is not a vertex of the five centroids' convex hull.
+    pts = np.array([b.centroid for b in blobs], dtype=np.float32)
+    hull = np.asarray(cv2.convexHull(pts, returnPoints=False)).reshape(-1)
+    inside = [i for i in range(5) if i not in set(int(v) for v in hull)]
     if len(inside) != 1:
         raise MarkerGeometryError(f"cannot tell the ball from the markers: {len(inside)} of the 5 red regions "
                                   "lie inside the quadrilateral of the other four")
-    i, corners = inside[0]
+    i = inside[0]
+    corners = order_corners(np.delete(pts, i, axis=0).astype(float))
     if marker_area is not None:
         areas = np.array([b.area for j, b in enumerate(blobs) if j != i], dtype=float)
         if np.any(np.abs(np.log(areas / marker_area)) >= np.log(area_tolerance)):

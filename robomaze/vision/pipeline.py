@@ -30,7 +30,7 @@ from .colour import GOAL as GOAL_CLASS
 from .colour import START as START_CLASS
 from .errors import BoardNotFoundError, NotCalibratedError, VisionError
 from .geometry import BoardLayout, CameraModel, camera_pose, metric_to_grid, plane_homography
-from .markers import find_markers, min_region_area, red_regions, split_markers_and_ball
+from .markers import find_markers, min_region_area, red_regions, red_regions_coarse, split_markers_and_ball
 from .rectify import (BOARD_PX, extract_grid, find_maze_box, find_pad, grid_homography, marker_square_homography,
                       px_per_cell, warp_grid)
 
@@ -177,8 +177,7 @@ class VisionPipeline:
         t0 = time.perf_counter()
         frame = check_frame(frame)
         off, n = self.offline, self.grid_size
-        mask = red_mask(frame, self.thresholds)
-        regions = red_regions(mask, min_area=min_region_area(frame.shape), step=2)
+        regions = red_regions_coarse(frame, self.thresholds, min_area=min_region_area(frame.shape))
         corners, ball_region = split_markers_and_ball(regions, marker_area=self._marker_area,
                                                       expected_corners=off.corners)
         hs = self._homographies(corners, off.maze_box)

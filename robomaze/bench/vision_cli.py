@@ -1,0 +1,490 @@
+"""`robomaze vision` and `robomaze vision-eval`: the vision pipeline on images and on rendered scenes.
+
+``vision-eval`` renders N scenes of the MuJoCo board (`robomaze.maze.physics`)
+from its ``top`` camera, with the camera pose, the lighting, the sensor noise
+and the ball's position drawn per scene from ``--seed``, runs the pipeline
+(offline on the empty board, online with the ball) and compares with the
+simulator's ground truth. ``--renderer synthetic`` uses the NumPy/OpenCV board
+of `robomaze.vision.synth` instead (no OpenGL needed).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import time
+from collections import Counter
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from robomaze.maze import KINDS, Maze, generate, load_layouts
+from robomaze.vision import BoardNotFoundError, VisionError, VisionPipeline, VisionResult
+from robomaze.vision.geometry import BoardLayout, CameraModel
+
+FRAME_SIZE = (640, 480)
+TOP_DISTANCE = 0.46  # m; the world's 0.42 leaves the markers < 1 cm from the frame edge under jitter
+
+
+# ------------------------------------------------------------------ scenes
+@dataclass
+class RenderedScene:
+    """Frames and ground truth of one evaluation scene."""
+
+    maze: Maze
+    offline: np.ndarray
+    online: np.ndarray
+    ball_grid: tuple[float, float]  # true (row, col) of the ball's centre in maze-cell units
+    hidden_marker: int | None
+    layout: BoardLayout | None
+    camera: CameraModel | None
+
+
+def _rest_xy(world, rng) -> np.ndarray:
+    """A board-frame ball position where a tilt leaves it: in a corner of a free cell
+    whose two neighbours in that direction are walls (see `robomaze.vision.synth.rest_positions`)."""
+    from robomaze.vision.synth import BoardSpec, rest_positions
+
+    geo = world.geo
+    rests = rest_positions(world.maze, BoardSpec(ball_radius_cells=geo.ball_radius / geo.cell))
+    row, col = rests[rng.integers(len(rests))]
+    h, w = world.maze.shape
+    return np.array([(col - w / 2.0) * geo.cell, (h / 2.0 - row) * geo.cell])
+
+
+class MujocoScenes:
+    """Scenes of the MuJoCo board seen by its top camera with randomised pose and lighting.
+
+    Camera: azimuth, elevation and roll each within ±jitter degrees of straight
+    down (north up), distance within ±jitter % of 0.46 m, look-at point within
+    ±4 mm. Lighting: sun diffuse 0.35..0.75, ambient 0..0.2, headlight 0.3..0.6,
+    sun direction within ~20° of vertical. Sensor: Gaussian noise σ 1..6 grey
+    levels. A hidden marker is made fully transparent in both frames.
+    """
+
+    def __init__(self, size: tuple[int, int] = FRAME_SIZE):
+        self.size = size
+
+    def render(self, maze: Maze, rng: np.random.Generator, *, jitter_deg: float, hide_marker: bool) -> RenderedScene:
+        from robomaze.maze.board import MARKER_NAMES
+        from robomaze.maze.physics import MOUNT_HEIGHT, BallMazeWorld
+
+        world = BallMazeWorld(maze)
+        try:
+            j = float(jitter_deg)
+            u = lambda a: float(rng.uniform(-a, a))  # noqa: E731
+            world.set_camera_pose("top", lookat=[u(0.004), u(0.004), MOUNT_HEIGHT], distance=TOP_DISTANCE * (1 + u(j) / 100),
+                                  azimuth=90.0 + u(j), elevation=-90.0 + u(j), roll=u(j))
+            world.set_lighting(diffuse=float(rng.uniform(0.35, 0.75)), ambient=float(rng.uniform(0.0, 0.2)),
+                               headlight=float(rng.uniform(0.3, 0.6)), direction=[u(0.35), u(0.35), -1.0])
+            m = world.model
+            hidden = int(rng.integers(4)) if hide_marker else None
+            if hidden is not None:
+                m.geom_rgba[m.geom(MARKER_NAMES[hidden]).id, 3] = 0.0
+            world.set_ball(_rest_xy(world, rng))
+            ball = m.geom("ball").id
+            w, h = self.size
+            m.geom_rgba[ball, 3] = 0.0  # offline analysis sees the board without the ball
+            off = world.render("top", w, h)
+            m.geom_rgba[ball, 3] = 1.0
+            on = world.render("top", w, h)
+            sigma = float(rng.uniform(1.0, 6.0))
+            off, on = (np.clip(f + rng.normal(0, sigma, f.shape), 0, 255).astype(np.uint8) for f in (off, on))
+            geo = world.geo
+            x, y = world.ball_xy
+            hx, hy = geo.half_extent
+            ball_grid = ((hy - y) / geo.cell, (x + hx) / geo.cell)
+            fovy = float(m.cam_fovy[m.camera("top").id])
+            return RenderedScene(maze, off, on, ball_grid, hidden, BoardLayout.from_board_geometry(geo),
+                                 CameraModel.from_fovy(fovy, w, h))
+        finally:
+            world.close()
+
+
+class SyntheticScenes:
+    """Scenes of `robomaze.vision.synth` (flat board, grey border, no renderer)."""
+
+    def render(self, maze: Maze, rng: np.random.Generator, *, jitter_deg: float, hide_marker: bool) -> RenderedScene:
+        from robomaze.vision.synth import random_scene
+
+        sc = random_scene(maze, rng, jitter_deg=jitter_deg, hide_marker_rate=1.0 if hide_marker else 0.0)
+        off, on = sc.frames()
+        return RenderedScene(maze, off, on, sc.ball, sc.hidden_marker, None, None)
+
+
+# ----------------------------------------------------------------- scoring
+def truth_cell(maze_rc: tuple[float, float], maze_shape: tuple[int, int], n: int) -> tuple[int, int]:
+    """The n-grid cell holding a point given in maze-cell units."""
+    return (min(n - 1, int(np.floor(maze_rc[0] * n / maze_shape[0]))),
+            min(n - 1, int(np.floor(maze_rc[1] * n / maze_shape[1]))))
+
+
+def pad_correct(cell: tuple[int, int], truth: tuple[int, int], maze_shape: tuple[int, int], n: int) -> bool:
+    """A pad read at n-grid ``cell`` is right if that cell's centre lies in the true maze cell."""
+    return (int(np.floor((cell[0] + 0.5) * maze_shape[0] / n)), int(np.floor((cell[1] + 0.5) * maze_shape[1] / n))
+            ) == tuple(truth)
+
+
+def score_scene(scene: RenderedScene, n: int, *, repeats: int = 5) -> dict:
+    """Run the pipeline on one scene; a row of per-scene figures."""
+    pipe = VisionPipeline(n, layout=scene.layout, camera=scene.camera)
+    row: dict = {"maze": scene.maze.name, "hidden_marker": scene.hidden_marker}
+    truth = scene.maze.rasterize(n)
+    try:
+        t0 = time.perf_counter()
+        res = pipe.analyse_offline(scene.offline)
+        row["offline_ms"] = 1e3 * (time.perf_counter() - t0)
+        # Online analysis runs once per frame in a control loop: time it warm, as the
+        # median of a few repeats, in wall-clock and in process CPU time (this
+        # machine is shared, so wall-clock figures move with other people's load).
+        walls_ms, cpu_ms = [], []
+        for _ in range(repeats):
+            t0, c0 = time.perf_counter(), time.process_time()
+            now = pipe.analyse_online(scene.online)
+            walls_ms.append(1e3 * (time.perf_counter() - t0))
+            cpu_ms.append(1e3 * (time.process_time() - c0))
+        row["online_ms"] = float(np.median(walls_ms))
+        row["online_cpu_ms"] = float(np.median(cpu_ms))
+    except VisionError as exc:
+        row.update(failure=exc.reason, message=str(exc))
+        return row
+    row["failure"] = None
+    row["cell_accuracy"] = float((res.grid == truth).mean())
+    row["exact_grid"] = bool((res.grid == truth).all())
+    try:
+        seen = res.maze.connected
+    except VisionError:
+        seen = None
+    row["connectivity_preserved"] = seen == scene.maze.connected
+    tb = truth_cell(scene.ball_grid, scene.maze.shape, n)
+    row["ball_cell_ok"] = now.ball_cell == tb
+    row["ball_error_cells"] = float(np.hypot(now.ball_position[0] - scene.ball_grid[0] * n / scene.maze.shape[0],
+                                             now.ball_position[1] - scene.ball_grid[1] * n / scene.maze.shape[1]))
+    row["ball_confirmed"] = bool(now.ball_confirmed)
+    row["start_goal_ok"] = (pad_correct(res.start, scene.maze.start, scene.maze.shape, n)
+                            and pad_correct(res.goal, scene.maze.goal, scene.maze.shape, n))
+    return row
+
+
+def summarize(rows: list[dict]) -> dict:
+    ok = [r for r in rows if r["failure"] is None and r["hidden_marker"] is None]
+    hidden = [r for r in rows if r["hidden_marker"] is not None]
+    mean = lambda key, rs=ok: float(np.mean([float(r[key]) for r in rs])) if rs else None  # noqa: E731
+    pct = lambda key, q: float(np.percentile([r[key] for r in ok], q)) if ok else None  # noqa: E731
+    plain = [r for r in rows if r["hidden_marker"] is None]
+    return {
+        "n": len(rows),
+        "n_hidden_marker": len(hidden),
+        "n_read": len(ok),
+        "cell_accuracy": mean("cell_accuracy"),
+        "exact_grid_rate": mean("exact_grid"),
+        "connectivity_preserved": mean("connectivity_preserved"),
+        "ball_cell_accuracy": mean("ball_cell_ok"),
+        "ball_error_cells_mean": mean("ball_error_cells"),
+        "ball_error_cells_max": max((r["ball_error_cells"] for r in ok), default=None),
+        "hough_confirmed_rate": mean("ball_confirmed"),
+        "start_goal_accuracy": mean("start_goal_ok"),
+        "offline_ms": mean("offline_ms"),
+        "online_ms": mean("online_ms"),
+        "online_ms_median": pct("online_ms", 50),
+        "online_ms_p95": pct("online_ms", 95),
+        "online_cpu_ms": mean("online_cpu_ms"),
+        "failures": dict(Counter(r["failure"] for r in plain if r["failure"] is not None)),
+        "hidden_reported_rate": (sum(r["failure"] is not None for r in hidden) / len(hidden)) if hidden else None,
+        "hidden_wrong_grid": sum(1 for r in hidden if r["failure"] is None and not r.get("exact_grid", False)),
+        "hidden_failures": dict(Counter(r["failure"] for r in hidden if r["failure"] is not None)),
+    }
+
+
+def evaluate(*, scenes: int, seed: int, grid: int = 32, size: int = 16, kind: str = "all", layouts=None,
+             jitter_deg: float = 5.0, hide_marker_rate: float = 0.0, renderer: str = "mujoco",
+             progress=None) -> tuple[dict, list[dict]]:
+    if scenes < 1:
+        raise ValueError(f"--scenes must be >= 1, got {scenes}")
+    if jitter_deg < 0:
+        raise ValueError(f"--camera-jitter must be >= 0 degrees, got {jitter_deg}")
+    if not 0.0 <= hide_marker_rate <= 1.0:
+        raise ValueError(f"--hide-marker-rate must lie in [0, 1], got {hide_marker_rate}")
+    if kind != "all" and kind not in KINDS:
+        raise ValueError(f"unknown maze kind {kind!r}: expected 'all' or one of {KINDS}")
+    if renderer == "mujoco":
+        source = MujocoScenes()
+    elif renderer == "synthetic":
+        source = SyntheticScenes()
+    else:
+        raise ValueError(f"unknown renderer {renderer!r}: expected 'mujoco' or 'synthetic'")
+    rng = np.random.default_rng(np.random.SeedSequence([int(seed), 4]))
+    rows = []
+    t0 = time.perf_counter()
+    load0 = os.getloadavg()[0]
+    for i in range(scenes):
+        if layouts:
+            maze = layouts[i % len(layouts)]
+        else:
+            k = KINDS[i % len(KINDS)] if kind == "all" else kind
+            maze = generate(size, kind=k, seed=seed * 100_003 + i)
+        hide = bool(rng.random() < hide_marker_rate)
+        scene = source.render(maze, rng, jitter_deg=jitter_deg, hide_marker=hide)
+        row = score_scene(scene, grid)
+        row["index"] = i
+        rows.append(row)
+        if progress is not None:
+            progress(i + 1, scenes)
+    summary = summarize(rows)
+    summary.update(grid=grid, seed=seed, camera_jitter_deg=jitter_deg, renderer=renderer,
+                   hide_marker_rate=hide_marker_rate, frame=f"{FRAME_SIZE[0]}x{FRAME_SIZE[1]}",
+                   wall_time_s=round(time.perf_counter() - t0, 2),
+                   load_average=[round(load0, 2), round(os.getloadavg()[0], 2)], cpus=os.cpu_count())
+    return summary, rows
+
+
+def eval_command(args) -> int:
+    layouts = load_layouts(args.layouts) if args.layouts else None
+
+    def progress(done, total):
+        if not args.json and (done == total or done % max(1, total // 10) == 0):
+            print(f"  {done}/{total} scenes", flush=True)
+
+    summary, rows = evaluate(scenes=args.scenes, seed=args.seed, grid=args.grid, size=args.size, kind=args.kind,
+                             layouts=layouts, jitter_deg=args.camera_jitter, hide_marker_rate=args.hide_marker_rate,
+                             renderer=args.renderer, progress=progress)
+    if args.rows:
+        with open(args.rows, "w") as fh:
+            for r in rows:
+                fh.write(json.dumps(r) + "\n")
+    if args.json:
+        print(json.dumps(summary))
+    else:
+        for k, v in summary.items():
+            print(f"{k:>24}: {v}")
+    return 0
+
+
+# ------------------------------------------------------------------ images
+def read_image(path: str) -> np.ndarray:
+    """An image file as RGB uint8 (OpenCV reads BGR)."""
+    if not os.path.isfile(path):
+        raise FileNotFoundError(f"no such image file: {path}")
+    img = cv2.imread(path, cv2.IMREAD_COLOR)
+    if img is None:
+        raise ValueError(f"{path}: not an image OpenCV can read")
+    return cv2.cvtColor(img, cv2.COLOR_BGR2RGB)
+
+
+def image_command(args) -> int:
+    """Read one image, write the thesis's figures 11-19 for it into ``args.out``."""
+    from robomaze.agents.tabular import smooth_policy, value_iteration
+    from robomaze.maze import tilt_model
+    from robomaze.maze.figures import policy_figure, value_figure
+    from robomaze.vision.debug import write_debug_figures
+
+    frame = read_image(args.image)
+    layout = physics_layout() if args.board == "physics" else None
+    pipe = VisionPipeline(args.grid, layout=layout, keep_images=True)
+    try:
+        res = pipe.analyse_offline(frame)
+    except BoardNotFoundError:
+        if args.board != "auto":
+            raise
+        pipe = VisionPipeline(args.grid, layout=physics_layout(), keep_images=True)
+        res = pipe.analyse_offline(frame)
+    online = None
+    try:
+        online = pipe.analyse_online(frame)
+    except VisionError as exc:
+        online_note = f"no ball read: {exc}"
+    else:
+        online_note = f"ball at cell {online.ball_cell} (Hough {'confirmed' if online.ball_confirmed else 'not confirmed'})"
+    os.makedirs(args.out, exist_ok=True)
+    written = write_debug_figures(pipe, res, args.out, online=online)
+    maze = res.maze
+    policy = value_iteration(tilt_model(maze))
+    raw = policy.info.get("raw_actions", policy.actions)
+    written.append(value_figure(maze, policy.value, os.path.join(args.out, "17_value_log.png")))
+    written.append(policy_figure(maze, raw, os.path.join(args.out, "18_policy_raw.png"), title="raw policy"))
+    written.append(policy_figure(maze, smooth_policy(policy).actions, os.path.join(args.out, "19_policy_smoothed.png"),
+                                 title="smoothed policy"))
+    out = {"grid": args.grid, "mode": res.diagnostics["mode"], "start": list(res.start), "goal": list(res.goal), "connected": maze.connected,
+           "confidence": round(res.confidence, 4), "ball_cell": list(online.ball_cell) if online else None,
+           "figures": written, "note": online_note}
+    if args.json:
+        print(json.dumps(out))
+    else:
+        print(maze.to_text(), end="")
+        print(f"start {res.start}  goal {res.goal}  {online_note}")
+        for p in written:
+            print(f"  wrote {p}")
+    return 0
+
+
+def physics_layout() -> BoardLayout:
+    """The default MuJoCo board's layout (its proportions do not depend on the maze)."""
+    from robomaze.maze.board import board_geometry
+
+    return BoardLayout.from_board_geometry(board_geometry(generate(16, seed=0)))
+
+
+def add_parsers(sub) -> None:
+    """The `vision` and `vision-eval` subcommands (called by robomaze.cli.build_parser)."""
+    p = sub.add_parser("vision", help="read a maze board from an image; write the debug figures 11-19")
+    p.add_argument("--image", required=True, help="an image file of the board (PNG, JPEG, ...)")
+    p.add_argument("--out", required=True, metavar="DIR", help="directory for the PNG figures")
+    p.add_argument("--grid", type=int, default=32, help="grid size n (16, 32 or 50; default 32)")
+    p.add_argument("--board", choices=("auto", "physics", "colour"), default="auto",
+                   help="where the maze ends: 'physics' = the MuJoCo board's geometry, 'colour' = crop by colour "
+                        "(boards with a neutral border), 'auto' = colour, else the MuJoCo geometry (default)")
+    p.add_argument("--json", action="store_true")
+
+    p = sub.add_parser("vision-eval", help="measure the vision pipeline on rendered scenes")
+    p.add_argument("--scenes", type=int, default=200)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--grid", type=int, default=32, help="grid size n (default 32)")
+    p.add_argument("--size", type=int, default=16, help="size of the generated mazes (default 16)")
+    p.add_argument("--kind", default="all", help=f"generator kind: 'all' (cycle) or one of {', '.join(KINDS)}")
+    p.add_argument("--layouts", metavar="DIR", help="use every *.txt layout in DIR (cycled) instead")
+    p.add_argument("--camera-jitter", type=float, default=5.0, metavar="DEG",
+                   help="camera yaw/pitch/roll within ±DEG, distance within ±DEG %% (default 5)")
+    p.add_argument("--hide-marker-rate", type=float, default=0.0, metavar="P",
+                   help="probability that a scene hides one corner marker")
+    p.add_argument("--renderer", choices=("mujoco", "synthetic"), default="mujoco")
+    p.add_argument("--rows", metavar="FILE.jsonl", help="also write one JSON row per scene")
+    p.add_argument("--json", action="store_true")
+
+
+# ------------------------------------------------------- camera-only solving
+class CameraAgent:
+    """Plans and acts only on what the pipeline sees in the env's pixel observations.
+
+    At reset: offline analysis of the first frame (the ball on the board: the four
+    largest blob-shaped red regions are still the markers, the ball being about
+    half a marker's area), the extracted `Maze`, a refusal if it is not solvable
+    under tilt dynamics (the thesis: no path, the robot does not begin), and a
+    policy planned on the tilt MDP of the *extracted* grid. Each step: online
+    analysis gives the ball's cell, the policy its action. ``info`` and the env's
+    state are never read. Calibration it does use: the board's geometry (marker
+    and maze positions, heights) and the camera's field of view.
+    """
+
+    def __init__(self, grid: int = 32, *, agent: str = "value-iteration", budget: int | None = None, seed: int = 0,
+                 layout: BoardLayout | None = None, camera: CameraModel | None = None):
+        self.pipe = VisionPipeline(grid, layout=layout, camera=camera)
+        self.agent, self.budget, self.seed = agent, budget, seed
+        self.policy = None
+        self.maze: Maze | None = None
+        self.refused = False
+
+    def start(self, frame: np.ndarray) -> None:
+        from robomaze.agents.maze import plan
+        from robomaze.maze import solvable, tilt_model
+
+        res = self.pipe.analyse_offline(frame)
+        now = self.pipe.analyse_online(frame)
+        start = self._free_cell(now)
+        maze = res.maze
+        if start != maze.goal and start != maze.start:
+            maze = maze.with_cells(start=start)
+        self.maze = maze
+        self.refused = not solvable(maze)
+        self.policy = None if self.refused else plan(tilt_model(maze), maze, self.agent, budget=self.budget,
+                                                      seed=self.seed)
+
+    def _free_cell(self, now: VisionResult) -> tuple[int, int]:
+        """The ball's cell; if the vote made it a wall, the nearest free cell to the ball's centre."""
+        grid = now.grid
+        if not grid[now.ball_cell]:
+            return now.ball_cell
+        free = np.argwhere(~grid)
+        d = np.hypot(free[:, 0] + 0.5 - now.ball_position[0], free[:, 1] + 0.5 - now.ball_position[1])
+        r, c = free[int(np.argmin(d))]
+        return int(r), int(c)
+
+    def act(self, frame: np.ndarray) -> int:
+        if self.policy is None:
+            raise RuntimeError("the agent refused (or was not started): no action")
+        cell = self._free_cell(self.pipe.analyse_online(frame))
+        return int(self.policy(cell))
+
+
+def camera_episode(env, *, seed: int, grid: int = 32, agent: str = "value-iteration", budget: int | None = None
+                   ) -> dict:
+    """One episode of a `CameraAgent` on a pixel-observation BallMaze env; ``info`` is only reported."""
+    obs, info = env.reset(seed=seed)
+    world = env.unwrapped.world
+    fovy = float(world.model.cam_fovy[world.model.camera(env.unwrapped.camera).id])
+    h, w = obs.shape[:2]
+    cam = CameraAgent(grid, agent=agent, budget=budget, seed=seed, layout=BoardLayout.from_board_geometry(world.geo),
+                      camera=CameraModel.from_fovy(fovy, w, h))
+    row = {"solvable": bool(info["solvable"]), "optimal_moves": info["optimal_moves"], "refused": False,
+           "solved": False, "moves": 0, "vision_failure": None, "actions": []}
+    try:
+        cam.start(obs)
+    except VisionError as exc:
+        row.update(vision_failure=exc.reason, message=str(exc), refused=True)
+        return row
+    if cam.refused:
+        row["refused"] = True
+        return row
+    done = False
+    while not done:
+        try:
+            a = cam.act(obs)
+        except VisionError as exc:
+            row.update(vision_failure=exc.reason, message=str(exc))
+            break
+        obs, _, term, trunc, info = env.step(a)
+        row["actions"].append(a)
+        row["moves"] += 1
+        row["solved"] = bool(term)
+        done = term or trunc
+    return row
+
+
+def state_episode(env, *, seed: int, agent: str = "value-iteration", budget: int | None = None) -> dict:
+    """The state version, for comparison: plan on the env's exact tilt MDP, act on obs['ball']."""
+    from robomaze.agents.maze import plan
+
+    obs, info = env.reset(seed=seed)
+    inner = env.unwrapped
+    row = {"solvable": bool(info["solvable"]), "optimal_moves": info["optimal_moves"], "refused": False,
+           "solved": False, "moves": 0}
+    if not inner.solvable:
+        row["refused"] = True
+        return row
+    policy = plan(inner.tabular_model(), inner.maze, agent, budget=budget, seed=seed)
+    done = False
+    while not done:
+        obs, _, term, trunc, info = env.step(policy.act(obs))
+        row["moves"] += 1
+        row["solved"] = bool(term)
+        done = term or trunc
+    return row
+
+
+def solve_camera(args) -> int:
+    """`robomaze solve --world physics --observe camera`."""
+    import gymnasium as gym
+
+    from robomaze.bench.maze_cli import _maze_for
+
+    if args.world != "physics":
+        raise ValueError("--observe camera needs --world physics (the grid world has no camera)")
+    maze = _maze_for(args)
+    t0 = time.perf_counter()
+    env = gym.make("robomaze/BallMaze-v0", layout=maze, obs_mode="pixels", camera="top", width=FRAME_SIZE[0],
+                   height=FRAME_SIZE[1])
+    row = camera_episode(env, seed=args.seed, grid=args.grid, agent=args.agent, budget=args.budget)
+    env.close()
+    row.update(world="physics", observe="camera", grid=args.grid, agent=args.agent, seed=args.seed,
+               size=list(maze.shape), wall_time_s=round(time.perf_counter() - t0, 2))
+    if args.json:
+        print(json.dumps(row))
+    elif row["vision_failure"]:
+        print(f"vision failed ({row['vision_failure']}): {row.get('message', '')}")
+    elif row["refused"]:
+        print("the extracted maze has no path from start to goal under tilt dynamics: refusing to move")
+    else:
+        print(f"{'solved' if row['solved'] else 'NOT solved'} in {row['moves']} tilts "
+              f"(optimal {row['optimal_moves']}) from camera frames only")
+    ok = row["solved"] or (row["refused"] and not row["vision_failure"])
+    return 0 if ok else 1
