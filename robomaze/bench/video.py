@@ -58,7 +58,7 @@ def record_agent_video(env_id: str, agent: str, seed: int, out: str, *, budget: 
     import robomaze  # noqa: F401
     from robomaze.agents.catalog import get_agent
 
-    entry = get_agent(agent)
+    entry = get_agent(agent, env_id)
     if not entry.supports(env_id):
         raise ValueError(f"agent {agent!r} does not run on {env_id}")
     env = gym.make(env_id, render_mode="rgb_array")
