@@ -14,7 +14,7 @@ from robomaze.maze.physics import CAMERAS, TIMESTEP, BallMazeWorld
 _RESET_OPTIONS = {"layout", "kind", "unsolvable"}
 ACTION_MODES = ("macro", "continuous")
 OBS_MODES = ("state", "pixels")
-MODELS = ("mdp", "sampled")
+MODELS = ("mdp", "reachable", "sampled")
 
 
 class BallMazeEnv(gym.Env):
@@ -83,9 +83,16 @@ class BallMazeEnv(gym.Env):
     (16) and ``kind`` ("perfect", "rooms", "braided") for generated mazes;
     ``unsolvable`` (False); ``action_mode`` ("macro"); ``obs_mode`` ("state");
     ``render_mode`` ("rgb_array" or None); ``action_set`` ("diagonal");
-    ``model`` ("mdp": `tabular_model()` is the exact tilt MDP; "sampled": a
-    model estimated from ``samples`` physics runs per cell and tilt,
-    `robomaze.maze.sampled`); ``tilt_deg`` (6.0), ``diagonal_ratio`` (0.8),
+    ``model`` ("mdp": `tabular_model()` is the exact tilt MDP; "reachable":
+    the tilt MDP with every transition the ball can physically make from the
+    start measured on a noise-free copy of this board,
+    `robomaze.maze.sampled.reachable_model`; "sampled": a model estimated
+    from ``samples`` physics runs per cell and tilt,
+    `robomaze.maze.sampled.sample_model`); ``tilt_noise`` (0.5 degrees):
+    standard deviation of the servo-target error added to both axes in each
+    macro tilt, drawn from ``self.np_random`` (a real wrist is not exact; the
+    noise also keeps a policy from looping forever where physics and the MDP
+    disagree); ``tilt_deg`` (6.0), ``diagonal_ratio`` (0.8),
     ``max_wait`` (3.0 s); ``max_tilt_rate`` (40 deg/s), ``frame_skip`` (10);
     ``camera`` ("top"), ``width`` / ``height`` (84) for pixel observations;
     ``render_camera`` ("eye"), ``render_width`` / ``render_height`` (480 / 360),
@@ -112,7 +119,8 @@ class BallMazeEnv(gym.Env):
     def __init__(self, layout: Any = None, *, size: int = 16, kind: str = "perfect", unsolvable: bool = False,
                  action_mode: str = "macro", obs_mode: str = "state", render_mode: str | None = None,
                  action_set: str = "diagonal", model: str = "mdp", samples: int = 1, tilt_deg: float = 6.0,
-                 diagonal_ratio: float = 0.8, max_wait: float = 3.0, max_tilt_rate: float = 40.0,
+                 diagonal_ratio: float = 0.8, max_wait: float = 3.0, tilt_noise: float = 0.5,
+                 max_tilt_rate: float = 40.0,
                  frame_skip: int = 10, camera: str = "top", width: int = 84, height: int = 84,
                  render_camera: str = "eye", render_width: int = 480, render_height: int = 360,
                  render_dt: float = 1 / 8, goal_reward: float = 1.0, step_cost: float = 0.01,
@@ -134,6 +142,9 @@ class BallMazeEnv(gym.Env):
             raise ValueError(f"render_dt must be > 0 s, got {render_dt}")
         if samples < 1:
             raise ValueError(f"samples must be >= 1, got {samples}")
+        if not 0.0 <= tilt_noise <= 3.0:
+            raise ValueError(f"tilt_noise must lie in [0, 3] degrees, got {tilt_noise}")
+        self.tilt_noise = float(np.radians(tilt_noise))
         if max_steps is not None and max_steps < 1:
             raise ValueError(f"max_steps must be >= 1, got {max_steps}")
         self._dirs = directions(action_set)
@@ -242,7 +253,8 @@ class BallMazeEnv(gym.Env):
         expected, _, _ = roll(self.maze, start, self._dirs[k])
         self._frames = []
         on_frame = self._grab if self.render_mode == "rgb_array" else None
-        res = w.macro_tilt(self._dirs[k], on_frame=on_frame, frame_dt=self.render_dt)
+        offset = self.np_random.normal(0.0, self.tilt_noise, 2) if self.tilt_noise > 0 else (0.0, 0.0)
+        res = w.macro_tilt(self._dirs[k], on_frame=on_frame, frame_dt=self.render_dt, offset=offset)
         if on_frame is not None:
             self._grab(w)
         self._captured = res.captured
@@ -311,11 +323,15 @@ class BallMazeEnv(gym.Env):
             return tilt_model(self.maze, action_set=self.action_set, goal_reward=self.goal_reward,
                               step_cost=self.step_cost)
         if self._model_cache is None:
-            from robomaze.maze.sampled import sample_model
+            from robomaze.maze.sampled import reachable_model, sample_model
 
             probe = BallMazeWorld(self.maze, **self._world_kwargs)  # keeps the episode's world untouched
-            self._model_cache = sample_model(probe, action_set=self.action_set, samples=self.samples,
-                                             goal_reward=self.goal_reward, step_cost=self.step_cost)
+            if self.model_kind == "sampled":
+                self._model_cache = sample_model(probe, action_set=self.action_set, samples=self.samples,
+                                                 goal_reward=self.goal_reward, step_cost=self.step_cost)
+            else:
+                self._model_cache = reachable_model(probe, action_set=self.action_set, goal_reward=self.goal_reward,
+                                                    step_cost=self.step_cost)
         return self._model_cache
 
     def _obs(self):

@@ -52,9 +52,11 @@ BOARD_DENSITY = 700.0  # wood
 WALL_RESTITUTION = 0.11
 ROLLING_RESISTANCE = 0.00118
 SLIDING_FRICTION = 0.3
+BALL_DRAG = 1.5  # 1/s
 MARKER_NAMES = ("marker_nw", "marker_ne", "marker_se", "marker_sw")
 # geom group 3 is hidden by MuJoCo's default visual options: used for the lid.
 HIDDEN_GROUP = 3
+MARKER_THICKNESS = 0.001
 
 
 def rgba(rgb, alpha: float = 1.0) -> list[float]:
@@ -153,7 +155,7 @@ class BoardGeometry:
         """Board-frame centres of the four markers' top faces (NW, NE, SE, SW), shape (4, 3)."""
         hx, hy = self.half_extent
         ox, oy = hx + self.rim / 2.0, hy + self.rim / 2.0
-        z = self.wall_height
+        z = self.wall_height + MARKER_THICKNESS
         return np.array([[-ox, oy, z], [ox, oy, z], [ox, -oy, z], [-ox, -oy, z]])
 
     def grid_corners(self) -> np.ndarray:
@@ -255,9 +257,10 @@ def build_board(parent, geo: BoardGeometry):
                    rgba=[1, 1, 1, 0.0], group=HIDDEN_GROUP, mass=0, contype=0, conaffinity=2, condim=1)
     # Corner markers: flat red discs on the rim's corners, visual only.
     for name, p in zip(MARKER_NAMES, geo.marker_positions()):
-        board.add_geom(name=name, type=CYLINDER, size=[geo.marker_radius, 0.0005, 0],
-                       pos=list(p + o + [0, 0, 0.0005]), rgba=rgba(MARKER_RGB), contype=0, conaffinity=0, mass=0)
-        board.add_site(name=name, pos=list(p + o + [0, 0, 0.001]), size=[0.001, 0, 0], group=HIDDEN_GROUP)
+        board.add_geom(name=name, type=CYLINDER, size=[geo.marker_radius, MARKER_THICKNESS / 2, 0],
+                       pos=list(p + o - [0, 0, MARKER_THICKNESS / 2]), rgba=rgba(MARKER_RGB), contype=0,
+                       conaffinity=0, mass=0)
+        board.add_site(name=name, pos=list(p + o), size=[0.001, 0, 0], group=HIDDEN_GROUP)
     # Handle: a grey bar south of the rim, what a hand grips.
     grip = geo.handle_grip()
     board.add_geom(name="handle_arm", type=BOX, size=[0.012, 0.025 + 0.001, ft / 2],
@@ -276,10 +279,13 @@ def build_board(parent, geo: BoardGeometry):
     bx, by = geo.cell_center(maze.start)
     carriage = board.add_body(name="ball_carriage", pos=[bx + o[0], by + o[1], r + o[2]], mass=1e-7,
                               inertia=[1e-12, 1e-12, 1e-12])
-    carriage.add_joint(name="ball_x", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[1, 0, 0], ref=float(bx))
+    # Rolling drag: viscous damping on the in-plane slides (time constant
+    # 1 / BALL_DRAG s), so a ball on a level board comes to rest as a real one does.
+    drag = BALL_DRAG * BALL_DENSITY * 4.0 / 3.0 * math.pi * r ** 3
+    carriage.add_joint(name="ball_x", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[1, 0, 0], ref=float(bx), damping=drag)
     ball = carriage.add_body(name="ball")
-    for name, axis, ref in (("ball_y", (0, 1, 0), by), ("ball_z", (0, 0, 1), r)):
-        ball.add_joint(name=name, type=mujoco.mjtJoint.mjJNT_SLIDE, axis=list(axis), ref=float(ref))
+    ball.add_joint(name="ball_y", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[0, 1, 0], ref=float(by), damping=drag)
+    ball.add_joint(name="ball_z", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[0, 0, 1], ref=float(r))
     ball.add_joint(name="ball_rot", type=mujoco.mjtJoint.mjJNT_BALL)
     ball.add_geom(name="ball", type=SPHERE, size=[r, 0, 0], rgba=rgba(BALL_RGB), density=BALL_DENSITY,
                   contype=2, conaffinity=0, condim=3,

@@ -138,7 +138,7 @@ class BallMazeWorld:
 
     def __init__(self, maze: Maze, *, timestep: float = TIMESTEP, tilt_deg: float = 6.0, max_wait: float = 3.0,
                  rest_speed: float = 0.01, tilt_limit_deg: float = TILT_LIMIT_DEG, diagonal_ratio: float = 1.0,
-                 **board_kwargs):
+                 ramp_time: float = 0.25, **board_kwargs):
         if not 0.0 < tilt_deg <= tilt_limit_deg:
             raise ValueError(f"tilt_deg must lie in (0, {tilt_limit_deg}], got {tilt_deg}")
         if max_wait <= 0:
@@ -153,6 +153,9 @@ class BallMazeWorld:
         if not 0.0 < diagonal_ratio <= 1.0:
             raise ValueError(f"diagonal_ratio must lie in (0, 1], got {diagonal_ratio}")
         self.diagonal_ratio = float(diagonal_ratio)
+        if not 0.0 < ramp_time <= 2.0:
+            raise ValueError(f"ramp_time must lie in (0, 2] s, got {ramp_time}")
+        self.ramp_time = float(ramp_time)
         m = self.model
         self._qb = np.array([m.joint(n).qposadr[0] for n in ("ball_x", "ball_y", "ball_z")])
         self._vb = np.array([m.joint(n).dofadr[0] for n in ("ball_x", "ball_y", "ball_z")])
@@ -242,7 +245,7 @@ class BallMazeWorld:
 
     # ------------------------------------------------------------------ macro
     def macro_tilt(self, direction, *, on_frame=None, frame_dt: float = 1 / 15, check_dt: float = 0.01,
-                   level_time: float = 0.4) -> MacroResult:
+                   level_time: float = 0.2, offset=(0.0, 0.0)) -> MacroResult:
         """Tilt towards ``(d_row, d_col)``, wait until the ball rests (or ``max_wait``), level.
 
         The goal pocket captures the ball the moment its centre enters the goal
@@ -258,8 +261,18 @@ class BallMazeWorld:
         settled = False
         ticks = 0
 
+        ramp_from = self.tilt_target
+        # offset: radians added to both servo targets (actuation noise, drawn by the caller)
+        ramp_to = np.clip(np.array(self.tilt_for(direction)) + np.asarray(offset, dtype=float),
+                          -self.tilt_limit, self.tilt_limit)
+        ramp_t0 = t0
+
         def advance():
             nonlocal ticks, captured
+            # Servo targets follow a smoothstep over ramp_time: a step target
+            # would whip the board and fling the ball (Euler force).
+            u = min(1.0, (self.time - ramp_t0) / self.ramp_time)
+            self.data.ctrl[self._act] = ramp_from + (ramp_to - ramp_from) * (u * u * (3 - 2 * u))
             self.step(chunk)
             ticks += 1
             if fchunk and ticks % fchunk == 0:
@@ -267,16 +280,14 @@ class BallMazeWorld:
             cell = self.ball_cell
             if cell != path[-1]:
                 path.append(cell)
-            if cell == goal:
+            if self.in_pocket():
                 captured = True
 
-        self.set_tilt_target(*self.tilt_for(direction))
         rest_ticks, need = 0, max(1, int(round(0.1 / (chunk * self.model.opt.timestep))))
-        ramp = 0.2
         while not captured:
             advance()
             elapsed = self.time - t0
-            if elapsed > ramp and float(np.hypot(*self.ball_vel)) < self.rest_speed:
+            if elapsed > self.ramp_time and float(np.hypot(*self.ball_vel)) < self.rest_speed:
                 rest_ticks += 1
                 if rest_ticks >= need:
                     settled = True
@@ -285,11 +296,15 @@ class BallMazeWorld:
                 rest_ticks = 0
             if elapsed >= self.max_wait:
                 break
-        self.set_tilt_target(0.0, 0.0)
-        t_level = self.time
-        while self.time - t_level < level_time or (
-                float(np.abs(self.tilt).max()) > math.radians(0.2) and self.time - t_level < 2.0):
+        ramp_from, ramp_to, ramp_t0 = self.tilt_target, np.zeros(2), self.time
+        rest_ticks = 0
+        # Level, then wait for the ball to rest on the level board (bounded).
+        while self.time - ramp_t0 < self.ramp_time + level_time or (
+                rest_ticks < need and self.time - ramp_t0 < self.ramp_time + self.max_wait):
             advance()
+            slow = float(np.hypot(*self.ball_vel)) < self.rest_speed
+            rest_ticks = rest_ticks + 1 if slow else 0
+        settled = settled and rest_ticks >= need
         if captured:
             settled = True
         return MacroResult(rest_cell=goal if captured else self.ball_cell, path=path, captured=captured,
@@ -299,6 +314,8 @@ class BallMazeWorld:
     def ground_truth(self) -> dict:
         """What the vision pipeline should recover, for tests and calibration."""
         d, m = self.data, self.model
+        # mj_step leaves xpos one integration step behind qpos; bring them level.
+        mujoco.mj_kinematics(m, d)
         rot = d.xmat[self._board].reshape(3, 3).copy()
         return {
             "maze": self.maze,
@@ -323,6 +340,16 @@ class BallMazeWorld:
         rot = self.data.xmat[self._board].reshape(3, 3)
         return p @ rot.T + self.data.xpos[self._board]
 
+    def in_pocket(self) -> bool:
+        """True when the ball's centre is over the goal hole.
+
+        The hole is the whole goal cell, 2.9 ball radii wide: a ball whose centre
+        is over it has lost the floor under its centre and drops in (the tilt
+        MDP's rule: captured the moment it enters the goal cell, even mid-roll).
+        Once in, the pocket holds it at every tilt within the limits (tested).
+        """
+        return self.ball_cell == self.maze.goal
+
     def ball_in_wall(self) -> bool:
         """True when the ball's centre lies in a wall cell or outside the maze area."""
         xy = self.ball_xy
@@ -346,6 +373,13 @@ class BallMazeWorld:
             if not 1.0 <= fovy <= 170.0:
                 raise ValueError(f"fovy must lie in [1, 170] degrees, got {fovy}")
             self.model.cam_fovy[cam.id] = fovy
+        self._refresh_views()
+
+    def _refresh_views(self) -> None:
+        # Fixed cameras and lights take their world pose from data, which mj_step
+        # refreshes only at the next step.
+        mujoco.mj_kinematics(self.model, self.data)
+        mujoco.mj_camlight(self.model, self.data)
 
     def set_lighting(self, *, diffuse: float | None = None, ambient: float | None = None, direction=None,
                      headlight: float | None = None) -> None:
@@ -365,6 +399,7 @@ class BallMazeWorld:
             if v.shape != (3,) or np.linalg.norm(v) == 0:
                 raise ValueError(f"light direction must be a non-zero 3-vector, got {direction!r}")
             m.light_dir[li] = v / np.linalg.norm(v)
+        self._refresh_views()
 
     def render(self, camera: str = "top", width: int = 128, height: int = 128, *, shadows: bool = False) -> np.ndarray:
         """An RGB uint8 image (height, width, 3) from a named camera, shadows off by default."""

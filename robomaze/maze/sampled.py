@@ -126,3 +126,50 @@ def agreement(world: BallMazeWorld, *, action_set: str = "diagonal", jitter: flo
             cap_mismatch += int(res.captured != captured)
     return {"n": n, "agree": agree, "fraction": agree / n if n else None, "captured_mismatch": cap_mismatch,
             "disagreements": bad}
+
+
+def reachable_model(world: BallMazeWorld, *, action_set: str = "diagonal", goal_reward: float = 1.0,
+                    step_cost: float = 0.01, max_states: int | None = None) -> TabularModel:
+    """The tilt MDP with every transition the ball can physically make from the start measured in physics.
+
+    A breadth-first search over physical rest states: from the start (and then
+    from each pose where the ball came to rest) every tilt is run once in
+    ``world``; the resulting rest cell replaces the MDP's prediction for that
+    cell. Cells the ball never physically reaches keep the MDP rule. Physics is
+    deterministic, so one sample per reached state is the sample-based model
+    on the states that matter, at a fraction of `sample_model`'s cost.
+    """
+    from .tilt import tilt_model
+
+    maze = world.maze
+    dirs = directions(action_set)
+    base = tilt_model(maze, action_set=action_set, goal_reward=goal_reward, step_cost=step_cost)
+    index = base.index
+    det = base.succ[:, 1, :].copy()  # with slip 0, action a >= 1 lists direction k's successor at k
+    pose = {maze.start: world.geo.cell_center(maze.start)}
+    queue = [maze.start]
+    limit = len(base.cells) if max_states is None else int(max_states)
+    explored = 0
+    while queue and explored < limit:
+        cell = queue.pop(0)
+        explored += 1
+        s = int(index[cell])
+        for k, d in enumerate(dirs):
+            world.reset(ball_xy=pose[cell])
+            res = world.macro_tilt(d)
+            s2 = int(index[res.rest_cell])
+            if s2 < 0:
+                raise RuntimeError(f"physics left the ball in wall cell {res.rest_cell}")
+            det[s, k] = s2
+            if not res.captured and res.rest_cell not in pose:
+                pose[res.rest_cell] = world.ball_xy
+                queue.append(res.rest_cell)
+    world.reset()
+    n, na = base.succ.shape[:2]
+    succ = np.broadcast_to(det[:, None, :], (n, na, len(dirs))).copy()
+    g = int(index[maze.goal])
+    reward = np.where(base.terminal[succ], goal_reward, -step_cost)
+    succ[g] = g
+    reward[g] = 0.0
+    return TabularModel(succ=succ, prob=base.prob.copy(), reward=reward, terminal=base.terminal.copy(),
+                        cells=base.cells, index=index)

@@ -1,0 +1,125 @@
+"""robomaze/BallMaze-v0: the maze-family protocol, both action and observation modes."""
+
+import inspect
+import re
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import robomaze  # noqa: F401  (registers the envs)
+from robomaze.agents.maze import plan, run_episode
+from robomaze.envs.ball_maze import BallMazeEnv
+from robomaze.maze import Maze, generate
+
+SMALL = Maze.from_text("""
+#########
+#S..#...#
+#.#.#.#.#
+#.#...#.#
+#.#####.#
+#......G#
+#########
+""")
+
+INFO_KEYS = {"ball_cell", "ball_xy", "solvable", "optimal_moves", "layout_hash", "moves", "sim_time"}
+
+
+def test_info_protocol_and_board_frame_consistency():
+    env = BallMazeEnv(layout=SMALL)
+    obs, info = env.reset(seed=0)
+    assert INFO_KEYS <= info.keys() and info["ball_cell"] == SMALL.start and info["solvable"]
+    assert tuple(obs["ball"]) == SMALL.start and tuple(obs["goal"]) == SMALL.goal
+    np.testing.assert_allclose(info["ball_xy"], env.world.geo.cell_center(SMALL.start))
+    obs, r, term, trunc, info = env.step(4)  # SE
+    assert INFO_KEYS | {"executed", "path", "mdp_rest_cell", "mdp_agrees", "settled"} <= info.keys()
+    assert info["executed"] == "SE" and env.world.geo.cell_of(info["ball_xy"]) == info["ball_cell"]
+    assert env.unwrapped.sim_time > 0.5 and info["sim_time"] == env.sim_time
+    assert r == pytest.approx(info["reward_goal"] + info["reward_step"] + info["reward_progress"])
+
+
+def test_value_iteration_on_the_mdp_solves_the_physical_board():
+    env = gym.make("robomaze/BallMaze-v0", layout=SMALL)
+    env.reset(seed=0)
+    policy = plan(env.unwrapped.tabular_model(), SMALL, "value-iteration", budget=None, seed=0)
+    result = run_episode(env, lambda obs, info: policy.act(obs), seed=0)
+    assert result["solved"] and result["moves"] <= 2 * result["optimal_moves"]
+
+
+def test_unsolvable_maze_is_reported_and_reset_options_work():
+    env = BallMazeEnv(size=9)
+    _, info = env.reset(seed=1, options={"unsolvable": True})
+    assert info["solvable"] is False and info["optimal_moves"] is None and not env.unwrapped.solvable
+    _, info = env.reset(seed=1, options={"unsolvable": False, "kind": "braided"})
+    assert info["solvable"] is True
+    with pytest.raises(ValueError, match="unknown reset option"):
+        env.reset(options={"colour": "red"})
+    with pytest.raises(ValueError, match="shape"):
+        env.reset(options={"layout": SMALL})
+
+
+@pytest.mark.parametrize("kwargs,match", [
+    ({"action_mode": "joystick"}, "action_mode"), ({"obs_mode": "rgb"}, "obs_mode"),
+    ({"camera": "nose"}, "camera"), ({"tilt_deg": 15.0}, "tilt_deg"), ({"frame_skip": 0}, "frame_skip"),
+    ({"model": "oracle"}, "model"), ({"size": 3}, "size"),
+])
+def test_bad_arguments_raise_clear_errors(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        BallMazeEnv(**kwargs)
+
+
+def test_continuous_mode_tilts_the_board_and_pays_progress():
+    env = BallMazeEnv(layout=SMALL, action_mode="continuous")
+    assert env.dt == pytest.approx(0.02) and env.action_space.shape == (2,)
+    obs, _ = env.reset(seed=0)
+    for _ in range(20):  # lower the south side: tilt about x grows positive
+        obs, r, term, trunc, info = env.step(np.array([0.0, -1.0], dtype=np.float32))
+    assert obs["tilt"][0] > np.radians(5) and abs(obs["tilt"][1]) < np.radians(0.5)
+    assert obs["ball_xy"][1] < env.world.geo.cell_center(SMALL.start)[1]  # rolled south
+    total = 0.0
+    env.reset(seed=0)
+    for _ in range(40):
+        _, r, term, trunc, info = env.step(np.array([0.0, -1.0], dtype=np.float32))
+        total += info["reward_progress"]
+    d = SMALL.bfs_distances(SMALL.goal)
+    assert total == pytest.approx((d[SMALL.start] - d[info["ball_cell"]]) / d[SMALL.start])
+    with pytest.raises(ValueError):
+        env.step(np.array([2.0, 0.0]))
+
+
+def test_pixels_and_macro_render_frames():
+    env = BallMazeEnv(layout=SMALL, obs_mode="pixels", render_mode="rgb_array", width=32, height=24,
+                      render_width=64, render_height=48)
+    obs, _ = env.reset(seed=0)
+    assert obs.shape == (24, 32, 3) and obs.dtype == np.uint8 and env.observation_space.contains(obs)
+    assert env.render().shape == (48, 64, 3)
+    obs, *_ = env.step(4)
+    frames = env.render()
+    assert isinstance(frames, list) and len(frames) >= 4 and all(f.shape == (48, 64, 3) for f in frames)
+    assert not np.array_equal(frames[0], frames[-1])  # the board tilts and the ball moves
+
+
+def test_sampled_model_plans_a_solve():
+    env = BallMazeEnv(layout=SMALL, model="sampled")
+    env.reset(seed=0)
+    model = env.tabular_model()
+    np.testing.assert_allclose(model.prob.sum(axis=2), 1.0)
+    policy = plan(model, SMALL, "value-iteration", budget=None, seed=0)
+    assert run_episode(env, lambda obs, info: policy.act(obs), seed=0)["solved"]
+
+
+def test_documented_defaults_match_the_signature():
+    doc = BallMazeEnv.__doc__
+    sig = inspect.signature(BallMazeEnv.__init__).parameters
+    for name in ("size", "tilt_deg", "diagonal_ratio", "max_wait", "frame_skip", "max_tilt_rate", "tilt_noise"):
+        m = re.search(rf"``{name}``\s+\(([\d.]+)", doc)
+        assert m, name
+        assert float(m.group(1)) == float(sig[name].default), name
+
+
+def test_generated_mazes_come_from_the_reset_seed():
+    env = BallMazeEnv(size=9)
+    a = env.reset(seed=5)[1]["layout_hash"]
+    b = env.reset(seed=6)[1]["layout_hash"]
+    assert env.reset(seed=5)[1]["layout_hash"] == a != b
+    assert generate(9, seed=0).shape == (9, 9)

@@ -1,0 +1,220 @@
+"""The MuJoCo board part, the tilt mount world, cameras and the sample-based model."""
+
+import math
+
+import mujoco
+import numpy as np
+import pytest
+
+from robomaze.agents.tabular import value_iteration
+from robomaze.maze import Maze, generate, roll
+from robomaze.maze.board import MARKER_NAMES, board_spec, damping_ratio_for_restitution, merge_rectangles
+from robomaze.maze.draw import BALL_RGB, MARKER_RGB
+from robomaze.maze.physics import TILT_KP, TILT_KV, BallMazeWorld, camera_pose, scene_spec
+from robomaze.maze.sampled import agreement, sample_model
+
+OPEN = Maze.from_text("""
+#########
+#S......#
+#.......#
+#.......#
+#.......#
+#.......#
+#.......#
+#......G#
+#########
+""")
+
+
+@pytest.fixture(scope="module")
+def world16():
+    return BallMazeWorld(generate(16, seed=3))
+
+
+def test_merge_rectangles_is_an_exact_disjoint_cover_with_few_boxes():
+    for seed in range(3):
+        walls = generate(32, seed=seed, kind="braided").walls
+        rects = merge_rectangles(walls)
+        cover = np.zeros(walls.shape, dtype=int)
+        for r0, c0, r1, c1 in rects:
+            cover[r0:r1 + 1, c0:c1 + 1] += 1
+        assert (cover == walls).all()  # every wall cell exactly once, no free cell
+        assert len(rects) < walls.sum() / 3
+
+
+def test_restitution_damping_ratio():
+    z = damping_ratio_for_restitution(0.11)
+    assert math.exp(-math.pi * z / math.sqrt(1 - z * z)) == pytest.approx(0.11)
+    with pytest.raises(ValueError):
+        damping_ratio_for_restitution(1.5)
+
+
+def test_board_part_attaches_to_a_hand_site_and_keeps_the_ball_6dof():
+    maze = generate(16, seed=0)
+    part, geo = board_spec(maze, origin="handle")
+    assert geo.ball_radius < geo.cell / 2 and 0.25 <= geo.board_extent[0] <= 0.35
+    scene = mujoco.MjSpec()
+    hand = scene.worldbody.add_body(name="hand", pos=[0.3, 0.0, 1.0])
+    hand.add_joint(type=mujoco.mjtJoint.mjJNT_HINGE, axis=[1, 0, 0])
+    hand.add_geom(type=mujoco.mjtGeom.mjGEOM_CAPSULE, size=[0.02, 0.05, 0], mass=0.5)
+    site = hand.add_site(name="palm", pos=[0.0, 0.0, 0.0])
+    site.attach_body(part.body("board"), "maze/", "")
+    model = scene.compile()
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    # origin="handle": the handle's grip point sits on the hand's site.
+    np.testing.assert_allclose(data.site_xpos[model.site("maze/handle_grip").id], [0.3, 0.0, 1.0], atol=1e-9)
+    assert model.nv == 1 + 6  # the hand's hinge and the ball's six degrees of freedom
+    # spec.attach at a site works the same way.
+    scene2 = mujoco.MjSpec()
+    s2 = scene2.worldbody.add_body(name="h").add_site(name="palm")
+    part2, _ = board_spec(maze)
+    scene2.attach(part2, site=s2, prefix="b/")
+    assert scene2.compile().body("b/ball").id > 0
+
+
+def test_nothing_is_red_but_the_ball_and_four_markers(world16):
+    m = world16.model
+    red = [m.geom(i).name for i in range(m.ngeom)
+           if np.allclose(m.geom_rgba[i, :3] * 255, BALL_RGB, atol=1) or np.allclose(m.geom_rgba[i, :3] * 255,
+                                                                                      MARKER_RGB, atol=1)]
+    assert sorted(red) == sorted(("ball",) + MARKER_NAMES)
+
+
+@pytest.mark.parametrize("size,kind", [(8, "perfect"), (16, "rooms"), (32, "braided"), (32, "perfect")])
+def test_every_model_steps_one_second_of_noisy_control_without_warnings(size, kind):
+    world = BallMazeWorld(generate(size, kind=kind, seed=size))
+    rng = np.random.default_rng(size)
+    lim = world.tilt_limit
+    for _ in range(int(1.0 / world.model.opt.timestep)):
+        world.data.ctrl[:] = np.clip(world.data.ctrl + rng.normal(0, 0.02, 2), -lim, lim)
+        world.step()
+    counts = [int(world.data.warning[i].number) for i in range(int(mujoco.mjtWarning.mjNWARNING))]
+    assert not any(counts), counts
+    assert np.isfinite(world.data.qpos).all() and np.isfinite(world.data.qvel).all()
+
+
+def test_1e5_steps_of_random_tilts_never_put_the_ball_in_a_wall_or_off_the_board():
+    rng = np.random.default_rng(0)
+    steps = 0
+    for seed in range(5):
+        world = BallMazeWorld(generate(32 if seed % 2 == 0 else 16, kind=("perfect", "braided", "rooms")[seed % 3],
+                                       seed=seed))
+        lim = world.tilt_limit
+        z_max = world.geo.wall_height
+        for _ in range(20_000):
+            if steps % 100 == 0:  # a new extreme tilt target every 0.2 s
+                world.data.ctrl[:] = rng.uniform(-lim, lim, 2)
+            world.step()
+            steps += 1
+            assert not world.ball_in_wall(), (seed, world.ball_xy, world.ball_cell)
+            assert -world.geo.pocket_depth - 1e-3 < world.ball_z < z_max
+    assert steps == 100_000
+
+
+def test_pinned_servo_gains_settle_a_5_degree_step_without_overshoot(world16):
+    assert (TILT_KP, TILT_KV) == (10.0, 0.5)
+    world16.reset()
+    target = math.radians(5.0)
+    world16.set_tilt_target(target, -target)
+    peak = 0.0
+    for _ in range(int(0.3 / world16.model.opt.timestep)):
+        world16.step()
+        peak = max(peak, abs(world16.tilt[0]))
+    assert abs(world16.tilt[0] - target) < 0.02 * target and abs(world16.tilt[1] + target) < 0.02 * target
+    assert peak < 1.03 * target
+    with pytest.raises(ValueError):
+        world16.set_tilt_target(math.radians(11), 0.0)
+
+
+def test_tilt_towards_north_east_rolls_the_ball_north_east_and_levels_the_board():
+    world = BallMazeWorld(OPEN)
+    world.reset(ball_xy=world.geo.cell_center((4, 4)))
+    res = world.macro_tilt((-1, 1))
+    assert res.rest_cell == (1, 7) and res.settled
+    assert np.abs(world.tilt).max() < math.radians(0.3)
+    world.reset(ball_xy=world.geo.cell_center((4, 4)))
+    assert world.macro_tilt((1, 0)).rest_cell == (7, 4)
+
+
+def test_goal_pocket_captures_and_holds_the_ball():
+    world = BallMazeWorld(OPEN)
+    world.reset(ball_xy=world.geo.cell_center((1, 7)))
+    res = world.macro_tilt((1, 0))
+    assert res.captured and res.rest_cell == OPEN.goal
+    for d in ((-1, -1), (-1, 0), (0, -1)):  # tilting away does not lift it out of the pocket
+        world.set_tilt_target(*world.tilt_for(d, math.radians(10)))
+        world.step(1000)
+        assert world.ball_cell == OPEN.goal
+
+
+def test_ground_truth_markers_and_cameras(world16):
+    world16.reset()
+    world16.set_tilt_target(math.radians(4), math.radians(-3))
+    world16.step(300)
+    gt = world16.ground_truth()
+    np.testing.assert_allclose(gt["markers_world"], world16.board_to_world(gt["markers_board"]), atol=1e-9)
+    assert gt["ball_cell"] == world16.ball_cell and gt["cell_size"] == world16.geo.cell
+    np.testing.assert_allclose(world16.board_to_world(np.r_[gt["ball_xy"], world16.ball_z])[0], gt["ball_world"],
+                               atol=1e-9)
+    world16.reset()
+    img = world16.render("top", 96, 96)
+    assert img.shape == (96, 96, 3) and img.dtype == np.uint8
+    red = (img[..., 0] > 150) & (img[..., 1] < 80) & (img[..., 2] < 80)
+    ys, xs = np.nonzero(red)
+    # the top camera has north up, east right: a marker in every image quadrant
+    quads = {(int(y > 48), int(x > 48)) for y, x in zip(ys, xs)}
+    assert quads == {(0, 0), (0, 1), (1, 0), (1, 1)}
+    eye = world16.render("eye", 64, 48)
+    assert eye.shape == (48, 64, 3) and eye.std() > 10
+    world16.set_camera_pose("top", roll=90.0)
+    assert not np.array_equal(world16.render("top", 96, 96), img)
+    world16.set_camera_pose("top")
+    np.testing.assert_array_equal(world16.render("top", 96, 96), img)
+    with pytest.raises(ValueError):
+        world16.render("nose", 32, 32)
+    with pytest.raises(ValueError):
+        world16.set_lighting(diffuse=2.0)
+
+
+def test_camera_pose_looks_at_its_target():
+    pos, quat = camera_pose([0.1, 0.2, 0.8], 0.5, 30.0, -40.0, 10.0)
+    mat = np.zeros(9)
+    mujoco.mju_quat2Mat(mat, quat)
+    view = -mat.reshape(3, 3)[:, 2]  # cameras look along their -z
+    np.testing.assert_allclose(pos + 0.5 * view, [0.1, 0.2, 0.8], atol=1e-9)
+
+
+def test_scene_spec_rejects_bad_arguments():
+    with pytest.raises(ValueError):
+        scene_spec(OPEN, timestep=0.5)
+    with pytest.raises(ValueError):
+        BallMazeWorld(OPEN, tilt_deg=12.0)
+    with pytest.raises(ValueError):
+        BallMazeWorld(OPEN).set_ball((0.0, 10.0))
+
+
+def test_physics_agrees_with_the_tilt_mdp_on_most_tilts():
+    maze = generate(8, seed=2)
+    res = agreement(BallMazeWorld(maze, diagonal_ratio=0.8))
+    assert res["n"] == 4 * (int((~maze.walls).sum()) - 1)
+    assert res["fraction"] >= 0.85, res["disagreements"]
+    for cell, d, mdp, phys in res["disagreements"]:
+        assert mdp == roll(maze, cell, d)[0] and phys != mdp
+
+
+def test_sampled_model_is_a_distribution_and_value_iteration_solves_on_it():
+    maze = generate(8, seed=1)
+    world = BallMazeWorld(maze, diagonal_ratio=0.8)
+    model = sample_model(world, samples=2, seed=0)
+    np.testing.assert_allclose(model.prob.sum(axis=2), 1.0)
+    assert model.terminal[model.state(maze.goal)]
+    policy = value_iteration(model)
+    cell, moves = maze.start, 0
+    world.reset()
+    while cell != maze.goal and moves < 20:
+        a = policy(cell)
+        assert a > 0  # a planner on a known model never needs the random tilt
+        res = world.macro_tilt(((-1, 1), (-1, -1), (1, -1), (1, 1))[a - 1])
+        cell, moves = res.rest_cell, moves + 1
+    assert cell == maze.goal
