@@ -353,6 +353,21 @@ def add_parsers(sub) -> None:
 
 
 # ------------------------------------------------------- camera-only solving
+def block_size(grid: np.ndarray) -> int:
+    """The largest k > 1 dividing the grid's size such that every aligned k x k block
+    is uniform (all wall or all free), else 1."""
+    n = grid.shape[0]
+    if grid.shape[1] != n:
+        return 1
+    for k in range(n // 2, 1, -1):
+        if n % k:
+            continue
+        blocks = grid.reshape(n // k, k, n // k, k)
+        if np.array_equal(blocks.all(axis=(1, 3)), blocks.any(axis=(1, 3))):
+            return k
+    return 1
+
+
 class CameraAgent:
     """Plans and acts only on what the pipeline sees in the env's pixel observations.
 
@@ -364,14 +379,25 @@ class CameraAgent:
     analysis gives the ball's cell, the policy its action. ``info`` and the env's
     state are never read. Calibration it does use: the board's geometry (marker
     and maze positions, heights) and the camera's field of view.
+
+    Planning grid: if the extracted n x n grid is made of k x k blocks of equal
+    cells (a 16-cell maze read at 32 is, k = 2), the maze's own cells are those
+    blocks and the agent plans on the n/k grid, where the tilt MDP describes the
+    board (a 2-cell-wide corridor of the 32 grid lets a diagonal tilt stop
+    half-way, and the goal pocket is one 32-cell of the 16-cell pad: measured,
+    planning at 32 solved 10 of 20 mazes the state agent solves). The ball's
+    cell is then its position divided by k. Nothing here reads the maze's size:
+    k comes from the extracted grid alone (k = 1 when no block structure shows).
     """
 
     def __init__(self, grid: int = 32, *, agent: str = "value-iteration", budget: int | None = None, seed: int = 0,
-                 layout: BoardLayout | None = None, camera: CameraModel | None = None):
+                 layout: BoardLayout | None = None, camera: CameraModel | None = None, model_fn=None):
         self.pipe = VisionPipeline(grid, layout=layout, camera=camera)
+        self.model_fn = model_fn  # maze -> TabularModel; default: the exact tilt MDP of the extracted maze
         self.agent, self.budget, self.seed = agent, budget, seed
         self.policy = None
         self.maze: Maze | None = None
+        self.block = 1
         self.refused = False
 
     def start(self, frame: np.ndarray) -> None:
@@ -380,22 +406,35 @@ class CameraAgent:
 
         res = self.pipe.analyse_offline(frame)
         now = self.pipe.analyse_online(frame)
+        self.block = block_size(res.grid)
+        k = self.block
+        grid = res.grid[::k, ::k]
+        try:
+            maze = Maze(grid, (res.start[0] // k, res.start[1] // k), (res.goal[0] // k, res.goal[1] // k),
+                        name=f"vision-{grid.shape[0]}")
+        except ValueError as exc:
+            raise BoardNotFoundError(f"the extracted grid is not a valid maze: {exc}") from exc
         start = self._free_cell(now)
-        maze = res.maze
         if start != maze.goal and start != maze.start:
             maze = maze.with_cells(start=start)
         self.maze = maze
         self.refused = not solvable(maze)
-        self.policy = None if self.refused else plan(tilt_model(maze), maze, self.agent, budget=self.budget,
-                                                      seed=self.seed)
+        if self.refused:
+            self.policy = None
+            return
+        model = tilt_model(maze) if self.model_fn is None else self.model_fn(maze)
+        self.policy = plan(model, maze, self.agent, budget=self.budget, seed=self.seed)
 
     def _free_cell(self, now: VisionResult) -> tuple[int, int]:
-        """The ball's cell; if the vote made it a wall, the nearest free cell to the ball's centre."""
-        grid = now.grid
-        if not grid[now.ball_cell]:
-            return now.ball_cell
+        """The ball's cell on the planning grid; if that is a wall, the nearest free cell to the ball."""
+        k = self.block
+        grid = now.grid[::k, ::k]
+        row, col = now.ball_position[0] / k, now.ball_position[1] / k
+        cell = (min(grid.shape[0] - 1, max(0, int(np.floor(row)))), min(grid.shape[1] - 1, max(0, int(np.floor(col)))))
+        if not grid[cell]:
+            return cell
         free = np.argwhere(~grid)
-        d = np.hypot(free[:, 0] + 0.5 - now.ball_position[0], free[:, 1] + 0.5 - now.ball_position[1])
+        d = np.hypot(free[:, 0] + 0.5 - row, free[:, 1] + 0.5 - col)
         r, c = free[int(np.argmin(d))]
         return int(r), int(c)
 
@@ -406,6 +445,27 @@ class CameraAgent:
         return int(self.policy(cell))
 
 
+def simulated_model_fn(env):
+    """The thesis's route to a model: build a simulated board of the *extracted* maze
+    (a fresh BallMaze env of it, same settings) and take the model the env would
+    plan on (``model=`` of the env: the exact tilt MDP, or one measured in physics).
+    Only the extracted maze goes in; nothing of the observed env's state."""
+    import gymnasium as gym
+
+    inner = env.unwrapped
+    kind = getattr(inner, "model_kind", "mdp")
+
+    def build(maze: Maze):
+        sim = gym.make("robomaze/BallMaze-v0", layout=maze, model=kind).unwrapped
+        try:
+            sim.reset(seed=0)
+            return sim.tabular_model()
+        finally:
+            sim.close()
+
+    return build
+
+
 def camera_episode(env, *, seed: int, grid: int = 32, agent: str = "value-iteration", budget: int | None = None
                    ) -> dict:
     """One episode of a `CameraAgent` on a pixel-observation BallMaze env; ``info`` is only reported."""
@@ -414,7 +474,7 @@ def camera_episode(env, *, seed: int, grid: int = 32, agent: str = "value-iterat
     fovy = float(world.model.cam_fovy[world.model.camera(env.unwrapped.camera).id])
     h, w = obs.shape[:2]
     cam = CameraAgent(grid, agent=agent, budget=budget, seed=seed, layout=BoardLayout.from_board_geometry(world.geo),
-                      camera=CameraModel.from_fovy(fovy, w, h))
+                      camera=CameraModel.from_fovy(fovy, w, h), model_fn=simulated_model_fn(env))
     row = {"solvable": bool(info["solvable"]), "optimal_moves": info["optimal_moves"], "refused": False,
            "solved": False, "moves": 0, "vision_failure": None, "actions": []}
     try:
@@ -422,6 +482,7 @@ def camera_episode(env, *, seed: int, grid: int = 32, agent: str = "value-iterat
     except VisionError as exc:
         row.update(vision_failure=exc.reason, message=str(exc), refused=True)
         return row
+    row["planning_grid"] = list(cam.maze.shape)
     if cam.refused:
         row["refused"] = True
         return row

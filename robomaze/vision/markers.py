@@ -45,11 +45,11 @@ class Region:
         return self.fill >= 0.45 and self.aspect <= 2.5
 
 
-def red_regions(mask: np.ndarray, *, min_area: int) -> list[Region]:
-    """Connected regions of a binary mask (speckle removed), largest first."""
+def red_regions(mask: np.ndarray, *, min_area: int, open_speckle: bool = True) -> list[Region]:
+    """Connected regions of a binary mask (speckle removed by a 3x3 opening), largest first."""
     if mask.ndim != 2 or mask.dtype != np.uint8:
         raise ValueError(f"mask must be a 2-D uint8 array, got {mask.dtype} {mask.shape}")
-    clean = cv2.morphologyEx(mask, cv2.MORPH_OPEN, _OPEN_KERNEL)
+    clean = cv2.morphologyEx(mask, cv2.MORPH_OPEN, _OPEN_KERNEL) if open_speckle else mask
     out = cv2.connectedComponentsWithStats(clean, connectivity=8)
     # OpenCV returns (n, labels, stats, centroids); stats is (n, 5), centroids (n, 2).
     # Reshape defensively: 5.x has changed return shapes of other functions before.
@@ -77,7 +77,9 @@ def red_regions_coarse(frame: np.ndarray, th=None, *, min_area: int, keep: int =
 
     th = DEFAULT_THRESHOLDS if th is None else th
     small = cv2.resize(frame, (frame.shape[1] // 2, frame.shape[0] // 2), interpolation=cv2.INTER_NEAREST)
-    coarse = red_regions(red_mask(small, th), min_area=max(2, min_area // 4))[:keep]
+    # No opening at half size: it would erase a small ball (radius < 2 px there);
+    # speckle is dropped by the area floor here and by the opening at full size.
+    coarse = red_regions(red_mask(small, th), min_area=max(2, min_area // 4), open_speckle=False)[:keep]
     regions = []
     hgt, wid = frame.shape[:2]
     for r in coarse:

@@ -11,7 +11,7 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
-from .colour import GOAL, PATH, RED, START, WALL, ColourThresholds, classify, to_hsv
+from .colour import GOAL, PATH, RED, SIDE, START, WALL, ColourThresholds, classify, to_hsv
 from .errors import BoardNotFoundError, PadNotFoundError
 
 BOARD_PX = 480  # side of the marker-square view used to find the maze's border
@@ -56,10 +56,11 @@ def find_maze_box(board_rgb: np.ndarray, th: ColourThresholds) -> tuple[float, f
     column; the border between maze and markers is neither.
     """
     labels = classify(to_hsv(board_rgb), th)
-    maze_px = np.isin(labels, (PATH, WALL, START)).astype(float)
+    maze_px = np.isin(labels, (PATH, WALL, START, SIDE)).astype(float)
     side = board_rgb.shape[0]
-    cols = _run_bounds(maze_px.mean(axis=0))
-    rows = _run_bounds(maze_px.mean(axis=1))
+    col_profile, row_profile = maze_px.mean(axis=0), maze_px.mean(axis=1)
+    cols = _run_bounds(col_profile)
+    rows = _run_bounds(row_profile)
     if cols is None or rows is None:
         raise BoardNotFoundError("no maze between the markers: path and wall colours cover no row or column")
     (x0, x1), (y0, y1) = cols, rows
@@ -70,7 +71,13 @@ def find_maze_box(board_rgb: np.ndarray, th: ColourThresholds) -> tuple[float, f
     if not 0.5 <= w / h <= 2.0:
         raise BoardNotFoundError(f"the maze area's aspect ratio {w / h:.2f} is implausible (expected ~1)")
     edge = 0.01 * side
-    if min(x0, y0) < edge or max(x1, y1) > side - edge:
+    # The border must be clearly not maze: little path/wall colour outside the run.
+    # (A dark wall face across a row can split a maze-coloured rim from the maze;
+    # without this test the crop would land inside the maze, silently.)
+    outside = [p[: max(0, int(a) - 2)] for p, a in ((col_profile, x0), (row_profile, y0))]
+    outside += [p[min(len(p), int(np.ceil(b)) + 2):] for p, b in ((col_profile, x1), (row_profile, y1))]
+    busy = max((float(o.max()) for o in outside if o.size), default=0.0)
+    if min(x0, y0) < edge or max(x1, y1) > side - edge or busy > 0.3:
         # Path/wall colour reaches the markers: the border is maze-coloured (the
         # MuJoCo board's green rim), so colour cannot say where the maze ends.
         raise BoardNotFoundError("the maze colours reach the markers, so the border cannot be cropped by colour: "
@@ -119,8 +126,9 @@ def find_pad(labels: np.ndarray, walls: np.ndarray, cls: int, name: str) -> tupl
     """The pad of colour ``cls``: the largest compact region of that colour, and the
     free cell holding most of it. Returns (cell, pad area in cells).
 
-    Compact (fill >= 0.5, aspect <= 2.5) rules out thin strips such as a wall's
-    dark face seen in perspective; the largest of the rest is the pad.
+    Compact (fill >= 0.3, aspect <= 2.5) rules out thin strips and L shapes
+    (dark edges seen in perspective) but keeps a pad with the ball on it, which
+    shows as a ring (fill ~0.4 on the MuJoCo board); the largest is the pad.
     """
     n = walls.shape[0]
     k = labels.shape[0] // n
@@ -133,7 +141,7 @@ def find_pad(labels: np.ndarray, walls: np.ndarray, cls: int, name: str) -> tupl
         x, y, w, h, area = (int(v) for v in stats[i, :5])
         fill = area / float(w * h)
         aspect = max(w, h) / float(max(1, min(w, h)))
-        if fill >= 0.5 and aspect <= 2.5 and area > best_area:
+        if fill >= 0.3 and aspect <= 2.5 and area > best_area:
             best, best_area = i, area
     area_cells = best_area / float(k * k)
     if best < 0 or area_cells < 0.15:
