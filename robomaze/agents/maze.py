@@ -64,8 +64,12 @@ def run_episode(env, policy_fn, *, seed: int | None = None, options: dict | None
         result["moves"] += 1
         done = term or trunc
         result["solved"] = bool(term)
+        if "mdp_agrees" in info:  # physical worlds report whether the tilt MDP predicted the rest cell
+            result["mdp_agree_n"] = result.get("mdp_agree_n", 0) + int(bool(info["mdp_agrees"]))
         if on_step is not None:
             on_step(env)
+    if hasattr(env.unwrapped, "sim_time"):
+        result["sim_time_s"] = float(env.unwrapped.sim_time)
     return result
 
 
@@ -140,7 +144,18 @@ def summarize(rows: list[dict], *, wall_time_s: float) -> dict:
         "unsolvable_n": len(unsolv),
         "refusal_rate": (sum(r["refused"] for r in unsolv) / len(unsolv)) if unsolv else None,
         "wall_time_s": wall_time_s,
-    }
+    } | _physics_summary(rows)
+
+
+def _physics_summary(rows: list[dict]) -> dict:
+    """Simulated time and MDP/physics agreement, for worlds that report them."""
+    out = {}
+    if any("sim_time_s" in r for r in rows):
+        out["sim_time_s"] = float(sum(r.get("sim_time_s", 0.0) for r in rows))
+    moved = [r for r in rows if "mdp_agree_n" in r]  # the key appears with the first physical step
+    if moved:
+        out["mdp_agreement"] = sum(r["mdp_agree_n"] for r in moved) / sum(r["moves"] for r in moved)
+    return out
 
 
 def _runner(agent: str):
