@@ -46,6 +46,8 @@ def _resolve(ref: str) -> Callable:
 _MAZE_GRID = ("robomaze/TiltMaze-v0",)
 _MAZE_POLICY = "robomaze.agents.maze:make_policy"
 
+_PEDESTRIANS = ("robomaze/PedestrianRoom-v0", "robomaze/PedestrianCorridor-v0")
+
 AGENTS: tuple[AgentEntry, ...] = (
     AgentEntry("value-iteration", "robomaze.agents.maze:run_value_iteration", _MAZE_GRID,
                summary="value iteration on the maze's tilt model, then policy smoothing", policy=_MAZE_POLICY),
@@ -55,14 +57,34 @@ AGENTS: tuple[AgentEntry, ...] = (
                summary="Q-learning on simulated tilts of the maze's model", policy=_MAZE_POLICY),
     AgentEntry("random", "robomaze.agents.maze:run_random", _MAZE_GRID,
                summary="uniformly random tilts (a floor)", policy=_MAZE_POLICY),
+    AgentEntry("social-force", "robomaze.agents.crowd:run_social_force", _PEDESTRIANS,
+               summary="Helbing-Farkas-Vicsek 2000 social force at 0.01 s on the same starts (no learning)"),
+    AgentEntry("random", "robomaze.agents.crowd:run_random", _PEDESTRIANS,
+               summary="uniformly random actions for every pedestrian (a floor)"),
+    AgentEntry("greedy", "robomaze.agents.crowd:run_greedy", _PEDESTRIANS,
+               summary="walk to the goal: turn towards it, hold 1.34 m/s, ignore everyone"),
+    AgentEntry("vqql", "robomaze.agents.crowd:run_vqql", _PEDESTRIANS,
+               summary="GLA vector quantization + shared Q-learning (budget: training episodes)"),
+    AgentEntry("itvqql", "robomaze.agents.crowd:run_itvqql", _PEDESTRIANS,
+               summary="iterated VQQL with policy and value-function transfer (budget: episodes per iteration)"),
+    AgentEntry("invqql", "robomaze.agents.crowd:run_invqql", _PEDESTRIANS,
+               summary="incremental VQQL: agents and neighbours added per iteration, prototypes carried over"),
+    AgentEntry("ppo", "robomaze.agents.crowd:run_ppo", _PEDESTRIANS, extra="deep",
+               summary="stable-baselines3 PPO shared policy, CPU torch (budget: agent decisions)"),
 )
 
 
-def get_agent(name: str) -> AgentEntry:
-    for a in AGENTS:
-        if a.name == name:
-            return a
-    raise KeyError(f"unknown agent {name!r}: known agents are {sorted(a.name for a in AGENTS)}")
+def get_agent(name: str, env_id: str | None = None) -> AgentEntry:
+    """The entry called ``name``; with ``env_id``, the one of that name that runs
+    on it (several families have a "random" or a "ppo")."""
+    named = [a for a in AGENTS if a.name == name]
+    if not named:
+        raise KeyError(f"unknown agent {name!r}: known agents are {sorted({a.name for a in AGENTS})}")
+    if env_id is not None:
+        for a in named:
+            if a.supports(env_id):
+                return a
+    return named[0]
 
 
 def agents_for(env_id: str) -> list[AgentEntry]:

@@ -43,7 +43,7 @@ def run_one(env_id: str, agent: str, seed: int, budget: int | None = None, **hyp
     if env_id not in gym.registry:
         known = sorted(k for k in gym.registry if k.startswith("robomaze/"))
         raise KeyError(f"unknown env id {env_id!r}: registered robomaze ids are {known}")
-    entry = get_agent(agent)
+    entry = get_agent(agent, env_id)
     if not entry.supports(env_id):
         raise ValueError(f"agent {agent!r} does not run on {env_id}: it supports {list(entry.envs)}")
     runner = entry.load()

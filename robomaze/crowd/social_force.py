@@ -30,6 +30,8 @@ class HFVParams:
     v_max: float = V_MAX
     dt: float = 0.01  # s
     cutoff: float = 2.0  # m: neighbours beyond this centre distance exert no force
+    lookahead: float = 0.0  # m: how far past the goal line the desired direction aims
+    noise: float = 0.0  # N: std of the individual fluctuation force (HFV's xi), breaks symmetric jams
 
 
 class SocialForce:
@@ -40,7 +42,7 @@ class SocialForce:
     """
 
     def __init__(self, scenario: Scenario, pos: np.ndarray, *, params: HFVParams | None = None,
-                 radius: float | None = None):
+                 radius: float | None = None, seed: int = 0):
         self.sc, self.p = scenario, params or HFVParams()
         if not self.p.dt > 0:
             raise ValueError(f"dt must be > 0, got {self.p.dt}")
@@ -53,6 +55,7 @@ class SocialForce:
         self.arrival_time = np.full(n, np.nan)
         self.path_length = np.zeros(n)
         self.t = 0.0
+        self.rng = np.random.default_rng(seed)
         grp = scenario.group_of(n)
         goals = [scenario.groups[g].goal for g in grp]
         self._target = np.array([g.target for g in goals], dtype=np.float64)
@@ -62,7 +65,11 @@ class SocialForce:
         self._walls = np.asarray(scenario.walls, dtype=np.float64)
 
     def _desired(self, p, idx):
-        tg = self._target[idx]
+        # aim at the target moved ``lookahead`` metres on along the arrival axis:
+        # aiming at the door line itself leaves people beside the door pressed
+        # against the wall in a force balance with it
+        tg = self._target[idx].copy()
+        tg[np.arange(len(idx)), :, self._axis[idx]] += (self._sign[idx] * self.p.lookahead)[:, None]
         a, ab = tg[:, 0], tg[:, 1] - tg[:, 0]
         t = np.clip(((p - a) * ab).sum(1) / np.maximum((ab * ab).sum(1), 1e-18), 0.0, 1.0)
         g = a + t[:, None] * ab - p
@@ -101,6 +108,8 @@ class SocialForce:
         tw = np.stack([-nw[..., 1], nw[..., 0]], -1)
         vt = (v[:, None, :] * tw).sum(-1)
         f += (mag[..., None] * nw - (P.kappa * g * vt)[..., None] * tw).sum(1)
+        if P.noise > 0:
+            f += self.rng.normal(0.0, P.noise, f.shape)
         v = v + P.dt * f / P.mass
         s = np.hypot(v[:, 0], v[:, 1])
         v = v * np.minimum(1.0, P.v_max / np.maximum(s, 1e-12))[:, None]

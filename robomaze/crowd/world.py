@@ -83,7 +83,8 @@ class CrowdWorld:
 
     def __init__(self, scenario: Scenario, n_agents: int, *, dt: float = 0.2, dv: float = 0.3,
                  dtheta: float = np.pi / 8, sensing: float = 3.0, v_max: float = V_MAX,
-                 rewards: Rewards | None = None, push_iters: int = 10):
+                 rewards: Rewards | None = None, push_iters: int = 10,
+                 push_still: bool = True):
         if n_agents < 1:
             raise ValueError(f"n_agents must be >= 1, got {n_agents}")
         for name, val in (("dt", dt), ("dv", dv), ("dtheta", dtheta), ("sensing", sensing), ("v_max", v_max)):
@@ -97,7 +98,7 @@ class CrowdWorld:
         self.rewards = rewards or Rewards()
         if push_iters < 0:
             raise ValueError(f"push_iters must be >= 0, got {push_iters}")
-        self.push_iters = int(push_iters)
+        self.push_iters, self.push_still = int(push_iters), bool(push_still)
         self.group = scenario.group_of(self.n)
         goals = [scenario.groups[g].goal for g in self.group]
         self._target = np.array([g.target for g in goals], dtype=np.float64)  # (N, 2, 2)
@@ -244,7 +245,12 @@ class CrowdWorld:
         # who gives way: of two touching agents the one farther from its goal takes
         # the push (the one behind yields), which also breaks arches at a door
         gdist = self._goal_dist[self._idx_cache]
-        wi = (gdist[i] > gdist[j]).astype(float)
+        if self.push_still:
+            wi = (gdist[i] > gdist[j]).astype(float)
+        else:
+            # still agents are immovable; of two movers the one behind yields
+            mi, mj = moving[i], moving[j]
+            wi = np.where(mi & mj, gdist[i] > gdist[j], mi).astype(float)
         wj = 1.0 - wi
         contact = 2 * r + _PUSH_GAP
         for _ in range(self.push_iters):
@@ -276,11 +282,12 @@ class CrowdWorld:
             if not pushed:
                 break
         # validation: a path that touches a wall keeps the agent where it was
-        if len(near_wall):
-            bad = (swept_segment_distance(p[near_wall], q[near_wall], walls).min(1) < r - _CLIP_WALL) | \
-                (point_segment(q[near_wall], walls)[0].min(1) < r + _EPS)
-            q[near_wall[bad]] = p[near_wall[bad]]
-            crash_w[near_wall[bad]] = True
+        chk = near_wall[np.any(q[near_wall] != p[near_wall], axis=1)]
+        if len(chk):
+            bad = (swept_segment_distance(p[chk], q[chk], walls).min(1) < r - _CLIP_WALL) | \
+                (point_segment(q[chk], walls)[0].min(1) < r + _EPS)
+            q[chk[bad]] = p[chk[bad]]
+            crash_w[chk[bad]] = True
         mv = np.any(q != p, axis=1)
         if len(i):
             d0 = p[i] - p[j]
