@@ -27,6 +27,7 @@ ENVS: tuple[EnvEntry, ...] = (
     EnvEntry("robomaze/TiltMaze-v0", "robomaze.envs.tilt_maze:TiltMazeEnv", max_episode_steps=100,
              family="maze"),
     EnvEntry("robomaze/BallMaze-v0", "robomaze.envs.ball_maze:BallMazeEnv", family="maze"),
+    EnvEntry("robomaze/IcubMaze-v0", "robomaze.envs.icub_maze:IcubMazeEnv", family="maze"),
     EnvEntry("robomaze/SwingyMonkey-v0", "robomaze.envs.swingy_monkey:SwingyMonkeyEnv",
              max_episode_steps=100_000, family="swingy",
              vector_entry_point="robomaze.envs.swingy_monkey:SwingyMonkeyVectorEnv"),

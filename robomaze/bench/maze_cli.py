@@ -12,7 +12,8 @@ from robomaze.agents.maze import evaluate, plan, run_episode
 from robomaze.maze import ACTION_NAMES, Maze, generate, load_layouts
 
 # --world NAME -> the env id that world is. Later worlds (physics, icub) add rows.
-WORLDS: dict[str, str] = {"grid": "robomaze/TiltMaze-v0", "physics": "robomaze/BallMaze-v0"}
+WORLDS: dict[str, str] = {"grid": "robomaze/TiltMaze-v0", "physics": "robomaze/BallMaze-v0",
+                          "icub": "robomaze/IcubMaze-v0"}
 TABULAR_AGENTS = ("value-iteration", "sarsa", "q-learning")
 
 
@@ -48,6 +49,8 @@ def solve(args) -> int:
     policy = None
     if inner.solvable:
         policy = plan(inner.tabular_model(), maze, args.agent, budget=args.budget, seed=args.seed)
+        if hasattr(inner, "show_policy"):  # the iCub's video overlays the policy's arrows
+            inner.show_policy(policy.actions)
     recorder = _video_recorder(args)
     result = run_episode(env, (lambda obs, info: policy.act(obs)) if policy is not None else None,
                          seed=args.seed, on_step=recorder)

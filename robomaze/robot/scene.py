@@ -172,13 +172,14 @@ class IcubBoardWorld:
     """The iCub and its board: reset, macro tilts by the arm, ground truth, rendering.
 
     ``tilt_deg`` per board axis (a diagonal tilt turns the board by ``tilt_deg *
-    sqrt(2)``), ``move_time`` per arm motion (tilt, and back to level),
+    sqrt(1 + diagonal_ratio**2)``), ``move_time`` per arm motion (tilt, and back to level),
     ``max_wait`` for the ball to rest, ``rest_speed`` the speed under which it
     counts as resting (for 0.1 s). The arm's targets are updated every
     ``control_dt`` (100 Hz, the rate of iCub's position-direct interface).
     """
 
-    def __init__(self, maze: Maze, *, tilt_deg: float = 6.0, move_time: float = 0.5, max_wait: float = 3.0,
+    def __init__(self, maze: Maze, *, tilt_deg: float = 6.0, diagonal_ratio: float = 1.0, move_time: float = 0.5,
+                 max_wait: float = 3.0,
                  rest_speed: float = 0.01, settle_time: float = 0.3, control_dt: float = 0.01,
                  board_size: float = BOARD_SIZE, **board_kwargs):
         if max_wait <= 0:
@@ -189,11 +190,11 @@ class IcubBoardWorld:
             raise ValueError(f"control_dt must lie in (0, 0.05] s, got {control_dt}")
         self.control_dt = float(control_dt)
         spec, self.geo, self.kin, self.q_level = icub_board_spec(maze, board_size=board_size, **board_kwargs)
-        self._spec = spec  # the compiled model refers to the spec's buffers
         self.model = spec.compile()
         self.data = mujoco.MjData(self.model)
         self.maze = maze
-        self.controller = TiltController(self.kin, self.q_level, tilt_deg=tilt_deg, move_time=move_time)
+        self.controller = TiltController(self.kin, self.q_level, tilt_deg=tilt_deg, move_time=move_time,
+                                         diagonal_ratio=diagonal_ratio)
         self.max_wait, self.rest_speed, self.settle_time = float(max_wait), float(rest_speed), float(settle_time)
         m = self.model
         self._qa, self._act = rm.arm_qpos_adr(m), rm.arm_actuators(m)
@@ -379,3 +380,8 @@ class IcubBoardWorld:
         for r in self._renderers.values():
             r.close()
         self._renderers.clear()
+
+    def __getstate__(self):
+        state = self.__dict__.copy()
+        state["_renderers"] = {}  # GL contexts do not pickle; rebuilt on demand
+        return state

@@ -76,11 +76,14 @@ class TiltController:
     """
 
     def __init__(self, kin: ArmKinematics, q_level, *, tilt_deg: float = 6.0, move_time: float = 0.5,
-                 waypoints: int = 9, margin: float = 0.02):
+                 diagonal_ratio: float = 1.0, waypoints: int = 9, margin: float = 0.02):
         if not 0.0 < tilt_deg <= 10.0:
             raise ValueError(f"tilt_deg must lie in (0, 10] (real boards tilt 3-10 degrees), got {tilt_deg}")
         if move_time <= 0:
             raise ValueError(f"move_time must be > 0 s, got {move_time}")
+        if not 0.0 < diagonal_ratio <= 1.0:
+            raise ValueError(f"diagonal_ratio must lie in (0, 1], got {diagonal_ratio}")
+        self.diagonal_ratio = float(diagonal_ratio)
         if waypoints < 3:
             raise ValueError(f"waypoints must be >= 3, got {waypoints}")
         self.kin = kin
@@ -109,7 +112,8 @@ class TiltController:
     def tilt_axis(self, direction) -> tuple[np.ndarray, float]:
         """World rotation axis (unit) and full tilt angle for ``(d_row, d_col)``."""
         dr, dc = direction
-        down_board = np.array([float(dc), float(-dr), 0.0])
+        h = self.diagonal_ratio if dr != 0 and dc != 0 else 1.0
+        down_board = np.array([h * float(dc), float(-dr), 0.0])
         norm = float(np.linalg.norm(down_board))
         if norm == 0:
             raise ValueError("direction (0, 0) tilts nothing")

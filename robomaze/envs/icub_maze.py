@@ -1,0 +1,415 @@
+"""`robomaze/IcubMaze-v0`: the iCub holds the maze board, looks at it and tilts it with its arm."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import cv2
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from robomaze.maze import ACTION_NAMES, KINDS, Maze, as_maze, directions, generate, optimal_moves, roll, tilt_model
+from robomaze.robot.scene import BOARD_SIZE, EYE_FOVY, IcubBoardWorld
+from robomaze.vision.errors import VisionError
+from robomaze.vision.geometry import BoardLayout, CameraModel
+from robomaze.vision.pipeline import VisionPipeline
+
+_RESET_OPTIONS = {"layout", "kind", "unsolvable"}
+OBS_MODES = ("vision", "pixels")
+MODELS = ("mdp", "sampled")
+# Arrow per diagonal action (d_row, d_col) for the policy overlay.
+_DIRS = directions("diagonal")
+
+
+class IcubMazeEnv(gym.Env):
+    """
+    ## Description
+
+    The thesis's whole system (seeds/001): an iCub humanoid (the ``iCubGazeboV2_7``
+    model of icub-models, CC BY-SA 4.0) holds the maze board in its right hand
+    by a handle, looks at it with an eye camera and solves the maze by tilting
+    the board with its arm (`robomaze.robot`). The board and its steel ball are
+    the MuJoCo part of `robomaze.maze.board`; the arm reaches every tilt by
+    damped-least-squares IK (Pinocchio) that keeps the board's centre still.
+    Each step is one macro action: tilt, wait until the ball rests, level. The
+    eye's frames go through the vision pipeline of `robomaze.vision`: once per
+    episode offline (the empty board: grid, start, goal), then online after
+    every tilt (the ball's cell).
+
+    ## Action Space
+
+    ``Discrete(5)``: 0 a random tilt, 1 NE, 2 NW, 3 SW, 4 SE (the thesis's
+    control space). Each board axis tilts by ``tilt_deg``; an arm motion takes
+    ``move_time`` seconds each way; the wait ends when the ball rests (speed
+    under 1 cm/s for 0.1 s) or after ``max_wait`` seconds.
+
+    ## Observation Space
+
+    ``obs_mode="vision"``: what the vision pipeline read, a ``Dict`` with
+    ``ball`` (row, col) and ``goal`` (row, col) as ``MultiDiscrete([n, n])``,
+    ``walls`` as ``MultiBinary([n, n])`` (the grid read offline) and
+    ``vision_ok`` (``Discrete(2)``: 0 when this frame could not be read; the
+    ball then keeps its last reading). ``obs_mode="pixels"``: the eye camera's
+    image, ``Box(0, 255, (height, width, 3), uint8)``.
+
+    ## Rewards
+
+    ``goal_reward`` (1.0) on capture, otherwise ``-step_cost`` (0.01) per tilt,
+    as in `robomaze/TiltMaze-v0`; ``info`` holds ``reward_goal`` and
+    ``reward_step``.
+
+    ## Starting State
+
+    The arm holds the board level, at rest; the ball rests on the start cell.
+    Without a fixed ``layout`` each ``reset`` generates an ``size`` x ``size``
+    maze from ``self.np_random`` (labmaze, ``kind``), solvable under tilt
+    dynamics unless ``unsolvable=True``.
+
+    ## Episode End
+
+    Terminated when the goal pocket captures the ball (true physics, not the
+    vision's reading). Truncated after ``max_steps`` tilts.
+
+    ## Arguments
+
+    ``layout`` (a square `Maze`, layout text, file path or list map), or
+    ``size`` (16) and ``kind`` ("perfect", "rooms", "braided");
+    ``unsolvable`` (False); ``obs_mode`` ("vision"); ``render_mode``
+    ("rgb_array" or None); ``model`` ("mdp") and ``samples`` (1), see
+    ``tabular_model()``; ``tilt_deg`` (6.0) on the north-south axis and
+    ``diagonal_ratio`` (0.8) times that on the east-west axis of a diagonal tilt
+    (as `robomaze/BallMaze-v0`: fewer disagreements with the tilt MDP at wall
+    corners), ``move_time`` (0.5 s), ``max_wait`` (3.0 s); ``width`` / ``height`` (480 / 360) of the eye camera;
+    ``render_width`` / ``render_height`` (320 / 240) of each half of a rendered
+    frame (scene camera beside the eye's view with the vision overlay),
+    ``render_dt`` (0.25 s: ``render()`` after a step returns the frames taken
+    every ``render_dt`` simulated seconds during that tilt); ``goal_reward``,
+    ``step_cost``; ``min_moves`` (4); ``board_size`` (0.24 m); ``max_steps``
+    (100).
+
+    ``reset(options=...)`` accepts ``layout`` (same shape), ``kind`` and
+    ``unsolvable``. ``info`` carries the ground truth for evaluation only:
+    ``ball_cell``, ``ball_xy`` (board frame, m), ``moves``, ``solvable``,
+    ``optimal_moves``, ``layout_hash``, ``sim_time``; and what the robot saw:
+    ``vision_cell``, ``vision_ok``, ``vision_error``, ``vision_failures`` (this
+    episode), ``vision_maze_ok`` (offline grid equals the true walls, pads
+    included). A step adds ``executed``, ``path``, ``settled``, ``tilt_time``
+    (simulated seconds of the macro action), ``mdp_rest_cell`` and
+    ``mdp_agrees``. ``env.unwrapped.vision_maze`` is the offline reading;
+    ``tabular_model()`` and ``solvable`` are the planner's view, built on it in
+    "vision" mode (on the true maze in "pixels" mode). ``arm_motions`` counts
+    macro actions since reset. ``show_policy(actions)`` adds arrows to the
+    rendered eye view (kept until the maze changes).
+
+    ## Version History
+
+    * v0: initial version.
+    """
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 4}
+
+    def __init__(self, layout: Any = None, *, size: int = 16, kind: str = "perfect", unsolvable: bool = False,
+                 obs_mode: str = "vision", render_mode: str | None = None, model: str = "mdp", samples: int = 1,
+                 tilt_deg: float = 6.0, diagonal_ratio: float = 0.8, move_time: float = 0.5, max_wait: float = 3.0, width: int = 480, height: int = 360,
+                 render_width: int = 320, render_height: int = 240, render_dt: float = 0.25,
+                 goal_reward: float = 1.0, step_cost: float = 0.01, min_moves: int = 4,
+                 board_size: float = BOARD_SIZE, max_steps: int = 100):
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"unknown render_mode {render_mode!r}: expected one of {self.metadata['render_modes']}")
+        for label, value, allowed in (("obs_mode", obs_mode, OBS_MODES), ("kind", kind, KINDS),
+                                      ("model", model, MODELS)):
+            if value not in allowed:
+                raise ValueError(f"unknown {label} {value!r}: expected one of {allowed}")
+        if samples < 1:
+            raise ValueError(f"samples must be >= 1, got {samples}")
+        self.model_kind, self.samples = model, int(samples)
+        self._model_cache = None
+        if render_dt <= 0:
+            raise ValueError(f"render_dt must be > 0 s, got {render_dt}")
+        if max_steps < 1:
+            raise ValueError(f"max_steps must be >= 1, got {max_steps}")
+        for label, v in (("width", width), ("height", height), ("render_width", render_width),
+                         ("render_height", render_height)):
+            if int(v) != v or not 32 <= v <= 960:
+                raise ValueError(f"{label} must be an integer in [32, 960], got {v!r}")
+        self._dirs = directions("diagonal")
+        self.fixed_layout = as_maze(layout) if layout is not None else None
+        if self.fixed_layout is None:
+            generate(size, kind=kind, seed=0, min_moves=min_moves)  # validates size early
+        self.shape = self.fixed_layout.shape if self.fixed_layout is not None else (int(size), int(size))
+        if self.shape[0] != self.shape[1]:
+            raise ValueError(f"the eye's vision pipeline reads square grids; layout has shape {self.shape}")
+        self.obs_mode, self.kind, self.unsolvable = obs_mode, kind, bool(unsolvable)
+        self.goal_reward, self.step_cost, self.min_moves = float(goal_reward), float(step_cost), int(min_moves)
+        self.render_mode = render_mode
+        self.width, self.height = int(width), int(height)
+        self.render_width, self.render_height, self.render_dt = int(render_width), int(render_height), float(render_dt)
+        self.max_steps = int(max_steps)
+        self._world_kwargs = dict(tilt_deg=float(tilt_deg), diagonal_ratio=float(diagonal_ratio),
+                                  move_time=float(move_time), max_wait=float(max_wait), board_size=float(board_size))
+        # A probe world validates the physical arguments (IK of every tilt included).
+        probe = IcubBoardWorld(self.fixed_layout or generate(self.shape[0], kind=kind, seed=0, min_moves=min_moves),
+                               **self._world_kwargs)
+        for d in self._dirs:
+            probe.controller.tilt_trajectory(d)
+        n = self.shape[0]
+        self.action_space = spaces.Discrete(len(self._dirs) + 1)
+        if obs_mode == "vision":
+            self.observation_space = spaces.Dict({
+                "ball": spaces.MultiDiscrete([n, n]),
+                "goal": spaces.MultiDiscrete([n, n]),
+                "walls": spaces.MultiBinary([n, n]),
+                "vision_ok": spaces.Discrete(2),
+            })
+        else:
+            self.observation_space = spaces.Box(0, 255, (self.height, self.width, 3), dtype=np.uint8)
+        self.world: IcubBoardWorld | None = probe if self.fixed_layout is not None else None
+        if self.world is None:
+            probe.close()
+        self.maze: Maze | None = None
+        self.vision_maze: Maze | None = None
+        self.moves = 0
+        self.arm_motions = 0
+        self._t0 = 0.0
+        self._frames: list[np.ndarray] = []
+        self._policy_overlay: np.ndarray | None = None
+
+    # ----------------------------------------------------------------- gym API
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        super().reset(seed=seed)
+        options = dict(options or {})
+        unknown = set(options) - _RESET_OPTIONS
+        if unknown:
+            raise ValueError(f"unknown reset option(s) {sorted(unknown)}: expected some of {sorted(_RESET_OPTIONS)}")
+        if "kind" in options:
+            if options["kind"] not in KINDS:
+                raise ValueError(f"unknown kind {options['kind']!r}: expected one of {KINDS}")
+            self.kind = options["kind"]
+        if "unsolvable" in options:
+            self.unsolvable = bool(options["unsolvable"])
+        if "layout" in options:
+            maze = as_maze(options["layout"])
+            if maze.shape != self.shape:
+                raise ValueError(f"reset layout has shape {maze.shape}; this env's spaces are {self.shape} "
+                                 f"(make a new env for another size)")
+            self.fixed_layout = maze
+        if self.fixed_layout is not None:
+            maze = self.fixed_layout
+        else:
+            maze = generate(self.shape[0], kind=self.kind, seed=int(self.np_random.integers(2**31 - 1)),
+                            min_moves=self.min_moves, unsolvable=self.unsolvable, action_set="diagonal")
+        if self.world is None or self.world.maze != maze:
+            if self.world is not None:
+                self.world.close()
+            self.world = IcubBoardWorld(maze, **self._world_kwargs)
+            self._policy_overlay = None  # a policy drawn for another maze
+            self._model_cache = None
+        self.maze = maze
+        self.world.reset()
+        self._t0 = self.world.time
+        self._optimal = optimal_moves(maze, action_set="diagonal")
+        self.moves = 0
+        self.arm_motions = 0
+        self._captured = False
+        self._frames = []
+        self.vision_failures = 0
+        self._offline_vision()
+        self._read_ball()
+        return self._obs(), self._info()
+
+    def step(self, action):
+        if self.maze is None:
+            raise RuntimeError("call reset() before step()")
+        if not self.action_space.contains(action):
+            raise ValueError(f"invalid action {action!r} for {self.action_space}")
+        if self._captured:
+            raise RuntimeError("the episode has ended (ball captured): call reset()")
+        a = int(action)
+        k = a - 1 if a > 0 else int(self.np_random.integers(len(self._dirs)))
+        w = self.world
+        expected, _, _ = roll(self.maze, w.ball_cell, self._dirs[k])
+        self._frames = []
+        on_frame = self._grab if self.render_mode == "rgb_array" else None
+        res = w.macro_tilt(self._dirs[k], on_frame=on_frame, frame_dt=self.render_dt)
+        self.moves += 1
+        self.arm_motions += 1
+        self._captured = res.captured
+        self._read_ball()
+        if on_frame is not None:
+            self._grab(w)
+        r_goal = self.goal_reward if res.captured else 0.0
+        r_step = 0.0 if res.captured else -self.step_cost
+        info = self._info()
+        info.update(executed=ACTION_NAMES[k + 1], path=res.path, settled=res.settled, tilt_time=res.duration,
+                    mdp_rest_cell=expected, mdp_agrees=res.rest_cell == expected, reward_goal=r_goal,
+                    reward_step=r_step)
+        trunc = not res.captured and self.moves >= self.max_steps
+        return self._obs(), r_goal + r_step, res.captured, trunc, info
+
+    def render(self):
+        if self.render_mode != "rgb_array" or self.world is None:
+            return None
+        if self._frames:
+            frames, self._frames = self._frames, []
+            return frames
+        return self._composite(self.world)
+
+    def close(self):
+        if self.world is not None:
+            self.world.close()
+
+    # ----------------------------------------------------------------- planner's view
+    @property
+    def sim_time(self) -> float:
+        """Simulated seconds since the last reset."""
+        return 0.0 if self.world is None else self.world.time - self._t0
+
+    @property
+    def solvable(self) -> bool:
+        """Whether the planner sees a path: on the vision's grid in "vision" mode."""
+        if self.obs_mode == "vision":
+            return self.vision_maze is not None and optimal_moves(self.vision_maze, action_set="diagonal") is not None
+        return self._optimal is not None
+
+    def tabular_model(self):
+        """The model the robot plans on. ``model="mdp"``: the tilt MDP of the maze its eye
+        read ("vision" mode) or of the true maze ("pixels"). ``model="sampled"``: the
+        thesis's sample-based model, ``samples`` arm-driven macro tilts per free cell
+        and direction on a twin of this board (`robomaze.maze.sampled`; slow: about
+        0.07 s of wall time per sample)."""
+        if self.model_kind == "sampled":
+            if self._model_cache is None:
+                from robomaze.maze.sampled import sample_model
+
+                twin = IcubBoardWorld(self.maze, **self._world_kwargs)  # the episode's world stays untouched
+                self._model_cache = sample_model(twin, action_set="diagonal", samples=self.samples,
+                                                 goal_reward=self.goal_reward, step_cost=self.step_cost)
+                twin.close()
+            return self._model_cache
+        maze = self.vision_maze if self.obs_mode == "vision" else self.maze
+        if maze is None:
+            raise RuntimeError("the offline vision could not read this board: there is nothing to plan on")
+        return tilt_model(maze, action_set="diagonal", goal_reward=self.goal_reward, step_cost=self.step_cost)
+
+    def show_policy(self, actions) -> None:
+        """Draw these per-cell actions (``actions[row, col]``, -1 = none) as arrows on rendered eye views."""
+        a = np.asarray(actions)
+        if a.shape != self.shape:
+            raise ValueError(f"policy actions have shape {a.shape}, the maze {self.shape}")
+        self._policy_overlay = a.astype(np.int64)
+
+    # ----------------------------------------------------------------- vision
+    def _eye(self) -> np.ndarray:
+        return self.world.render("eye", self.width, self.height)
+
+    def _offline_vision(self) -> None:
+        w = self.world
+        lay = BoardLayout.from_board_geometry(w.geo)
+        cam = CameraModel.from_fovy(EYE_FOVY, self.width, self.height)
+        self.pipeline = VisionPipeline(self.shape[0], layout=lay, camera=cam)
+        self.vision_maze, self._vision_offline_error = None, None
+        ball = w.model.geom("ball").id
+        alpha = float(w.model.geom_rgba[ball, 3])
+        w.model.geom_rgba[ball, 3] = 0.0  # the thesis reads the empty board before the ball is placed
+        try:
+            frame = self._eye()
+        finally:
+            w.model.geom_rgba[ball, 3] = alpha
+        try:
+            self.vision_maze = self.pipeline.analyse_offline(frame).maze
+        except VisionError as exc:
+            self._vision_offline_error = f"{type(exc).__name__}: {exc}"
+            self.vision_failures += 1
+        self._vision_cell = tuple(self.vision_maze.start) if self.vision_maze is not None else (0, 0)
+        self._vision_ok, self._vision_error = self.vision_maze is not None, self._vision_offline_error
+        self._last_reading = None
+
+    def _read_ball(self) -> None:
+        self._eye_frame = self._eye()
+        if self.vision_maze is None:
+            self._vision_ok = False
+            return
+        try:
+            reading = self.pipeline.analyse_online(self._eye_frame)
+        except VisionError as exc:
+            self._vision_ok, self._vision_error = False, f"{type(exc).__name__}: {exc}"
+            self.vision_failures += 1
+            return
+        cell = tuple(int(v) for v in reading.ball_cell)
+        if self.vision_maze.walls[cell]:
+            # A reading on a wall cell cannot be right: keep the last good one.
+            self._vision_ok, self._vision_error = False, f"ball read on wall cell {cell}"
+            self.vision_failures += 1
+            return
+        self._vision_cell, self._vision_ok, self._vision_error = cell, True, None
+        self._last_reading = reading
+
+    # ----------------------------------------------------------------- frames
+    def _grab(self, world) -> None:
+        self._frames.append(self._composite(world))
+
+    def _overlay(self, eye: np.ndarray) -> np.ndarray:
+        """The eye's view with the vision's grid, the ball it read and the policy's arrows."""
+        img = cv2.resize(eye, (self.render_width, self.render_height), interpolation=cv2.INTER_AREA)
+        reading = self._last_reading if self._last_reading is not None else self.pipeline.offline
+        if reading is None:
+            return img
+        sx, sy = self.render_width / self.width, self.render_height / self.height
+        to_img = np.linalg.inv(reading.homography)
+        n = self.shape[0]
+
+        def px(points):
+            p = cv2.perspectiveTransform(np.asarray(points, dtype=np.float64).reshape(-1, 1, 2), to_img)
+            return (p.reshape(-1, 2) * [sx, sy]).round().astype(np.int32)
+
+        for i in range(n + 1):
+            for seg in (((0, i), (n, i)), ((i, 0), (i, n))):
+                a, b = px(seg)
+                cv2.line(img, tuple(int(v) for v in a), tuple(int(v) for v in b), (40, 40, 40), 1, cv2.LINE_AA)
+        if self._policy_overlay is not None and self.vision_maze is not None:
+            for r in range(n):
+                for c in range(n):
+                    a = int(self._policy_overlay[r, c])
+                    if a < 1 or self.vision_maze.walls[r, c]:
+                        continue
+                    dr, dc = _DIRS[a - 1]
+                    p0, p1 = px([(c + 0.5 - 0.3 * dc, r + 0.5 - 0.3 * dr), (c + 0.5 + 0.3 * dc, r + 0.5 + 0.3 * dr)])
+                    cv2.arrowedLine(img, tuple(int(v) for v in p0), tuple(int(v) for v in p1), (30, 60, 200), 1,
+                                    cv2.LINE_AA, tipLength=0.4)
+        if self._last_reading is not None and self._vision_ok:
+            r, c = self._vision_cell
+            centre = px([(c + 0.5, r + 0.5)])[0]
+            cv2.circle(img, tuple(int(v) for v in centre), max(3, int(0.6 * self.render_width / n)),
+                       (255, 255, 255), 2, cv2.LINE_AA)
+        return img
+
+    def _composite(self, world) -> np.ndarray:
+        scene = world.render("scene", self.render_width, self.render_height)
+        eye = world.render("eye", self.width, self.height)
+        return np.concatenate([scene, self._overlay(eye)], axis=1)
+
+    # ----------------------------------------------------------------- obs / info
+    def _obs(self):
+        if self.obs_mode == "pixels":
+            return self._eye_frame.copy()
+        vm = self.vision_maze
+        n = self.shape[0]
+        return {
+            "ball": np.array(self._vision_cell, dtype=np.int64),
+            "goal": np.array(vm.goal if vm is not None else (0, 0), dtype=np.int64),
+            "walls": (vm.walls if vm is not None else np.ones((n, n), dtype=bool)).astype(np.int8),
+            "vision_ok": int(self._vision_ok),
+        }
+
+    def _info(self):
+        w, vm = self.world, self.vision_maze
+        maze_ok = vm is not None and bool(np.array_equal(vm.walls, self.maze.walls)) and \
+            tuple(vm.start) == tuple(self.maze.start) and tuple(vm.goal) == tuple(self.maze.goal)
+        return {"ball_cell": tuple(w.ball_cell), "ball_xy": w.ball_xy, "moves": self.moves,
+                "solvable": self._optimal is not None, "optimal_moves": self._optimal,
+                "layout_hash": self.maze.layout_hash, "sim_time": self.sim_time,
+                "vision_cell": tuple(self._vision_cell), "vision_ok": bool(self._vision_ok),
+                "vision_error": self._vision_error, "vision_failures": self.vision_failures,
+                "vision_maze_ok": maze_ok}
+

@@ -1,0 +1,65 @@
+"""robomaze/IcubMaze-v0: the thesis loop through the eye camera, refusals, arguments."""
+
+import numpy as np
+import pytest
+
+from robomaze.agents.maze import plan, run_episode
+from robomaze.envs.icub_maze import IcubMazeEnv
+from robomaze.maze import generate
+
+
+@pytest.fixture(scope="module")
+def env():
+    e = IcubMazeEnv(layout=generate(16, seed=6), render_mode="rgb_array")
+    yield e
+    e.close()
+
+
+def test_offline_vision_reads_the_board_and_the_loop_solves_it(env):
+    obs, info = env.reset(seed=0)
+    assert info["vision_maze_ok"] and obs["vision_ok"] == 1
+    np.testing.assert_array_equal(obs["walls"].astype(bool), env.maze.walls)
+    assert tuple(obs["ball"]) == info["ball_cell"] == env.maze.start
+    assert env.solvable and info["solvable"]
+    policy = plan(env.tabular_model(), env.maze, "value-iteration", budget=None, seed=0)
+    env.show_policy(policy.actions)
+    res = run_episode(env, lambda o, i: policy.act(o), seed=0)
+    assert res["solved"] and not res["refused"]
+    assert res["moves"] <= 2 * res["optimal_moves"]
+    assert env.vision_failures == 0
+    assert env.sim_time > res["moves"] * 1.0  # every tilt takes simulated time
+    frames = env.render()
+    assert isinstance(frames, list) and frames[0].shape == (240, 640, 3) and frames[0].dtype == np.uint8
+
+
+def test_unsolvable_maze_is_refused_without_an_arm_motion():
+    e = IcubMazeEnv(layout=generate(16, seed=2, unsolvable=True))
+    obs, info = e.reset(seed=1)
+    q0 = e.world.arm_q
+    assert not info["solvable"] and not e.solvable and info["optimal_moves"] is None
+    res = run_episode(e, None if not e.solvable else (lambda o, i: 1), seed=1)
+    assert res["refused"] and res["moves"] == 0
+    assert e.arm_motions == 0
+    np.testing.assert_array_equal(e.world.arm_q, q0)
+    e.close()
+
+
+def test_pixels_mode_observes_the_eye_camera():
+    e = IcubMazeEnv(layout=generate(16, seed=6), obs_mode="pixels", width=160, height=120)
+    obs, _ = e.reset(seed=0)
+    assert e.observation_space.contains(obs) and obs.std() > 10
+    obs2, r, term, trunc, info = e.step(1)
+    assert obs2.shape == (120, 160, 3) and info["executed"] == "NE" and e.arm_motions == 1
+    assert r == pytest.approx(-0.01) or term
+    e.close()
+
+
+def test_arguments_and_options_are_checked(env):
+    with pytest.raises(ValueError, match="obs_mode"):
+        IcubMazeEnv(obs_mode="state")
+    with pytest.raises(ValueError, match="square"):
+        IcubMazeEnv(layout="##########\n#S......G#\n##########")
+    with pytest.raises(ValueError, match="unknown reset option"):
+        env.reset(options={"bogus": 1})
+    with pytest.raises(ValueError, match="shape"):
+        env.show_policy(np.zeros((3, 3)))
