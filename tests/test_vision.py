@@ -293,3 +293,12 @@ def test_find_markers_reports_how_many(frames):
     with pytest.raises(MarkersNotFoundError) as err:
         find_markers(mask2)
     assert err.value.details["found"] == 3
+
+
+def test_marker_cut_by_the_frame_edge_is_refused():
+    # Shift the board so the top-left marker straddles the image border: its
+    # centroid would no longer be its centre, and the grid would shift silently.
+    pose = CameraPose(offset=(0.34, 0.14))
+    frame = render(MAZE, pose)
+    with pytest.raises(MarkersNotFoundError, match="cut by the image edge"):
+        VisionPipeline(32).analyse_offline(frame)

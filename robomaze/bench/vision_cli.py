@@ -56,15 +56,16 @@ def _rest_xy(world, rng) -> np.ndarray:
 class MujocoScenes:
     """Scenes of the MuJoCo board seen by its top camera with randomised pose and lighting.
 
-    Camera: azimuth, elevation and roll each within ±jitter degrees of straight
-    down (north up), distance within ±jitter % of 0.46 m, look-at point within
-    ±4 mm. Lighting: sun diffuse 0.35..0.75, ambient 0..0.2, headlight 0.3..0.6,
+    Camera: pitch (north-south tilt), yaw (east-west tilt) and roll each within
+    ±jitter degrees of straight down (north up), distance within ±jitter % of
+    0.46 m, look-at point within ±4 mm. Lighting: sun diffuse 0.35..0.75, ambient 0..0.2, headlight 0.3..0.6,
     sun direction within ~20° of vertical. Sensor: Gaussian noise σ 1..6 grey
     levels. A hidden marker is made fully transparent in both frames.
     """
 
-    def __init__(self, size: tuple[int, int] = FRAME_SIZE):
+    def __init__(self, size: tuple[int, int] = FRAME_SIZE, noise: tuple[float, float] = (1.0, 6.0)):
         self.size = size
+        self.noise = noise  # sensor noise sigma range, grey levels
 
     def render(self, maze: Maze, rng: np.random.Generator, *, jitter_deg: float, hide_marker: bool) -> RenderedScene:
         from robomaze.maze.board import MARKER_NAMES
@@ -74,8 +75,14 @@ class MujocoScenes:
         try:
             j = float(jitter_deg)
             u = lambda a: float(rng.uniform(-a, a))  # noqa: E731
-            world.set_camera_pose("top", lookat=[u(0.004), u(0.004), MOUNT_HEIGHT], distance=TOP_DISTANCE * (1 + u(j) / 100),
-                                  azimuth=90.0 + u(j), elevation=-90.0 + u(j), roll=u(j))
+            # Pitch tilts the view north-south, yaw east-west, roll turns the image. At
+            # straight down, MuJoCo's azimuth also turns the image: the tilt direction
+            # goes into the azimuth and is taken back out of the roll.
+            pitch, yaw, roll = u(j), u(j), u(j)
+            tilt, phi = float(np.hypot(pitch, yaw)), float(np.degrees(np.arctan2(yaw, pitch)))
+            world.set_camera_pose("top", lookat=[u(0.004), u(0.004), MOUNT_HEIGHT],
+                                  distance=TOP_DISTANCE * (1 + u(j) / 100), azimuth=90.0 + phi,
+                                  elevation=-90.0 + tilt, roll=roll - phi)
             world.set_lighting(diffuse=float(rng.uniform(0.35, 0.75)), ambient=float(rng.uniform(0.0, 0.2)),
                                headlight=float(rng.uniform(0.3, 0.6)), direction=[u(0.35), u(0.35), -1.0])
             m = world.model
@@ -89,7 +96,7 @@ class MujocoScenes:
             off = world.render("top", w, h)
             m.geom_rgba[ball, 3] = 1.0
             on = world.render("top", w, h)
-            sigma = float(rng.uniform(1.0, 6.0))
+            sigma = float(rng.uniform(*self.noise))
             off, on = (np.clip(f + rng.normal(0, sigma, f.shape), 0, 255).astype(np.uint8) for f in (off, on))
             geo = world.geo
             x, y = world.ball_xy
@@ -272,13 +279,31 @@ def read_image(path: str) -> np.ndarray:
     return cv2.cvtColor(img, cv2.COLOR_BGR2RGB)
 
 
-def image_command(args) -> int:
-    """Read one image, write the thesis's figures 11-19 for it into ``args.out``."""
+def write_figures(pipe: VisionPipeline, res: VisionResult, out: str, *, online: VisionResult | None = None
+                  ) -> list[str]:
+    """Figures 11-19 of one reading: the pipeline's panels, then value iteration on
+    the extracted maze's tilt MDP (normalised log value, raw and smoothed policy)."""
     from robomaze.agents.tabular import smooth_policy, value_iteration
     from robomaze.maze import tilt_model
     from robomaze.maze.figures import policy_figure, value_figure
     from robomaze.vision.debug import write_debug_figures
 
+    os.makedirs(out, exist_ok=True)
+    written = write_debug_figures(pipe, res, out, online=online)
+    maze = res.maze
+    policy = value_iteration(tilt_model(maze))
+    raw = policy.info.get("raw_actions", policy.actions)
+    n = res.grid_size
+    written.append(value_figure(maze, policy.value, os.path.join(out, "17_value_log.png"),
+                                title=f"normalised log value ({n}x{n} extracted grid)"))
+    written.append(policy_figure(maze, raw, os.path.join(out, "18_policy_raw.png"), title="raw policy"))
+    written.append(policy_figure(maze, smooth_policy(policy).actions, os.path.join(out, "19_policy_smoothed.png"),
+                                 title="smoothed policy"))
+    return written
+
+
+def image_command(args) -> int:
+    """Read one image, write the thesis's figures 11-19 for it into ``args.out``."""
     frame = read_image(args.image)
     layout = physics_layout() if args.board == "physics" else None
     pipe = VisionPipeline(args.grid, layout=layout, keep_images=True)
@@ -296,15 +321,8 @@ def image_command(args) -> int:
         online_note = f"no ball read: {exc}"
     else:
         online_note = f"ball at cell {online.ball_cell} (Hough {'confirmed' if online.ball_confirmed else 'not confirmed'})"
-    os.makedirs(args.out, exist_ok=True)
-    written = write_debug_figures(pipe, res, args.out, online=online)
+    written = write_figures(pipe, res, args.out, online=online)
     maze = res.maze
-    policy = value_iteration(tilt_model(maze))
-    raw = policy.info.get("raw_actions", policy.actions)
-    written.append(value_figure(maze, policy.value, os.path.join(args.out, "17_value_log.png")))
-    written.append(policy_figure(maze, raw, os.path.join(args.out, "18_policy_raw.png"), title="raw policy"))
-    written.append(policy_figure(maze, smooth_policy(policy).actions, os.path.join(args.out, "19_policy_smoothed.png"),
-                                 title="smoothed policy"))
     out = {"grid": args.grid, "mode": res.diagnostics["mode"], "start": list(res.start), "goal": list(res.goal), "connected": maze.connected,
            "confidence": round(res.confidence, 4), "ball_cell": list(online.ball_cell) if online else None,
            "figures": written, "note": online_note}

@@ -40,6 +40,12 @@ class Region:
         w, h = self.bbox[2], self.bbox[3]
         return max(w, h) / float(max(1, min(w, h)))
 
+    def touches_edge(self, shape: tuple[int, ...], margin: int = 1) -> bool:
+        """True if the region reaches the image border: a marker cut by the frame,
+        whose centroid is no longer its centre."""
+        x, y, w, h = self.bbox
+        return x < margin or y < margin or x + w > shape[1] - margin or y + h > shape[0] - margin
+
     @property
     def blob_like(self) -> bool:
         return self.fill >= 0.45 and self.aspect <= 2.5
@@ -148,6 +154,11 @@ def find_markers(mask: np.ndarray, *, min_area: int | None = None, max_area_rati
         raise MarkersNotFoundError(f"found {len(regions)} of the 4 red corner markers "
                                    f"(blob-shaped red regions of >= {min_area} px)", found=len(regions))
     four = regions[:4]
+    cut = [r for r in four if r.touches_edge(mask.shape)]
+    if cut:
+        x, y = cut[0].centroid
+        raise MarkersNotFoundError(f"{len(cut)} marker(s) cut by the image edge (near x={x:.0f}, y={y:.0f}): "
+                                   "the board is not fully in view", found=4 - len(cut))
     areas = np.array([r.area for r in four], dtype=float)
     if areas.max() > max_area_ratio * areas.min():
         raise MarkersNotFoundError(f"the four largest red regions differ in size {int(areas.max())} vs "
@@ -159,7 +170,8 @@ def find_markers(mask: np.ndarray, *, min_area: int | None = None, max_area_rati
     return corners, by_corner
 
 
-def split_markers_and_ball(regions: list[Region], *, marker_area: float | None = None,
+def split_markers_and_ball(regions: list[Region], *, shape: tuple[int, ...] | None = None,
+                           marker_area: float | None = None,
                            expected_corners: np.ndarray | None = None, max_area_ratio: float = 6.0,
                            area_tolerance: float = 1.6) -> tuple[np.ndarray, Region]:
     """Online: among the five largest blob-shaped red regions, the ball is the one
@@ -203,6 +215,8 @@ def split_markers_and_ball(regions: list[Region], *, marker_area: float | None =
                                   "lie inside the quadrilateral of the other four")
     i = inside[0]
     corners = order_corners(np.delete(pts, i, axis=0).astype(float))
+    if shape is not None and any(b.touches_edge(shape) for j, b in enumerate(blobs) if j != i):
+        raise MarkersNotFoundError("a marker is cut by the image edge: the board is not fully in view", found=3)
     if marker_area is not None:
         areas = np.array([b.area for j, b in enumerate(blobs) if j != i], dtype=float)
         if np.any(np.abs(np.log(areas / marker_area)) >= np.log(area_tolerance)):

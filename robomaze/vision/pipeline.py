@@ -178,7 +178,7 @@ class VisionPipeline:
         frame = check_frame(frame)
         off, n = self.offline, self.grid_size
         regions = red_regions_coarse(frame, self.thresholds, min_area=min_region_area(frame.shape))
-        corners, ball_region = split_markers_and_ball(regions, marker_area=self._marker_area,
+        corners, ball_region = split_markers_and_ball(regions, shape=frame.shape, marker_area=self._marker_area,
                                                       expected_corners=off.corners)
         hs = self._homographies(corners, off.maze_box)
         ball: BallReading = read_ball(frame, ball_region, hs["ball"], n)

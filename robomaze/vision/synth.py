@@ -189,7 +189,7 @@ def random_scene(maze: Maze, rng: np.random.Generator, *, jitter_deg: float = 5.
         raise ValueError(f"hide_marker_rate must lie in [0, 1], got {hide_marker_rate}")
     j = float(jitter_deg)
     u = lambda a: float(rng.uniform(-a, a))  # noqa: E731
-    pose = CameraPose(yaw_deg=u(j), pitch_deg=u(j), roll_deg=u(j), distance=2.0 * (1 + u(j) / 100.0),
+    pose = CameraPose(yaw_deg=u(j), pitch_deg=u(j), roll_deg=u(j), distance=2.2 * (1 + u(j) / 100.0),
                       offset=(u(0.03), u(0.03)))
     light = Lighting(gain=float(rng.uniform(0.75, 1.2)), gradient=(u(0.15), u(0.15)),
                      tint=tuple(float(1 + u(0.06)) for _ in range(3)), noise_sigma=float(rng.uniform(1, 6)),
