@@ -70,15 +70,15 @@ def test_bad_arguments_raise_clear_errors(kwargs, match):
 
 def test_continuous_mode_tilts_the_board_and_pays_progress():
     env = BallMazeEnv(layout=SMALL, action_mode="continuous")
-    assert env.dt == pytest.approx(0.02) and env.action_space.shape == (2,)
+    assert env.dt == pytest.approx(0.05) and env.action_space.shape == (2,)
     obs, _ = env.reset(seed=0)
-    for _ in range(20):  # lower the south side: tilt about x grows positive
+    for _ in range(10):  # lower the south side: tilt about x grows positive
         obs, r, term, trunc, info = env.step(np.array([0.0, -1.0], dtype=np.float32))
     assert obs["tilt"][0] > np.radians(5) and abs(obs["tilt"][1]) < np.radians(0.5)
     assert obs["ball_xy"][1] < env.world.geo.cell_center(SMALL.start)[1]  # rolled south
     total = 0.0
     env.reset(seed=0)
-    for _ in range(40):
+    for _ in range(16):
         _, r, term, trunc, info = env.step(np.array([0.0, -1.0], dtype=np.float32))
         total += info["reward_progress"]
     d = SMALL.bfs_distances(SMALL.goal)

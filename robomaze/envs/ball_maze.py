@@ -43,7 +43,8 @@ class BallMazeEnv(gym.Env):
     (CyberRunner-style): component 0 lowers the east side, component 1 the north
     side, at up to ``max_tilt_rate`` degrees per second; the servo targets are
     integrated and held inside the +-10 degree tilt limits (the mount's end
-    stops). One step lasts ``frame_skip`` physics steps (``dt`` = 0.02 s).
+    stops). One step lasts ``frame_skip`` physics steps of 5 ms (``dt`` =
+    0.05 s: 20 Hz control).
 
     ## Observation Space
 
@@ -230,6 +231,10 @@ class BallMazeEnv(gym.Env):
         self._t0 = self.world.time
         self._optimal = optimal_moves(maze, action_set=self.action_set)
         self._dist = maze.bfs_distances(maze.goal)
+        self._layout_hash = maze.layout_hash  # hashing the text each step would dominate a step's cost
+        self._d0 = max(1, int(self._dist[maze.start]))
+        self._goal = np.array(maze.goal, dtype=np.int64)
+        self._goal_xy = self.world.geo.cell_center(maze.goal)
         self.moves = 0
         self._captured = False
         self._frames = []
@@ -269,25 +274,24 @@ class BallMazeEnv(gym.Env):
 
     def _step_continuous(self, action):
         w = self.world
-        a = np.asarray(action, dtype=np.float64)
         before = w.ball_cell
-        # Component 0 lowers the east side (+tilt_y), component 1 the north side (-tilt_x).
-        tx, ty = w.tilt_target
+        # Component 0 lowers the east side (+tilt_y), component 1 the north side (-tilt_x);
+        # the integrated targets stop at the mount's end stops (tilt limits).
+        ctrl = w.data.ctrl
         step = self.max_tilt_rate * self.dt
         lim = w.tilt_limit
-        tx = float(np.clip(tx - a[1] * step, -lim, lim))
-        ty = float(np.clip(ty + a[0] * step, -lim, lim))
-        w.set_tilt_target(tx, ty)
+        ax, ay = w._act
+        ctrl[ax] = min(lim, max(-lim, ctrl[ax] - float(action[1]) * step))
+        ctrl[ay] = min(lim, max(-lim, ctrl[ay] + float(action[0]) * step))
         w.step(self.frame_skip)
         cell = w.ball_cell
         self._captured = cell == self.maze.goal
-        d0 = max(1, int(self._dist[self.maze.start]))
         d_before, d_after = int(self._dist[before]), int(self._dist[cell])
-        r_prog = (d_before - d_after) / d0 if d_before >= 0 and d_after >= 0 else 0.0
+        r_prog = (d_before - d_after) / self._d0 if d_before >= 0 and d_after >= 0 else 0.0
         r_goal = self.goal_reward if self._captured else 0.0
         r_step = -self.time_cost
         info = self._info()
-        info.update(reward_goal=r_goal, reward_step=r_step, reward_progress=r_prog)
+        info["reward_goal"], info["reward_step"], info["reward_progress"] = r_goal, r_step, r_prog
         trunc = not self._captured and self.moves >= self.max_steps
         return self._obs(), r_goal + r_step + r_prog, self._captured, trunc, info
 
@@ -338,20 +342,19 @@ class BallMazeEnv(gym.Env):
         w = self.world
         if self.obs_mode == "pixels":
             return w.render(self.camera, self.width, self.height)
-        hx, hy = w.geo.half_extent
-        cell = w.ball_cell
+        # The rim keeps the ball's centre inside the grid (tested), so the
+        # state lies in the observation space without clipping.
         return {
-            "ball": np.array([min(max(cell[0], 0), self.shape[0] - 1), min(max(cell[1], 0), self.shape[1] - 1)],
-                             dtype=np.int64),
-            "ball_xy": np.clip(w.ball_xy, [-hx, -hy], [hx, hy]),
-            "ball_vel": np.clip(w.ball_vel, -10.0, 10.0),
+            "ball": np.array(w.ball_cell, dtype=np.int64),
+            "ball_xy": w.ball_xy,
+            "ball_vel": w.ball_vel,
             "tilt": w.tilt,
-            "goal": np.array(self.maze.goal, dtype=np.int64),
-            "goal_xy": w.geo.cell_center(self.maze.goal),
+            "goal": self._goal.copy(),
+            "goal_xy": self._goal_xy.copy(),
         }
 
     def _info(self):
         w = self.world
         return {"ball_cell": tuple(w.ball_cell), "ball_xy": w.ball_xy, "moves": self.moves,
                 "solvable": self._optimal is not None, "optimal_moves": self._optimal,
-                "layout_hash": self.maze.layout_hash, "sim_time": self.sim_time}
+                "layout_hash": self._layout_hash, "sim_time": self.sim_time}

@@ -18,9 +18,9 @@ towards its north (row - 1), z up. Cell ``(r, c)`` has its centre at
 
 Physical sizes (defaults): board 0.30 m across including a 0.02 m rim, so a
 32 x 32 maze has 8.1 mm cells; ball radius 0.35 cells (below half a cell, so it
-fits every corridor), steel (7800 kg/m^3); walls 2.4 ball radii high with an
-invisible lid on top (collision group 3, never rendered by default) so a
-bouncing ball cannot hop a wall. Contact parameters follow the BRIO-like model
+fits every corridor), steel (7800 kg/m^3); walls 2.4 ball radii high; the ball's
+vertical slide is limited to the wall height (an invisible lid), so a bouncing
+ball cannot hop a wall. Contact parameters follow the BRIO-like model
 of Lassahn & Hensel (REFERENCES.md): wall restitution 0.11 (MuJoCo's contact
 damping ratio 0.575 gives that coefficient of restitution for a spring-damper
 contact), sliding friction 0.3 and a rolling resistance coefficient of 0.00118
@@ -54,7 +54,7 @@ ROLLING_RESISTANCE = 0.00118
 SLIDING_FRICTION = 0.3
 BALL_DRAG = 1.5  # 1/s
 MARKER_NAMES = ("marker_nw", "marker_ne", "marker_se", "marker_sw")
-# geom group 3 is hidden by MuJoCo's default visual options: used for the lid.
+# geom/site group 3 is hidden by MuJoCo's default visual options.
 HIDDEN_GROUP = 3
 MARKER_THICKNESS = 0.001
 
@@ -252,9 +252,6 @@ def build_board(parent, geo: BoardGeometry):
             ((hx + rim / 2, 0), (rim / 2, hy)), ((-hx - rim / 2, 0), (rim / 2, hy))]
     for i, ((x, y), (ax, ay)) in enumerate(rims):
         box(f"rim{i}", (x, y, wh / 2), (ax, ay, wh / 2), WALL_RGB, solref=wall_solref)
-    # Lid: keeps a bouncing ball below the wall tops; hidden from cameras.
-    board.add_geom(name="lid", type=BOX, size=[ex, ey, 0.001], pos=[o[0], o[1], wh + 0.001 + o[2]],
-                   rgba=[1, 1, 1, 0.0], group=HIDDEN_GROUP, mass=0, contype=0, conaffinity=2, condim=1)
     # Corner markers: flat red discs on the rim's corners, visual only.
     for name, p in zip(MARKER_NAMES, geo.marker_positions()):
         board.add_geom(name=name, type=CYLINDER, size=[geo.marker_radius, MARKER_THICKNESS / 2, 0],
@@ -285,7 +282,11 @@ def build_board(parent, geo: BoardGeometry):
     carriage.add_joint(name="ball_x", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[1, 0, 0], ref=float(bx), damping=drag)
     ball = carriage.add_body(name="ball")
     ball.add_joint(name="ball_y", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[0, 1, 0], ref=float(by), damping=drag)
-    ball.add_joint(name="ball_z", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[0, 0, 1], ref=float(r))
+    # The z slide's upper limit is the lid: a bouncing ball stays below the wall
+    # tops (a joint limit costs nothing until reached; a lid geom would be a
+    # collision candidate at every step).
+    ball.add_joint(name="ball_z", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[0, 0, 1], ref=float(r),
+                   limited=mujoco.mjtLimited.mjLIMITED_TRUE, range=[r - geo.pocket_depth - 0.001, wh - r])
     ball.add_joint(name="ball_rot", type=mujoco.mjtJoint.mjJNT_BALL)
     ball.add_geom(name="ball", type=SPHERE, size=[r, 0, 0], rgba=rgba(BALL_RGB), density=BALL_DENSITY,
                   contype=2, conaffinity=0, condim=3,

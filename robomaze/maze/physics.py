@@ -31,7 +31,10 @@ TILT_LIMIT_DEG = 10.0
 # about 0.25 s without overshoot. Pinned: tests/test_board.py checks the step.
 TILT_KP = 10.0  # N m / rad
 TILT_KV = 0.5  # N m s / rad
-TIMESTEP = 0.002  # s; the ball moves under a third of its radius per step at 0.4 m/s
+# s; at the fastest speed seen under random extreme tilts (0.36 m/s, rolling
+# drag included) the ball moves 0.6 radii per step on a 32 x 32 board, and its
+# centre never enters a wall cell (tests/test_board.py, scripts/bench_ballmaze.py).
+TIMESTEP = 0.005
 MOUNT_HEIGHT = 0.80  # m, table top to tilt axes
 OFFSCREEN = (1280, 960)  # largest render size
 
@@ -162,6 +165,12 @@ class BallMazeWorld:
         self._qrot = int(m.joint("ball_rot").qposadr[0])
         self._vrot = int(m.joint("ball_rot").dofadr[0])
         self._qt = np.array([m.joint(n).qposadr[0] for n in ("tilt_x", "tilt_y")])
+        # Contiguous slices for the hot getters (fancy indexing allocates twice).
+        for idx in (self._qb, self._vb, self._qt):
+            assert (np.diff(idx) == 1).all(), "ball and tilt joints must be contiguous"
+        self._sqb = slice(int(self._qb[0]), int(self._qb[0]) + 2)
+        self._svb = slice(int(self._vb[0]), int(self._vb[0]) + 2)
+        self._sqt = slice(int(self._qt[0]), int(self._qt[0]) + 2)
         self._vt = np.array([m.joint(n).dofadr[0] for n in ("tilt_x", "tilt_y")])
         self._act = np.array([m.actuator(n).id for n in ("act_tilt_x", "act_tilt_y")])
         self._board = m.body("board").id
@@ -198,7 +207,7 @@ class BallMazeWorld:
     @property
     def ball_xy(self) -> np.ndarray:
         """Ball centre in the board frame (x east, y north), metres."""
-        return self.data.qpos[self._qb[:2]].copy()
+        return self.data.qpos[self._sqb].copy()
 
     @property
     def ball_z(self) -> float:
@@ -207,11 +216,12 @@ class BallMazeWorld:
     @property
     def ball_vel(self) -> np.ndarray:
         """Ball velocity in the board frame, m/s."""
-        return self.data.qvel[self._vb[:2]].copy()
+        return self.data.qvel[self._svb].copy()
 
     @property
     def ball_cell(self) -> Cell:
-        return self.geo.cell_of(self.ball_xy)
+        q = self.data.qpos
+        return self.geo.cell_of((q[self._sqb.start], q[self._sqb.start + 1]))
 
     @property
     def ball_world(self) -> np.ndarray:
@@ -220,7 +230,7 @@ class BallMazeWorld:
     @property
     def tilt(self) -> np.ndarray:
         """Current (tilt_x, tilt_y) joint angles, radians."""
-        return self.data.qpos[self._qt].copy()
+        return self.data.qpos[self._sqt].copy()
 
     @property
     def tilt_target(self) -> np.ndarray:
