@@ -2,6 +2,7 @@
 side by side with the physics board on its two-axis mount (robomaze.maze.physics).
 
     MUJOCO_GL=egl python scripts/bench_icub.py [--mazes 3] [--size 16] [--json]
+    MUJOCO_GL=egl python scripts/bench_icub.py --figures envs/maze/figures   # the page's pictures
 
 Simulated seconds per tilt are the same for both worlds by design only if the
 arm's motions take as long as the mount's servo moves; the figures show it.
@@ -20,8 +21,11 @@ import numpy as np  # noqa: E402
 
 from robomaze.maze import generate  # noqa: E402
 from robomaze.maze.physics import BallMazeWorld  # noqa: E402
-from robomaze.maze.tilt import DIAGONAL_DIRECTIONS  # noqa: E402
+from robomaze.maze.tilt import ACTION_NAMES, DIAGONAL_DIRECTIONS  # noqa: E402
 from robomaze.robot.scene import IcubBoardWorld  # noqa: E402
+
+
+RATIO = 0.8  # the envs' default diagonal_ratio (IcubMaze-v0, BallMaze-v0)
 
 
 def bench(make, mazes, seed, size, tilts):
@@ -51,6 +55,47 @@ def bench(make, mazes, seed, size, tilts):
     return {k: float(np.mean(v)) for k, v in rows.items()}
 
 
+def figures(out_dir: str, seed: int = 6) -> list[str]:
+    """The iCub page's pictures: scene and eye view (with the vision overlay and the
+    policy's arrows), and the joint trajectories of the four tilts."""
+    import imageio.v2 as imageio
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from robomaze.agents.maze import plan
+    from robomaze.envs.icub_maze import IcubMazeEnv
+    from robomaze.robot.model import ARM_JOINTS
+
+    os.makedirs(out_dir, exist_ok=True)
+    env = IcubMazeEnv(layout=generate(16, seed=seed), render_mode="rgb_array", render_width=480, render_height=360)
+    env.reset(seed=seed)
+    policy = plan(env.tabular_model(), env.maze, "value-iteration", budget=None, seed=seed)
+    env.show_policy(policy.actions)
+    paths = [os.path.join(out_dir, "icub_scene_and_eye.png")]
+    imageio.imwrite(paths[0], env.render())
+    ctl = env.world.controller
+    fig, axes = plt.subplots(1, 4, figsize=(14, 3.2), sharey=True)
+    for ax, d in zip(axes, DIAGONAL_DIRECTIONS):
+        out, back = ctl.tilt_trajectory(d), ctl.level_trajectory(d)
+        ts, qo = out.sample(101)
+        _, qb = back.sample(101)
+        t = np.concatenate([ts, ts + out.duration + 0.5])
+        q = np.vstack([qo, qb])
+        for j, name in enumerate(ARM_JOINTS):
+            ax.plot(t, np.degrees(q[:, j] - ctl.q_level[j]), label=name[2:])
+        ax.set_title(f"{ACTION_NAMES[1 + DIAGONAL_DIRECTIONS.index(d)]}: tilt, hold 0.5 s, level")
+        ax.set_xlabel("s")
+    axes[0].set_ylabel("joint angle - level pose [deg]")
+    axes[-1].legend(fontsize=7, loc="upper right")
+    fig.tight_layout()
+    paths.append(os.path.join(out_dir, "icub_tilt_trajectories.png"))
+    fig.savefig(paths[-1], dpi=90)
+    env.close()
+    return paths
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--mazes", type=int, default=3)
@@ -58,16 +103,21 @@ def main(argv=None):
     ap.add_argument("--tilts", type=int, default=8)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--json", action="store_true")
+    ap.add_argument("--figures", metavar="DIR", help="write the iCub page's pictures to DIR and exit")
     args = ap.parse_args(argv)
-    icub = bench(lambda m: IcubBoardWorld(m), args.mazes, args.seed, args.size, args.tilts)
-    world = IcubBoardWorld(generate(args.size, seed=args.seed))
+    if args.figures:
+        for p in figures(args.figures):
+            print(p)
+        return
+    icub = bench(lambda m: IcubBoardWorld(m, diagonal_ratio=RATIO), args.mazes, args.seed, args.size, args.tilts)
+    world = IcubBoardWorld(generate(args.size, seed=args.seed), diagonal_ratio=RATIO)
     per_direction = {}
     for d in DIAGONAL_DIRECTIONS:
         world.reset()
         world.macro_tilt(d)
         per_direction[str(d)] = {k: round(v, 4) if isinstance(v, float) else v for k, v in world.last_stats.items()}
     world.close()
-    mount = bench(lambda m: BallMazeWorld(m), args.mazes, args.seed, args.size, args.tilts)
+    mount = bench(lambda m: BallMazeWorld(m, diagonal_ratio=RATIO), args.mazes, args.seed, args.size, args.tilts)
     out = {"icub_arm": icub, "physics_mount": mount, "icub_tilt_phases": per_direction,
            "note": "scene_ms: icub 'scene' camera (whole robot) vs the mount's 'top' camera; eye 320x240"}
     if args.json:
