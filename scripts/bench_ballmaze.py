@@ -37,72 +37,98 @@ from robomaze.maze.physics import BallMazeWorld  # noqa: E402
 from robomaze.maze.sampled import agreement  # noqa: E402
 
 
-def _random_run(env, seconds: float, dt: float, check=None) -> dict:
-    env.action_space.seed(0)
-    env.reset(seed=0)
-    n = bad = 0
-    t0 = time.perf_counter()
-    while time.perf_counter() - t0 < seconds:
-        _, _, term, trunc, _ = env.step(env.action_space.sample())
-        n += 1
-        if check is not None and check():
-            bad += 1
-        if term or trunc:
-            env.reset()
-    wall = time.perf_counter() - t0
-    return {"env_steps_per_s": n / wall, "sim_s_per_wall_s": n * dt / wall, "steps": n, "dt": dt,
-            "ball_in_wall_steps": bad if check is not None else None}
+class _Runner:
+    """Steps an env with pre-drawn random actions, one chunk at a time."""
+
+    def __init__(self, env, dt: float, check=None, chunk: int = 100):
+        self.env, self.dt, self.check, self.chunk = env, dt, check, chunk
+        env.action_space.seed(0)
+        self.actions = [env.action_space.sample() for _ in range(4096)]
+        self.i = self.bad = 0
+        env.reset(seed=0)
+
+    def __call__(self) -> int:
+        env, acts = self.env, self.actions
+        for _ in range(self.chunk):
+            _, _, term, trunc, _ = env.step(acts[self.i % 4096])
+            self.i += 1
+            if self.check is not None and self.check():
+                self.bad += 1
+            if term or trunc:
+                env.reset()
+        return self.chunk
 
 
-def bench_ballmaze(size: int, seconds: float) -> dict:
+def _interleave(runners: dict, seconds: float) -> dict:
+    """Run the chunks of every runner in turn until ``seconds`` pass; median rate per runner.
+
+    The machine is shared: alternating short chunks exposes all runners to the
+    same load, and the median discards load spikes.
+    """
+    rates = {k: [] for k in runners}
+    t_end = time.perf_counter() + seconds * len(runners)
+    while time.perf_counter() < t_end:
+        for k, fn in runners.items():
+            t0 = time.perf_counter()
+            n = fn()
+            rates[k].append(n / (time.perf_counter() - t0))
+    return {k: float(np.median(v)) for k, v in rates.items()}
+
+
+def bench_throughput(size: int, seconds: float) -> tuple[dict, dict | None]:
     maze = generate(size, kind="perfect", seed=0)
     env = gym.make("robomaze/BallMaze-v0", layout=maze, action_mode="continuous", obs_mode="state",
                    max_steps=10**9)
     inner = env.unwrapped
-    out = _random_run(env, seconds, inner.dt, check=lambda: inner.world.ball_in_wall())
-    w = inner.world
-    out.update(walls=int(maze.walls.sum()), wall_boxes=len(merge_rectangles(maze.walls)), ngeom=int(w.model.ngeom),
-               timestep=float(w.model.opt.timestep), frame_skip=inner.frame_skip)
-    # Raw mj_step on the same model under the same kind of schedule (random
-    # tilt rates integrated into servo targets), with the Python loop kept bare.
+    ours = _Runner(env, inner.dt, check=lambda: inner.world.ball_in_wall())
+    # Raw mj_step on a copy of the same model under the same kind of schedule
+    # (random tilt rates integrated into servo targets), the Python loop kept bare.
     world = BallMazeWorld(maze)
-    rng = np.random.default_rng(0)
     lim, rate = world.tilt_limit, inner.max_tilt_rate * inner.dt
-    rates = rng.uniform(-1.0, 1.0, (4096, 2)) * rate
-    ctrl = world.data.ctrl
-    n = 0
-    t0 = time.perf_counter()
-    while time.perf_counter() - t0 < seconds:
-        for k in range(256):
-            r = rates[(n // inner.frame_skip + k) % 4096]
+    rates = np.random.default_rng(0).uniform(-1.0, 1.0, (4096, 2)) * rate
+    ctrl, model, data, fs = world.data.ctrl, world.model, world.data, inner.frame_skip
+    state = {"i": 0}
+
+    def raw() -> int:
+        i = state["i"]
+        for k in range(100):
+            r = rates[(i + k) % 4096]
             ctrl[0] = min(lim, max(-lim, ctrl[0] + r[0]))
             ctrl[1] = min(lim, max(-lim, ctrl[1] + r[1]))
-            mujoco.mj_step(world.model, world.data, nstep=inner.frame_skip)
-        n += 256 * inner.frame_skip
-    raw = n / (time.perf_counter() - t0)
-    out["raw_mj_steps_per_s"] = raw
-    out["raw_sim_s_per_wall_s"] = raw * world.model.opt.timestep
-    physics_share = (out["env_steps_per_s"] * inner.frame_skip) / raw
-    out["env_overhead_fraction"] = 1.0 - physics_share
-    env.close()
-    return out
+            mujoco.mj_step(model, data, nstep=fs)
+        state["i"] = i + 100
+        return 100  # env-step equivalents
 
-
-def bench_pointmaze(seconds: float) -> dict | None:
+    runners = {"ballmaze": ours, "raw": raw}
+    peer_env = None
     try:
         import gymnasium_robotics
     except ImportError:
-        return None
-    gym.register_envs(gymnasium_robotics)
-    env = gym.make("PointMaze_Large-v3", continuing_task=True, max_episode_steps=10**9)
-    pe = env.unwrapped.point_env
-    dt = float(pe.model.opt.timestep) * int(pe.frame_skip)
-    out = _random_run(env, seconds, dt)
-    maze_map = np.array(env.unwrapped.maze.maze_map)
-    out.update(walls=int((maze_map == 1).sum()), ngeom=int(pe.model.ngeom), timestep=float(pe.model.opt.timestep),
-               frame_skip=int(pe.frame_skip))
+        gymnasium_robotics = None
+    if gymnasium_robotics is not None:
+        gym.register_envs(gymnasium_robotics)
+        peer_env = gym.make("PointMaze_Large-v3", continuing_task=True, max_episode_steps=10**9)
+        pe = peer_env.unwrapped.point_env
+        peer_dt = float(pe.model.opt.timestep) * int(pe.frame_skip)
+        runners["pointmaze"] = _Runner(peer_env, peer_dt)
+    r = _interleave(runners, seconds)
+    out = {"env_steps_per_s": r["ballmaze"], "sim_s_per_wall_s": r["ballmaze"] * inner.dt, "dt": inner.dt,
+           "steps": ours.i, "ball_in_wall_steps": ours.bad, "walls": int(maze.walls.sum()),
+           "wall_boxes": len(merge_rectangles(maze.walls)), "ngeom": int(world.model.ngeom),
+           "timestep": float(world.model.opt.timestep), "frame_skip": fs,
+           "raw_mj_steps_per_s": r["raw"] * fs, "raw_sim_s_per_wall_s": r["raw"] * inner.dt,
+           "env_overhead_fraction": 1.0 - r["ballmaze"] / r["raw"]}
+    peer = None
+    if peer_env is not None:
+        pe = peer_env.unwrapped.point_env
+        maze_map = np.array(peer_env.unwrapped.maze.maze_map)
+        peer = {"env_steps_per_s": r["pointmaze"], "sim_s_per_wall_s": r["pointmaze"] * peer_dt, "dt": peer_dt,
+                "walls": int((maze_map == 1).sum()), "ngeom": int(pe.model.ngeom),
+                "timestep": float(pe.model.opt.timestep), "frame_skip": int(pe.frame_skip),
+                "ball_in_wall_steps": None}
+        peer_env.close()
     env.close()
-    return out
+    return out, peer
 
 
 def bench_camera(size: int, frames: int = 30) -> dict:
@@ -137,8 +163,7 @@ def main() -> None:
     p.add_argument("--agreement-size", type=int, default=16)
     p.add_argument("--json", metavar="FILE", help="also write the figures as JSON")
     args = p.parse_args()
-    ours = bench_ballmaze(args.size, args.seconds)
-    peer = bench_pointmaze(args.seconds)
+    ours, peer = bench_throughput(args.size, args.seconds)
     cams = bench_camera(args.size)
     agr = bench_agreement(args.agreement_mazes, args.agreement_size) if args.agreement_mazes > 0 else None
 

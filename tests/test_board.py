@@ -42,6 +42,21 @@ def test_merge_rectangles_is_an_exact_disjoint_cover_with_few_boxes():
         assert len(rects) < walls.sum() / 3
 
 
+def test_effective_mass_ball_rolls_at_five_sevenths_g_sin_tilt():
+    world = BallMazeWorld(OPEN)
+    world.reset(ball_xy=world.geo.cell_center((4, 1)))
+    tilt = math.radians(5.0)
+    world.data.qpos[world._sqt] = [0.0, tilt]  # east side down, held by the servo
+    world.set_tilt_target(0.0, tilt)
+    mujoco.mj_forward(world.model, world.data)
+    world.step(20)
+    v0, t0 = world.ball_vel[0], world.time
+    world.step(20)
+    accel = (world.ball_vel[0] - v0) / (world.time - t0)
+    drag = 1.5 * world.ball_vel[0] * 5 / 7  # rolling drag, as a deceleration of the effective mass
+    assert accel == pytest.approx(5 / 7 * 9.81 * math.sin(tilt) - drag, rel=0.05)
+
+
 def test_restitution_damping_ratio():
     z = damping_ratio_for_restitution(0.11)
     assert math.exp(-math.pi * z / math.sqrt(1 - z * z)) == pytest.approx(0.11)
@@ -49,7 +64,7 @@ def test_restitution_damping_ratio():
         damping_ratio_for_restitution(1.5)
 
 
-def test_board_part_attaches_to_a_hand_site_and_keeps_the_ball_6dof():
+def test_board_part_attaches_to_a_hand_site_with_its_ball():
     maze = generate(16, seed=0)
     part, geo = board_spec(maze, origin="handle")
     assert geo.ball_radius < geo.cell / 2 and 0.25 <= geo.board_extent[0] <= 0.35
@@ -64,7 +79,7 @@ def test_board_part_attaches_to_a_hand_site_and_keeps_the_ball_6dof():
     mujoco.mj_forward(model, data)
     # origin="handle": the handle's grip point sits on the hand's site.
     np.testing.assert_allclose(data.site_xpos[model.site("maze/handle_grip").id], [0.3, 0.0, 1.0], atol=1e-9)
-    assert model.nv == 1 + 6  # the hand's hinge and the ball's six degrees of freedom
+    assert model.nv == 1 + 3  # the hand's hinge and the ball's three slides
     # spec.attach at a site works the same way.
     scene2 = mujoco.MjSpec()
     s2 = scene2.worldbody.add_body(name="h").add_site(name="palm")

@@ -5,11 +5,16 @@ flat board in the path colour, the maze's walls merged into few boxes, a rim
 that keeps the ball on the board, four red corner markers on the rim, start and
 goal pads, a goal pocket (a hole in the floor the ball drops into) and a
 handle. The ball is a child body of the board. MuJoCo 4 only allows free joints
-on top-level bodies, so the ball's six degrees of freedom are three slide joints
-along the board's axes plus a ball joint: the same freedom as a free body, but
-its coordinates are already in the board frame and the part stays attachable
-to any mount or hand (``parent_site.attach_body(spec.body("board"), prefix)`` or
-``parent.attach(spec, site=..., prefix=...)``).
+on top-level bodies, so the ball moves on three slide joints along the board's
+axes (its coordinates are the board-frame position) and the part stays
+attachable to any mount or hand (``parent_site.attach_body(spec.body("board"),
+prefix)`` or ``parent.attach(spec, site=..., prefix=...)``). Rolling is the
+effective-mass model: the in-plane slides carry an armature of 2/5 of the ball's
+mass, so a ball on a tilted board accelerates at 5/7 g sin(tilt) exactly as a
+solid ball rolling without slipping, with frictionless contacts and no spin
+degrees of freedom (the red ball looks the same at any spin). It is 1.5x
+cheaper per step than a spinning ball with frictional contacts
+(``ROLLING_MODEL = "spin"``, kept for comparison).
 
 Board frame: origin at the centre of the floor's top surface (or at the handle's
 grip point with ``origin="handle"``), x towards the maze's east (column + 1), y
@@ -23,8 +28,10 @@ vertical slide is limited to the wall height (an invisible lid), so a bouncing
 ball cannot hop a wall. Contact parameters follow the BRIO-like model
 of Lassahn & Hensel (REFERENCES.md): wall restitution 0.11 (MuJoCo's contact
 damping ratio 0.575 gives that coefficient of restitution for a spring-damper
-contact), sliding friction 0.3 and a rolling resistance coefficient of 0.00118
-(MuJoCo's rolling friction is a length: coefficient x ball radius).
+contact); their edge friction (0.00212) is small enough to leave out, and rolling
+resistance is a viscous drag on the slides (``BALL_DRAG``, 1.5 / s; far above
+their 0.00118 coefficient, so that a ball on a level board comes to rest within
+a macro action's wait, as the thesis's board does).
 
 Collision bits: board geoms have contype 0 / conaffinity 2 and the ball contype
 2 / conaffinity 0, so the ball collides with the board and nothing else in a
@@ -53,6 +60,7 @@ WALL_RESTITUTION = 0.11
 ROLLING_RESISTANCE = 0.00118
 SLIDING_FRICTION = 0.3
 BALL_DRAG = 1.5  # 1/s
+ROLLING_MODEL = "effective_mass"  # or "spin": a ball joint and frictional contacts
 MARKER_NAMES = ("marker_nw", "marker_ne", "marker_se", "marker_sw")
 # geom/site group 3 is hidden by MuJoCo's default visual options.
 HIDDEN_GROUP = 3
@@ -214,7 +222,10 @@ def build_board(parent, geo: BoardGeometry):
     hx, hy = geo.half_extent
     ft, wh = geo.floor_thickness, geo.wall_height
     dr = damping_ratio_for_restitution(WALL_RESTITUTION)
-    solid = dict(contype=0, conaffinity=2, condim=3, friction=[SLIDING_FRICTION, 0.005, ROLLING_RESISTANCE * r])
+    # Frictionless contacts with the effective-mass ball (its rolling is in the
+    # slides' inertia); frictional ones with a spinning ball.
+    solid = dict(contype=0, conaffinity=2, condim=3 if ROLLING_MODEL == "spin" else 1,
+                 friction=[SLIDING_FRICTION, 0.005, ROLLING_RESISTANCE * r])
     wall_solref = [0.004, dr]
     board = parent.add_body(name="board", pos=list(o * 0))  # frame at the parent's site/frame
     board.add_site(name="board_center", pos=list(o), size=[0.002, 0, 0], group=HIDDEN_GROUP)
@@ -279,16 +290,24 @@ def build_board(parent, geo: BoardGeometry):
     # Rolling drag: viscous damping on the in-plane slides (time constant
     # 1 / BALL_DRAG s), so a ball on a level board comes to rest as a real one does.
     drag = BALL_DRAG * BALL_DENSITY * 4.0 / 3.0 * math.pi * r ** 3
-    carriage.add_joint(name="ball_x", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[1, 0, 0], ref=float(bx), damping=drag)
+    # Effective-mass rolling: armature 2/5 m on the in-plane slides makes the
+    # translational inertia 7/5 m, so under gravity m g the ball accelerates at
+    # 5/7 g sin(tilt), exactly a solid ball rolling without slipping.
+    mass = BALL_DENSITY * 4.0 / 3.0 * math.pi * r ** 3
+    arm = 0.4 * mass if ROLLING_MODEL == "effective_mass" else 0.0
+    carriage.add_joint(name="ball_x", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[1, 0, 0], ref=float(bx), damping=drag,
+                       armature=arm)
     ball = carriage.add_body(name="ball")
-    ball.add_joint(name="ball_y", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[0, 1, 0], ref=float(by), damping=drag)
+    ball.add_joint(name="ball_y", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[0, 1, 0], ref=float(by), damping=drag,
+                   armature=arm)
     # The z slide's upper limit is the lid: a bouncing ball stays below the wall
     # tops (a joint limit costs nothing until reached; a lid geom would be a
     # collision candidate at every step).
     ball.add_joint(name="ball_z", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[0, 0, 1], ref=float(r),
                    limited=mujoco.mjtLimited.mjLIMITED_TRUE, range=[r - geo.pocket_depth - 0.001, wh - r])
-    ball.add_joint(name="ball_rot", type=mujoco.mjtJoint.mjJNT_BALL)
+    if ROLLING_MODEL == "spin":
+        ball.add_joint(name="ball_rot", type=mujoco.mjtJoint.mjJNT_BALL)
     ball.add_geom(name="ball", type=SPHERE, size=[r, 0, 0], rgba=rgba(BALL_RGB), density=BALL_DENSITY,
-                  contype=2, conaffinity=0, condim=3,
+                  contype=2, conaffinity=0, condim=3 if ROLLING_MODEL == "spin" else 1,
                   friction=[SLIDING_FRICTION, 0.005, ROLLING_RESISTANCE * r])
     return board

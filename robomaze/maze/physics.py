@@ -162,8 +162,9 @@ class BallMazeWorld:
         m = self.model
         self._qb = np.array([m.joint(n).qposadr[0] for n in ("ball_x", "ball_y", "ball_z")])
         self._vb = np.array([m.joint(n).dofadr[0] for n in ("ball_x", "ball_y", "ball_z")])
-        self._qrot = int(m.joint("ball_rot").qposadr[0])
-        self._vrot = int(m.joint("ball_rot").dofadr[0])
+        rot = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, "ball_rot")
+        self._qrot = int(m.jnt_qposadr[rot]) if rot >= 0 else None
+        self._vrot = int(m.jnt_dofadr[rot]) if rot >= 0 else None
         self._qt = np.array([m.joint(n).qposadr[0] for n in ("tilt_x", "tilt_y")])
         # Contiguous slices for the hot getters (fancy indexing allocates twice).
         for idx in (self._qb, self._vb, self._qt):
@@ -195,9 +196,10 @@ class BallMazeWorld:
         d = self.data
         d.qpos[self._qb] = [xy[0], xy[1], self.geo.ball_radius - (self.geo.pocket_depth if cell == self.maze.goal
                                                                      else 0.0)]
-        d.qpos[self._qrot:self._qrot + 4] = [1, 0, 0, 0]
         d.qvel[self._vb] = [vel[0], vel[1], 0.0]
-        d.qvel[self._vrot:self._vrot + 3] = 0.0
+        if self._qrot is not None:
+            d.qpos[self._qrot:self._qrot + 4] = [1, 0, 0, 0]
+            d.qvel[self._vrot:self._vrot + 3] = 0.0
         mujoco.mj_forward(self.model, self.data)
 
     @property
