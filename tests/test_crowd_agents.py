@@ -119,3 +119,13 @@ def test_greedy_evacuates_a_small_room_and_social_force_flows():
     s = run_one(ROOM, "social-force", seed=0, episodes=2, n_agents=1)["metrics"]
     assert s["arrived_fraction"] == 1.0 and s["crashes"] == 0 and s["radius"] == 0.25
     assert s["evacuation_time_s"] < 25.0  # at most ~17 m at 1.34 m/s
+
+
+def test_ppo_shared_policy_smoke():
+    pytest.importorskip("stable_baselines3")
+    pytest.importorskip("robomaze.agents.deep")
+    row = run_one(CORR, "ppo", seed=0, budget=512, episodes=1, n_agents=2, train_agents=2, n_steps=256,
+                  batch_size=64, n_envs=1)
+    m = row["metrics"]
+    assert row["budget_unit"] == "steps" and row["budget"] == 512
+    assert all(k in m for k in REQUIRED) and m["train_steps_per_s"] > 0

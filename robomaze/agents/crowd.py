@@ -229,7 +229,10 @@ def run_ppo(env_id: str, *, seed: int, budget: int | None = None, **hp) -> dict:
         return evaluate(env_id, lambda o: model.predict(o, deterministic=True)[0], seed=seed + 999,
                         episodes=episodes, n_agents=n_eval)
 
-    out = run_sb3(env_id, "ppo", seed=seed, budget=100_000 if budget is None else budget, hyperparams=hp,
+    ppo_hp = dict(n_envs=2, n_steps=1024, batch_size=256, n_epochs=4, learning_rate=3e-4, gamma=0.99,
+                  gae_lambda=0.95, ent_coef=0.01, policy_kwargs=dict(net_arch=[64, 64]))
+    ppo_hp.update(hp)
+    out = run_sb3(env_id, "ppo", seed=seed, budget=100_000 if budget is None else budget, hyperparams=ppo_hp,
                   evaluate_fn=ev, env_kwargs={"n_agents": n_train, "max_cycles": learn_cycles})
     out.pop("model", None)
     return out

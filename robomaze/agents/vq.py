@@ -46,7 +46,7 @@ class VectorQuantizer:
     """``n_prototypes`` prototypes fitted by the Generalized Lloyd Algorithm."""
 
     def __init__(self, n_prototypes: int, *, weights: np.ndarray | None = None, method: str = "minibatch",
-                 max_iter: int = 50, seed: int = 0):
+                 max_iter: int = 20, seed: int = 0):
         if n_prototypes < 1:
             raise ValueError(f"n_prototypes must be >= 1, got {n_prototypes}")
         if method not in ("kmeans", "minibatch"):
@@ -72,7 +72,9 @@ class VectorQuantizer:
             if len(init) < k:
                 extra = uniq[np.random.default_rng(self.seed).choice(len(uniq), k - len(init), replace=False)]
                 init = np.vstack([init, extra])
-        start = "k-means++" if init is None else init
+        # k-means++ seeding costs O(n k) distance passes, more than the Lloyd
+        # iterations themselves at thousands of prototypes; random rows seed as well
+        start = ("k-means++" if k <= 256 else "random") if init is None else init
         if self.method == "kmeans":
             km = KMeans(k, init=start, n_init=1, max_iter=self.max_iter, random_state=self.seed)
         else:

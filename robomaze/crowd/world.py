@@ -38,7 +38,8 @@ _EPS = 1e-7  # clearance kept on top of the contact distance (float safety)
 # round door jambs and round each other; crossing a wall is still caught (0 clearance).
 _CLIP_WALL = 0.07
 _CLIP_AGENT = 0.13
-_PUSH_GAP = 1e-3  # pushing separates discs a little beyond contact so validation passes
+_PUSH_GAP = 1e-3
+_TOUCH = 1e-5  # closer than contact + this counts as touching (> _EPS, < _PUSH_GAP)  # pushing separates discs a little beyond contact so validation passes
 
 
 @dataclass(frozen=True)
@@ -258,7 +259,7 @@ class CrowdWorld:
             if len(i):
                 diff = q[i] - q[j]
                 d = np.hypot(diff[:, 0], diff[:, 1])
-                over = d < contact
+                over = d < 2 * r + _TOUCH  # only real contacts push, resting neighbours stay put
                 if over.any():
                     pushed = True
                     oi, oj = i[over], j[over]
@@ -272,7 +273,7 @@ class CrowdWorld:
                     crash_a[oj[wj[over] > 0]] = True
             if len(near_wall):
                 dq, cq = point_segment(q[near_wall], walls)
-                pen = dq < r + _PUSH_GAP
+                pen = dq < r + _TOUCH
                 if pen.any():
                     pushed = True
                     nrm = (q[near_wall, None, :] - cq) / np.maximum(dq, 1e-12)[..., None]

@@ -1,0 +1,138 @@
+"""Speed of one crowd step, side by side in one run: robomaze's pedestrian env
+(90 agents, kinematic step + every agent's observation), pysocialforce's step
+and JuPedSim's iteration for the same 90 starting positions in the same room.
+
+    pip install pysocialforce jupedsim      # by hand; the tests never need them
+    python scripts/bench_crowd.py [--steps 300] [--repeats 3]
+
+Printed: ms per step (best of ``repeats``), simulated seconds per step, and
+simulated seconds per wall-clock second. robomaze's decision is dt = 0.2 s;
+pysocialforce's default step is its config's step_width (1.0 s); JuPedSim's
+is the dt given (0.01 s, its usual). Speed goals of issue 7: <= 0.3 ms per env
+step (>= 50x pysocialforce) and more simulated seconds per second than JuPedSim.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+import warnings
+
+import numpy as np
+
+warnings.filterwarnings("ignore", message="ignoring unknown reset option")
+
+
+def _best(fn, steps, repeats):
+    best = np.inf
+    for _ in range(repeats):
+        reset = fn(None)
+        t0 = time.perf_counter()
+        for _ in range(steps):
+            fn(reset)
+        best = min(best, (time.perf_counter() - t0) / steps)
+    return best
+
+
+def bench_robomaze(pos0, steps, repeats, policy):
+    from robomaze.crowd import greedy_from_obs
+    from robomaze.envs.pedestrians_v0 import parallel_env
+
+    env = parallel_env("room", len(pos0))
+    rng = np.random.default_rng(0)
+    state = {}
+
+    def fn(arg):
+        if arg is None:
+            env.reset(seed=0, options={"positions": pos0})
+            state["obs"] = env._last_obs
+            return True
+        a = greedy_from_obs(state["obs"]) if policy == "greedy" else rng.integers(0, 5, len(pos0))
+        state["obs"], *_ = env.step_array(a)
+
+    # the world's step and observation alone (no policy, no env bookkeeping)
+    t = _best(fn, steps, repeats)
+    return t, env.world.dt
+
+
+def bench_pysocialforce(pos0, steps, repeats):
+    import logging
+
+    import pysocialforce as psf
+
+    logging.getLogger().setLevel(logging.WARNING)
+    n = len(pos0)
+    state = np.zeros((n, 6))
+    state[:, :2] = pos0
+    state[:, 4:6] = [15.5, 7.5]
+    # walls as pysocialforce line obstacles (x1, x2, y1, y2); the door gap stays open
+    obstacles = [[0, 15, 0, 0], [0, 15, 15, 15], [0, 0, 0, 15], [15, 15, 0, 7.1], [15, 15, 7.9, 15]]
+    holder = {}
+
+    def fn(arg):
+        if arg is None:
+            holder["s"] = psf.Simulator(state.copy(), groups=None, obstacles=obstacles)
+            return True
+        holder["s"].step(1)
+
+    t = _best(fn, steps, repeats)
+    return t, float(holder["s"].config("scene", {}).get("step_width", 1.0)) if hasattr(holder["s"], "config") else 1.0
+
+
+def bench_jupedsim(pos0, steps, repeats, dt=0.01, radius=0.3):
+    import jupedsim as jps
+    import shapely
+
+    room = shapely.union(shapely.box(0, 0, 15, 15), shapely.box(15, 7.1, 17, 7.9))
+    holder = {}
+
+    def fn(arg):
+        if arg is None:
+            sim = jps.Simulation(model=jps.CollisionFreeSpeedModel(), geometry=room, dt=dt)
+            exit_id = sim.add_exit_stage(shapely.box(16.5, 7.1, 17, 7.9))
+            jid = sim.add_journey(jps.JourneyDescription([exit_id]))
+            for p in pos0:
+                sim.add_agent(jps.CollisionFreeSpeedModelAgentParameters(
+                    journey_id=jid, stage_id=exit_id, position=(float(p[0]), float(p[1])), radius=radius))
+            holder["s"] = sim
+            return True
+        holder["s"].iterate()
+
+    return _best(fn, steps, repeats), dt
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--steps", type=int, default=300)
+    ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--agents", type=int, default=90)
+    args = ap.parse_args()
+    from robomaze.envs.pedestrians_v0 import parallel_env
+
+    env = parallel_env("room", args.agents)
+    env.reset(seed=0)
+    pos0 = env.world.pos.copy()
+    rows = []
+    for name, fn in (("robomaze pedestrians_v0 (random actions)", lambda: bench_robomaze(pos0, args.steps, args.repeats, "random")),
+                     ("robomaze pedestrians_v0 (greedy actions)", lambda: bench_robomaze(pos0, args.steps, args.repeats, "greedy")),
+                     ("pysocialforce Simulator.step", lambda: bench_pysocialforce(pos0, max(20, args.steps // 10), args.repeats)),
+                     ("JuPedSim CollisionFreeSpeedModel.iterate", lambda: bench_jupedsim(pos0, args.steps, args.repeats))):
+        try:
+            t, sim_dt = fn()
+        except ImportError as e:
+            rows.append((name, None, None, f"not installed ({e.name})"))
+            continue
+        rows.append((name, t, sim_dt, ""))
+    psf_t = next((r[1] for r in rows if r[0].startswith("pysocialforce") and r[1]), None)
+    print(f"{args.agents} agents, same room (15 x 15 m, 0.8 m door), same start positions; best of {args.repeats}")
+    print(f"{'engine':44s} {'ms/step':>9s} {'sim s/step':>10s} {'sim s per s':>12s} {'vs pysocialforce':>17s}")
+    for name, t, dt, note in rows:
+        if t is None:
+            print(f"{name:44s} {note}")
+            continue
+        ratio = f"{psf_t / t:.1f}x" if psf_t else "-"
+        print(f"{name:44s} {t * 1e3:9.3f} {dt:10.3f} {dt / t:12.0f} {ratio:>17s}")
+
+
+if __name__ == "__main__":
+    main()
