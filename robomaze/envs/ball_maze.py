@@ -221,20 +221,22 @@ class BallMazeEnv(gym.Env):
         else:
             maze = generate(self.shape[0], kind=self.kind, seed=int(self.np_random.integers(2**31 - 1)),
                             min_moves=self.min_moves, unsolvable=self.unsolvable, action_set=self.action_set)
-        if self.world is None or self.world.maze != maze:
-            if self.world is not None:
-                self.world.close()
-            self.world = BallMazeWorld(maze, **self._world_kwargs)
-            self._model_cache = None
+        if self.world is None or self.world.maze != maze or self.maze is None:
+            if self.world is None or self.world.maze != maze:
+                if self.world is not None:
+                    self.world.close()
+                self.world = BallMazeWorld(maze, **self._world_kwargs)
+                self._model_cache = None
+            # Per-maze quantities, computed once per layout (not per reset or step).
+            self._optimal = optimal_moves(maze, action_set=self.action_set)
+            self._dist = maze.bfs_distances(maze.goal)
+            self._layout_hash = maze.layout_hash
+            self._d0 = max(1, int(self._dist[maze.start]))
+            self._goal = np.array(maze.goal, dtype=np.int64)
+            self._goal_xy = self.world.geo.cell_center(maze.goal)
         self.maze = maze
         self.world.reset()
         self._t0 = self.world.time
-        self._optimal = optimal_moves(maze, action_set=self.action_set)
-        self._dist = maze.bfs_distances(maze.goal)
-        self._layout_hash = maze.layout_hash  # hashing the text each step would dominate a step's cost
-        self._d0 = max(1, int(self._dist[maze.start]))
-        self._goal = np.array(maze.goal, dtype=np.int64)
-        self._goal_xy = self.world.geo.cell_center(maze.goal)
         self.moves = 0
         self._captured = False
         self._frames = []
@@ -243,13 +245,18 @@ class BallMazeEnv(gym.Env):
     def step(self, action):
         if self.maze is None:
             raise RuntimeError("call reset() before step()")
-        if not self.action_space.contains(action if self.action_mode == "macro"
-                                          else np.asarray(action, dtype=np.float32)):
-            raise ValueError(f"invalid action {action!r} for {self.action_space}")
+        if self.action_mode == "macro":
+            if not self.action_space.contains(action):
+                raise ValueError(f"invalid action {action!r} for {self.action_space}")
+        else:
+            # Box.contains costs more than the rest of the step's Python; same test by hand.
+            a = np.asarray(action)
+            if a.shape != (2,) or not (-1.0 <= float(a[0]) <= 1.0 and -1.0 <= float(a[1]) <= 1.0):
+                raise ValueError(f"invalid action {action!r} for {self.action_space}")
         if self._captured:
             raise RuntimeError("the episode has ended (ball captured): call reset()")
         self.moves += 1
-        return self._step_macro(int(action)) if self.action_mode == "macro" else self._step_continuous(action)
+        return self._step_macro(int(action)) if self.action_mode == "macro" else self._step_continuous(a)
 
     def _step_macro(self, a: int):
         w = self.world
@@ -290,10 +297,10 @@ class BallMazeEnv(gym.Env):
         r_prog = (d_before - d_after) / self._d0 if d_before >= 0 and d_after >= 0 else 0.0
         r_goal = self.goal_reward if self._captured else 0.0
         r_step = -self.time_cost
-        info = self._info()
+        info = self._info(cell)
         info["reward_goal"], info["reward_step"], info["reward_progress"] = r_goal, r_step, r_prog
         trunc = not self._captured and self.moves >= self.max_steps
-        return self._obs(), r_goal + r_step + r_prog, self._captured, trunc, info
+        return self._obs(cell), r_goal + r_step + r_prog, self._captured, trunc, info
 
     def render(self):
         if self.render_mode != "rgb_array" or self.world is None:
@@ -338,14 +345,14 @@ class BallMazeEnv(gym.Env):
                                                     step_cost=self.step_cost)
         return self._model_cache
 
-    def _obs(self):
+    def _obs(self, cell=None):
         w = self.world
         if self.obs_mode == "pixels":
             return w.render(self.camera, self.width, self.height)
         # The rim keeps the ball's centre inside the grid (tested), so the
         # state lies in the observation space without clipping.
         return {
-            "ball": np.array(w.ball_cell, dtype=np.int64),
+            "ball": np.array(w.ball_cell if cell is None else cell, dtype=np.int64),
             "ball_xy": w.ball_xy,
             "ball_vel": w.ball_vel,
             "tilt": w.tilt,
@@ -353,8 +360,8 @@ class BallMazeEnv(gym.Env):
             "goal_xy": self._goal_xy.copy(),
         }
 
-    def _info(self):
+    def _info(self, cell=None):
         w = self.world
-        return {"ball_cell": tuple(w.ball_cell), "ball_xy": w.ball_xy, "moves": self.moves,
+        return {"ball_cell": w.ball_cell if cell is None else cell, "ball_xy": w.ball_xy, "moves": self.moves,
                 "solvable": self._optimal is not None, "optimal_moves": self._optimal,
                 "layout_hash": self._layout_hash, "sim_time": self.sim_time}
