@@ -19,17 +19,14 @@ ROOT = Path(__file__).resolve().parents[1]
 BOOT = r"""
 import os, sys, site
 target, purelib = sys.argv[1], sys.argv[2]
+# Process the site folder's .pth files (compiled packages such as pin rely on
+# them), then drop what an editable install of robomaze itself put there.
+site.addsitedir(purelib)
+sys.meta_path[:] = [f for f in sys.meta_path if "robomaze" not in getattr(f, "__module__", "")
+                    and "robomaze" not in type(f).__module__]
+src = os.path.dirname(os.path.dirname(os.path.abspath(sys.argv[3])))
+sys.path[:] = [p for p in sys.path if os.path.abspath(p or ".") != src]
 sys.path.insert(0, target)
-# Site folders without the editable-install hooks of robomaze itself.
-sys.path.append(purelib)
-for name in sorted(os.listdir(purelib)):
-    if name.endswith(".pth") and "robomaze" not in name.lower():
-        for line in open(os.path.join(purelib, name)):
-            line = line.strip()
-            if line and not line.startswith(("#", "import")):
-                path = os.path.join(purelib, line)
-                if os.path.isdir(path):
-                    sys.path.append(path)
 import robomaze, gymnasium as gym
 from robomaze.registry import ENVS
 assert robomaze.__file__.startswith(target), robomaze.__file__
@@ -57,7 +54,8 @@ def test_wheel_installs_and_makes_every_env(tmp_path):
     subprocess.run([sys.executable, "-m", "pip", "install", "--no-deps", "--no-index", "-q", "--target",
                     str(target), str(whl)], check=True)
     env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
-    proc = subprocess.run([sys.executable, "-S", "-c", BOOT, str(target), sysconfig.get_paths()["purelib"]],
+    proc = subprocess.run([sys.executable, "-S", "-c", BOOT, str(target), sysconfig.get_paths()["purelib"],
+                           str(ROOT / "robomaze" / "__init__.py")],
                           capture_output=True, text=True, cwd=tmp_path, env=env)
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.startswith("OK")
