@@ -1,0 +1,316 @@
+"""The Swingy Monkey write-up's learners (seeds/004) and the family's evaluation.
+
+Both learners see what the write-up's did: the four quantities (Vm, Bm, Dt, Bt)
+plus the gravity inferred from the first tick, on which they do not jump
+(``gravity_obs="inferred"``). They learn online through the Gymnasium API, one
+game after another; ``budget`` counts games (the write-up trained 200).
+
+* `TabularQ`: Q[g][Bm][Bt][Dt][Vm][a] on 5 bins per variable, learning rate
+  a_t = b / (b + t), exploration with probability p_t = exp(-t / b) by the
+  write-up's softmax (jump probability softmax(Q)[jump] / 4), greedy otherwise;
+  b = 1000, gamma = 0.6 (the write-up's values); t counts ticks.
+* `LinearQ`: one scikit-learn ``SGDRegressor`` per action (``partial_fit``,
+  constant SGD rate), on the raw quantities plus (Bm - Bt)^2 and Vm (Bm - Bt),
+  with the write-up's regularisation alpha = 1e-3 and b = 1000; exploration
+  with probability p_t = exp(-t / b) jumps "only often enough to offset
+  gravity" (``explore_jump`` = 0.1).
+
+`evaluate` plays a fixed set of greedy games per gravity on the batched env
+(`SwingyMonkeyVectorEnv`) and is what every Swingy runner reports.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from typing import Callable
+
+import gymnasium as gym
+import numpy as np
+
+EVAL_GAMES = 100
+EVAL_SEED = 1_000_003  # evaluation games are the same for every agent and training seed
+DEFAULT_GAMES = 200  # the write-up's training budget
+
+# Bin edges (interior; 5 bins each). Uniform bins over the game's ranges (Bm in
+# [0, 343]) cannot hold a good policy: majority-voting the scripted rule of
+# REFERENCES.md into uniform bins scores ~6 at g = 4, into these ~80. They
+# resolve the monkey's bottom where the gaps are (gap bottoms lie in [10, 140]).
+BIN_EDGES = {
+    "vm": (-10.0, -4.0, 0.0, 8.0),
+    "bm": (60.0, 100.0, 140.0, 180.0),
+    "dt": (-160.0, -50.0, 60.0, 170.0),
+    "bt": (30.0, 60.0, 90.0, 120.0),
+}
+
+
+def _gravity_index(g: np.ndarray) -> np.ndarray:
+    """0 for gravity 1 (or not yet seen), 1 for gravity 4."""
+    return (np.asarray(g) > 2.5).astype(np.intp)
+
+
+# -- evaluation ------------------------------------------------------------------------------
+def evaluate(policy: Callable[[np.ndarray], np.ndarray], env_id: str = "robomaze/SwingyMonkey-v0", *,
+             n_games: int = EVAL_GAMES, gravities=(1, 4), seed: int = EVAL_SEED,
+             gravity_obs: str = "inferred", max_ticks: int | None = None) -> dict:
+    """Greedy scores of ``policy`` (``(n, d) obs -> (n,) actions``) on ``n_games`` games per gravity.
+
+    Games run side by side in the batched env; each index plays one game. Returns
+    ``{g: scores array}`` and, under ``"truncated"``, how many games hit the tick cap.
+    """
+    out: dict = {"truncated": 0}
+    for i, g in enumerate(gravities):
+        kwargs = {"gravity": int(g), "gravity_obs": gravity_obs}
+        if max_ticks is not None:
+            kwargs["max_episode_steps"] = int(max_ticks)
+        venv = gym.make_vec(env_id, num_envs=n_games, vectorization_mode="vector_entry_point", **kwargs)
+        obs, _ = venv.reset(seed=seed + i)
+        scores = np.full(n_games, -1, np.int64)
+        done = np.zeros(n_games, bool)
+        while not done.all():
+            obs, _, term, trunc, info = venv.step(np.asarray(policy(obs), np.int64))
+            end = (term | trunc) & ~done
+            scores[end] = info["score"][end]
+            out["truncated"] += int((trunc & end).sum())
+            done |= end
+        venv.close()
+        out[int(g)] = scores
+    return out
+
+
+def score_metrics(result: dict, per_game: bool = False) -> dict:
+    """``mean_score_g1`` / ``mean_score_g4`` (and median, max, games) from `evaluate`'s result;
+    with ``per_game`` also every game's score under ``per_game`` (``{"g1": [...], "g4": [...]}``)."""
+    m: dict = {}
+    if per_game:
+        m["per_game"] = {f"g{g}": [int(v) for v in s] for g, s in result.items() if g != "truncated"}
+    for g, s in result.items():
+        if g == "truncated":
+            continue
+        m[f"mean_score_g{g}"] = float(np.mean(s))
+        m[f"median_score_g{g}"] = float(np.median(s))
+        m[f"max_score_g{g}"] = int(np.max(s))
+        m[f"eval_games_g{g}"] = int(len(s))
+    m["eval_truncated"] = int(result.get("truncated", 0))
+    return m
+
+
+# -- tabular Q -------------------------------------------------------------------------------
+class TabularQ:
+    """The write-up's matrix-discretisation learner (see the module docstring)."""
+
+    def __init__(self, *, b: float = 1000.0, gamma: float = 0.6, softmax_scale: float = 0.25,
+                 bins: dict | None = None, lr_clock: str = "ticks", seed: int = 0):
+        if b <= 0 or not 0 <= gamma <= 1 or not 0 <= softmax_scale <= 1:
+            raise ValueError(f"need b > 0, 0 <= gamma <= 1, 0 <= softmax_scale <= 1; got {b}, {gamma}, "
+                             f"{softmax_scale}")
+        self.b, self.gamma, self.softmax_scale = float(b), float(gamma), float(softmax_scale)
+        bins = dict(BIN_EDGES if bins is None else bins)
+        if set(bins) != set(BIN_EDGES):
+            raise ValueError(f"bins must give edges for {sorted(BIN_EDGES)}, got {sorted(bins)}")
+        self.edges = {k: np.asarray(v, float) for k, v in bins.items()}
+        shape = (2,) + tuple(len(self.edges[k]) + 1 for k in ("bm", "bt", "dt", "vm")) + (2,)
+        if lr_clock not in ("ticks", "visits"):
+            raise ValueError(f"lr_clock must be 'ticks' (t = ticks played) or 'visits' (t = visits of "
+                             f"that state-action), got {lr_clock!r}")
+        self.lr_clock = lr_clock
+        self.q = np.zeros(shape)
+        self.visits = np.zeros(shape, np.int64)
+        self.t = 0
+        self.rng = np.random.default_rng(seed)
+
+    def index(self, obs: np.ndarray) -> tuple:
+        """Table index (g, Bm, Bt, Dt, Vm) of one observation or a batch (arrays per axis)."""
+        obs = np.asarray(obs)
+        e = self.edges
+        return (_gravity_index(obs[..., 4]), np.searchsorted(e["bm"], obs[..., 1]),
+                np.searchsorted(e["bt"], obs[..., 3]), np.searchsorted(e["dt"], obs[..., 2]),
+                np.searchsorted(e["vm"], obs[..., 0]))
+
+    def greedy(self, obs: np.ndarray) -> np.ndarray:
+        q = self.q[self.index(obs)]
+        return (q[..., 1] > q[..., 0]).astype(np.int64)
+
+    def act(self, obs: np.ndarray, first_tick: bool) -> int:
+        if first_tick:  # no jump on the first tick, so the next tick shows the gravity
+            return 0
+        q = self.q[self.index(obs)]
+        if self.rng.random() < math.exp(-self.t / self.b):
+            z = q - q.max()
+            p_jump = math.exp(z[1]) / (math.exp(z[0]) + math.exp(z[1])) * self.softmax_scale
+            return int(self.rng.random() < p_jump)
+        return int(q[1] > q[0])
+
+    def update(self, obs, action, reward, next_obs, terminal) -> None:
+        i = self.index(obs) + (action,)
+        a_t = self.b / (self.b + (self.t if self.lr_clock == "ticks" else self.visits[i]))
+        self.visits[i] += 1
+        target = reward if terminal else reward + self.gamma * self.q[self.index(next_obs)].max()
+        self.q[i] = (1 - a_t) * self.q[i] + a_t * target
+        self.t += 1
+
+
+# -- linear Q (scikit-learn SGD) -----------------------------------------------------------
+# Positions and velocities are scaled to order one so that a constant SGD step is stable.
+_SCALE = np.array([10.0, 100.0, 100.0, 100.0, 1.0, 1e4, 1e3])
+
+
+def linear_features(obs: np.ndarray) -> np.ndarray:
+    """(Vm, Bm, Dt, Bt, g, (Bm - Bt)^2, Vm (Bm - Bt)), scaled; one row per observation."""
+    obs = np.atleast_2d(np.asarray(obs, float))
+    rel = obs[:, 1] - obs[:, 3]
+    f = np.column_stack([obs[:, 0], obs[:, 1], obs[:, 2], obs[:, 3], obs[:, 4], rel * rel, obs[:, 0] * rel])
+    return f / _SCALE
+
+
+class LinearQ:
+    """The write-up's linear function approximation learner (see the module docstring)."""
+
+    def __init__(self, *, alpha: float = 1e-3, b: float = 1000.0, gamma: float = 0.1, eta0: float = 1e-3,
+                 explore_jump: float = 0.1, seed: int = 0):
+        from sklearn.linear_model import SGDRegressor
+
+        if b <= 0 or not 0 <= gamma <= 1 or eta0 <= 0 or not 0 <= explore_jump <= 1:
+            raise ValueError(f"need b > 0, 0 <= gamma <= 1, eta0 > 0, 0 <= explore_jump <= 1; got {b}, "
+                             f"{gamma}, {eta0}, {explore_jump}")
+        self.b, self.gamma, self.explore_jump = float(b), float(gamma), float(explore_jump)
+        self.models = [SGDRegressor(alpha=alpha, learning_rate="constant", eta0=eta0, random_state=seed + a)
+                       for a in (0, 1)]
+        self.fitted = [False, False]
+        self.t = 0
+        self.rng = np.random.default_rng(seed)
+
+    def q_values(self, obs: np.ndarray) -> np.ndarray:
+        """Q(s, .) per row: the regressors' predictions, computed from ``coef_`` and ``intercept_``
+        (what ``predict`` does, without its per-call validation, which would dominate a tick)."""
+        f = linear_features(obs)
+        q = np.zeros((len(f), 2))
+        for a, (m, ok) in enumerate(zip(self.models, self.fitted)):
+            if ok:
+                q[:, a] = f @ m.coef_ + m.intercept_[0]
+        return q
+
+    def greedy(self, obs: np.ndarray) -> np.ndarray:
+        q = self.q_values(obs)
+        return (q[:, 1] > q[:, 0]).astype(np.int64)
+
+    def act(self, obs: np.ndarray, first_tick: bool) -> int:
+        if first_tick:
+            return 0
+        if self.rng.random() < math.exp(-self.t / self.b):
+            return int(self.rng.random() < self.explore_jump)
+        q = self.q_values(obs)[0]
+        return int(q[1] > q[0])
+
+    def update(self, obs, action, reward, next_obs, terminal) -> None:
+        a_t = self.b / (self.b + self.t)
+        q_sa = self.q_values(obs)[0, action]
+        target = reward if terminal else reward + self.gamma * self.q_values(next_obs)[0].max()
+        y = (1 - a_t) * q_sa + a_t * target
+        self.models[action].partial_fit(linear_features(obs), [y])
+        self.fitted[action] = True
+        self.t += 1
+
+
+# -- training loop and runners ---------------------------------------------------------------
+def train(learner, env_id: str = "robomaze/SwingyMonkey-v0", *, games: int = DEFAULT_GAMES, seed: int = 0,
+          max_ticks_per_game: int = 20_000) -> dict:
+    """Online Q-learning over ``games`` games through the Gymnasium API; returns per-game scores and
+    gravities. ``max_ticks_per_game`` stops a runaway game early (its score still counts)."""
+    if games < 1:
+        raise ValueError(f"budget must be >= 1 game, got {games}")
+    env = gym.make(env_id, gravity_obs="inferred", max_episode_steps=max_ticks_per_game)
+    scores, gravs, ticks = [], [], 0
+    obs, _ = env.reset(seed=seed)
+    for _ in range(games):
+        first, done = True, False
+        info = {"score": 0}
+        while not done:
+            a = learner.act(obs, first)
+            nxt, r, term, trunc, info = env.step(a)
+            learner.update(obs, a, r, nxt, term)
+            obs, first, done = nxt, False, term or trunc
+            ticks += 1
+        scores.append(info["score"])
+        gravs.append(env.unwrapped.game.gravity)
+        obs, _ = env.reset()
+    env.close()
+    return {"scores": np.asarray(scores), "gravity": np.asarray(gravs), "ticks": ticks}
+
+
+def _run(kind: str, env_id: str, seed: int, budget, hyperparameters: dict) -> dict:
+    games = DEFAULT_GAMES if budget is None else int(budget)
+    eval_games = int(hyperparameters.pop("eval_games", EVAL_GAMES))
+    per_game = bool(hyperparameters.pop("per_game", False))
+    if eval_games < 100:
+        raise ValueError(f"eval_games must be >= 100 (the benchmark's fixed evaluation), got {eval_games}")
+    learner = (TabularQ if kind == "tabular" else LinearQ)(seed=seed, **hyperparameters)
+    t0 = time.perf_counter()
+    log = train(learner, env_id, games=games, seed=seed)
+    train_s = time.perf_counter() - t0
+    metrics = score_metrics(evaluate(learner.greedy, env_id, n_games=eval_games), per_game)
+    last = log["scores"][-50:], log["gravity"][-50:]
+    for g in (1, 4):
+        sel = last[0][last[1] == g]
+        metrics[f"train_last50_mean_g{g}"] = float(sel.mean()) if sel.size else float("nan")
+    metrics.update(train_ticks=int(log["ticks"]), train_s=round(train_s, 2))
+    return {"metrics": metrics, "budget": games, "budget_unit": "games"}
+
+
+def run_tabular(env_id: str, *, seed: int, budget: int | None = None, **hyperparameters) -> dict:
+    """Train `TabularQ` for ``budget`` games (default 200), then `evaluate`."""
+    return _run("tabular", env_id, seed, budget, dict(hyperparameters))
+
+
+def run_linear(env_id: str, *, seed: int, budget: int | None = None, **hyperparameters) -> dict:
+    """Train `LinearQ` for ``budget`` games (default 200), then `evaluate`."""
+    return _run("linear", env_id, seed, budget, dict(hyperparameters))
+
+
+# -- deep baselines (stable-baselines3, through robomaze.agents.deep) --------------------------
+# Fixed observation scale for the networks: (Vm, Bm, Dt, Bt, g) to order one.
+OBS_SCALE = np.array([20.0, 200.0, 200.0, 100.0, 4.0], np.float32)
+
+
+class ScaledObs(gym.ObservationWrapper):
+    """Divides the inferred-gravity observation by `OBS_SCALE` (the deep agents' input)."""
+
+    def __init__(self, env: gym.Env):
+        super().__init__(env)
+        box = env.observation_space
+        if box.shape != OBS_SCALE.shape:
+            raise ValueError(f"ScaledObs needs the 5-entry observation (gravity_obs='inferred' or "
+                             f"'revealed'), got shape {box.shape}")
+        self.observation_space = gym.spaces.Box(box.low / OBS_SCALE, box.high / OBS_SCALE, dtype=np.float32)
+
+    def observation(self, obs):
+        return (obs / OBS_SCALE).astype(np.float32)
+
+
+def _run_deep(algo: str, env_id: str, seed: int, budget, hyperparameters: dict) -> dict:
+    from robomaze.agents.deep import run_sb3
+
+    eval_games = int(hyperparameters.pop("eval_games", EVAL_GAMES))
+    per_game = bool(hyperparameters.pop("per_game", False))
+    if eval_games < 100:
+        raise ValueError(f"eval_games must be >= 100 (the benchmark's fixed evaluation), got {eval_games}")
+
+    def evaluate_fn(model):
+        def policy(obs):
+            return model.predict(obs / OBS_SCALE, deterministic=True)[0]
+        return score_metrics(evaluate(policy, env_id, n_games=eval_games), per_game)
+
+    out = run_sb3(env_id, algo, seed=seed, budget=budget, hyperparams=hyperparameters, evaluate_fn=evaluate_fn,
+                  env_kwargs={"gravity_obs": "inferred"}, wrapper=ScaledObs)
+    out.pop("model")
+    return out
+
+
+def run_dqn(env_id: str, *, seed: int, budget: int | None = None, **hyperparameters) -> dict:
+    """SB3 DQN on the inferred-gravity observation for ``budget`` steps, then `evaluate`."""
+    return _run_deep("dqn", env_id, seed, budget, dict(hyperparameters))
+
+
+def run_ppo(env_id: str, *, seed: int, budget: int | None = None, **hyperparameters) -> dict:
+    """SB3 PPO on the inferred-gravity observation for ``budget`` steps, then `evaluate`."""
+    return _run_deep("ppo", env_id, seed, budget, dict(hyperparameters))
