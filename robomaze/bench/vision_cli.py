@@ -63,13 +63,17 @@ class MujocoScenes:
     levels. A hidden marker is made fully transparent in both frames.
     """
 
-    def __init__(self, size: tuple[int, int] = FRAME_SIZE, noise: tuple[float, float] = (1.0, 6.0)):
+    def __init__(self, size: tuple[int, int] = FRAME_SIZE, noise: tuple[float, float] = (1.0, 6.0),
+                 camera: str = "top"):
+        if camera not in ("top", "eye"):
+            raise ValueError(f"unknown camera {camera!r}: expected 'top' or 'eye'")
         self.size = size
         self.noise = noise  # sensor noise sigma range, grey levels
+        self.camera = camera
 
     def render(self, maze: Maze, rng: np.random.Generator, *, jitter_deg: float, hide_marker: bool) -> RenderedScene:
         from robomaze.maze.board import MARKER_NAMES
-        from robomaze.maze.physics import MOUNT_HEIGHT, BallMazeWorld
+        from robomaze.maze.physics import CAMERAS, MOUNT_HEIGHT, BallMazeWorld
 
         world = BallMazeWorld(maze)
         try:
@@ -79,10 +83,15 @@ class MujocoScenes:
             # straight down, MuJoCo's azimuth also turns the image: the tilt direction
             # goes into the azimuth and is taken back out of the roll.
             pitch, yaw, roll = u(j), u(j), u(j)
-            tilt, phi = float(np.hypot(pitch, yaw)), float(np.degrees(np.arctan2(yaw, pitch)))
-            world.set_camera_pose("top", lookat=[u(0.004), u(0.004), MOUNT_HEIGHT],
-                                  distance=TOP_DISTANCE * (1 + u(j) / 100), azimuth=90.0 + phi,
-                                  elevation=-90.0 + tilt, roll=roll - phi)
+            lookat = [u(0.004), u(0.004), MOUNT_HEIGHT]
+            if self.camera == "top":
+                tilt, phi = float(np.hypot(pitch, yaw)), float(np.degrees(np.arctan2(yaw, pitch)))
+                world.set_camera_pose("top", lookat=lookat, distance=TOP_DISTANCE * (1 + u(j) / 100),
+                                      azimuth=90.0 + phi, elevation=-90.0 + tilt, roll=roll - phi)
+            else:  # oblique: the pose jitters about the world's eye camera (elevation -55, 0.48 m)
+                az0, el0, d0, r0 = CAMERAS["eye"]
+                world.set_camera_pose("eye", lookat=lookat, distance=d0 * (1 + u(j) / 100), azimuth=az0 + yaw,
+                                      elevation=el0 + pitch, roll=r0 + roll)
             world.set_lighting(diffuse=float(rng.uniform(0.35, 0.75)), ambient=float(rng.uniform(0.0, 0.2)),
                                headlight=float(rng.uniform(0.3, 0.6)), direction=[u(0.35), u(0.35), -1.0])
             m = world.model
@@ -93,16 +102,16 @@ class MujocoScenes:
             ball = m.geom("ball").id
             w, h = self.size
             m.geom_rgba[ball, 3] = 0.0  # offline analysis sees the board without the ball
-            off = world.render("top", w, h)
+            off = world.render(self.camera, w, h)
             m.geom_rgba[ball, 3] = 1.0
-            on = world.render("top", w, h)
+            on = world.render(self.camera, w, h)
             sigma = float(rng.uniform(*self.noise))
             off, on = (np.clip(f + rng.normal(0, sigma, f.shape), 0, 255).astype(np.uint8) for f in (off, on))
             geo = world.geo
             x, y = world.ball_xy
             hx, hy = geo.half_extent
             ball_grid = ((hy - y) / geo.cell, (x + hx) / geo.cell)
-            fovy = float(m.cam_fovy[m.camera("top").id])
+            fovy = float(m.cam_fovy[m.camera(self.camera).id])
             return RenderedScene(maze, off, on, ball_grid, hidden, BoardLayout.from_board_geometry(geo),
                                  CameraModel.from_fovy(fovy, w, h))
         finally:
@@ -206,7 +215,7 @@ def summarize(rows: list[dict]) -> dict:
 
 def evaluate(*, scenes: int, seed: int, grid: int = 32, size: int = 16, kind: str = "all", layouts=None,
              jitter_deg: float = 5.0, hide_marker_rate: float = 0.0, renderer: str = "mujoco",
-             progress=None) -> tuple[dict, list[dict]]:
+             camera: str = "top", progress=None) -> tuple[dict, list[dict]]:
     if scenes < 1:
         raise ValueError(f"--scenes must be >= 1, got {scenes}")
     if jitter_deg < 0:
@@ -216,7 +225,7 @@ def evaluate(*, scenes: int, seed: int, grid: int = 32, size: int = 16, kind: st
     if kind != "all" and kind not in KINDS:
         raise ValueError(f"unknown maze kind {kind!r}: expected 'all' or one of {KINDS}")
     if renderer == "mujoco":
-        source = MujocoScenes()
+        source = MujocoScenes(camera=camera)
     elif renderer == "synthetic":
         source = SyntheticScenes()
     else:
@@ -240,6 +249,7 @@ def evaluate(*, scenes: int, seed: int, grid: int = 32, size: int = 16, kind: st
             progress(i + 1, scenes)
     summary = summarize(rows)
     summary.update(grid=grid, seed=seed, camera_jitter_deg=jitter_deg, renderer=renderer,
+                   camera=camera if renderer == "mujoco" else "synthetic",
                    hide_marker_rate=hide_marker_rate, frame=f"{FRAME_SIZE[0]}x{FRAME_SIZE[1]}",
                    wall_time_s=round(time.perf_counter() - t0, 2),
                    load_average=[round(load0, 2), round(os.getloadavg()[0], 2)], cpus=os.cpu_count())
@@ -255,7 +265,7 @@ def eval_command(args) -> int:
 
     summary, rows = evaluate(scenes=args.scenes, seed=args.seed, grid=args.grid, size=args.size, kind=args.kind,
                              layouts=layouts, jitter_deg=args.camera_jitter, hide_marker_rate=args.hide_marker_rate,
-                             renderer=args.renderer, progress=progress)
+                             renderer=args.renderer, camera=args.camera, progress=progress)
     if args.rows:
         with open(args.rows, "w") as fh:
             for r in rows:
@@ -366,6 +376,8 @@ def add_parsers(sub) -> None:
     p.add_argument("--hide-marker-rate", type=float, default=0.0, metavar="P",
                    help="probability that a scene hides one corner marker")
     p.add_argument("--renderer", choices=("mujoco", "synthetic"), default="mujoco")
+    p.add_argument("--camera", choices=("top", "eye"), default="top",
+                   help="MuJoCo camera: 'top' (straight down, default) or 'eye' (oblique, 35 degrees off vertical)")
     p.add_argument("--rows", metavar="FILE.jsonl", help="also write one JSON row per scene")
     p.add_argument("--json", action="store_true")
 

@@ -24,6 +24,7 @@ class BallReading:
     radius_cells: float  # the red region's equivalent radius, in grid units
     hough_confirmed: bool
     hough_offset_cells: float | None  # distance Hough centre <-> region centroid, grid units
+    hough_position: tuple[float, float] | None = None  # the Hough circle's centre (row, col), grid units
 
 
 def map_points(h: np.ndarray, xy) -> np.ndarray:
@@ -52,11 +53,18 @@ def hough_circles(gray: np.ndarray, *, min_radius: int, max_radius: int) -> np.n
     return np.asarray(found, dtype=float).reshape(-1, 3)
 
 
-def read_ball(frame: np.ndarray, region: Region, h_grid: np.ndarray, n: int) -> BallReading:
-    """Map the ball's region into the grid and confirm it with a Hough circle."""
+def read_ball(frame: np.ndarray, region: Region, h_grid: np.ndarray, n: int, *,
+              radius_cells: float | None = None) -> BallReading:
+    """Map the ball's region into the grid and confirm it with a Hough circle.
+
+    ``radius_cells`` is the ball's known radius in grid units (from a
+    `BoardLayout`); without it the radius is estimated from the region's area,
+    which a wall in front of the ball makes too small.
+    """
     (u, v), = map_points(h_grid, [region.centroid])
     scale = local_scale(h_grid, region.centroid)
-    radius = float(np.sqrt(region.area / np.pi)) * scale  # grid units
+    seen_radius = float(np.sqrt(region.area / np.pi)) * scale  # grid units
+    radius = seen_radius if radius_cells is None else float(radius_cells)
     row, col = float(v), float(u)
     cell = (min(n - 1, max(0, int(np.floor(row)))), min(n - 1, max(0, int(np.floor(col)))))
     # Patch: PATCH_PX pixels spanning 3 ball diameters, centred on the ball.
@@ -70,11 +78,12 @@ def read_ball(frame: np.ndarray, region: Region, h_grid: np.ndarray, n: int) -> 
     redness = cv2.GaussianBlur(redness, (5, 5), 1.0)
     r_px = radius * k
     circles = hough_circles(redness, min_radius=max(2, int(0.6 * r_px)), max_radius=max(3, int(np.ceil(1.5 * r_px))))
-    confirmed, offset = False, None
+    confirmed, offset, hough_pos = False, None, None
     if len(circles):
         d = np.hypot(circles[:, 0] - PATCH_PX / 2, circles[:, 1] - PATCH_PX / 2)
         best = int(np.argmin(d))
         offset = float(d[best] / k)
         confirmed = bool(offset <= 0.5 * radius)
-    return BallReading(position=(row, col), cell=cell, radius_cells=radius, hough_confirmed=confirmed,
-                       hough_offset_cells=offset)
+        hough_pos = (v + (circles[best, 1] - PATCH_PX / 2) / k, u + (circles[best, 0] - PATCH_PX / 2) / k)
+    return BallReading(position=(row, col), cell=cell, radius_cells=seen_radius, hough_confirmed=confirmed,
+                       hough_offset_cells=offset, hough_position=hough_pos)

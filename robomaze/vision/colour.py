@@ -43,7 +43,7 @@ class ColourThresholds:
     red_min_value: int = 45
     dark_fraction: float = 0.30  # goal pad: V below this fraction of the bright level
     dark_max_saturation: int = 130  # the goal pad is dark *grey*; dark saturated green is a wall face
-    side_fraction: float = 0.6  # wall face: green with V below this fraction of the lit wall tops
+    side_fraction: float = 0.7  # wall face: green with V below this fraction of the lit wall tops
 
     def __post_init__(self):
         if not (0 <= self.red_low_max < self.yellow[0] <= self.yellow[1] < self.green[0] <= self.green[1]

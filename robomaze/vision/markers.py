@@ -170,35 +170,47 @@ def find_markers(mask: np.ndarray, *, min_area: int | None = None, max_area_rati
     return corners, by_corner
 
 
+def _areas_by_corner(regions: list[Region], corners: np.ndarray) -> np.ndarray:
+    """Areas of the regions whose centroids are the ordered ``corners``, in corner order."""
+    cents = np.array([r.centroid for r in regions])
+    idx = [int(np.argmin(((cents - c) ** 2).sum(axis=1))) for c in corners]
+    return np.array([regions[i].area for i in idx], dtype=float)
+
+
 def split_markers_and_ball(regions: list[Region], *, shape: tuple[int, ...] | None = None,
-                           marker_area: float | None = None,
+                           marker_area=None,
                            expected_corners: np.ndarray | None = None, max_area_ratio: float = 6.0,
                            area_tolerance: float = 1.6) -> tuple[np.ndarray, Region]:
     """Online: among the five largest blob-shaped red regions, the ball is the one
     inside the quadrilateral of the other four. Returns (ordered corners, ball).
 
-    ``marker_area`` (the mean marker area of the offline frame, each marker
-    within ``area_tolerance`` of it) and ``expected_corners`` (the offline
-    corners) tell "a marker is hidden" from "the ball is not on the board" when
-    only four regions show. The ball's area is ~0.5 of a marker's on both boards,
-    so the area test alone separates them.
+    ``marker_area`` (the offline frame's marker areas, one per corner in
+    top-left, top-right, bottom-right, bottom-left order, or one number; each
+    marker must lie within ``area_tolerance`` of its own) and
+    ``expected_corners`` (the offline corners) tell "a marker is hidden" from
+    "the ball is not on the board" when only four regions show. The ball's area
+    is ~0.5 of a marker's on both boards; an oblique camera makes near markers
+    ~3x the far ones, hence the per-corner comparison.
     """
     from .errors import BallNotFoundError
 
     blobs = [r for r in regions if r.blob_like][:5]
+    if marker_area is not None:
+        marker_area = np.broadcast_to(np.asarray(marker_area, dtype=float), (4,))
     if len(blobs) < 4:
         raise MarkersNotFoundError(f"found {len(blobs)} red regions: need the 4 corner markers and the ball",
                                    found=len(blobs))
     if len(blobs) == 4:
         areas = np.array([b.area for b in blobs], dtype=float)
         consistent = areas.max() <= max_area_ratio * areas.min()
-        if marker_area is not None:
-            consistent = consistent and bool(np.all(np.abs(np.log(areas / marker_area)) < np.log(area_tolerance)))
         try:
             corners = order_corners(np.array([b.centroid for b in blobs]))
         except MarkerGeometryError:
             consistent = False
         else:
+            if marker_area is not None:
+                ordered = _areas_by_corner(blobs, corners)
+                consistent = consistent and bool(np.all(np.abs(np.log(ordered / marker_area)) < np.log(area_tolerance)))
             if expected_corners is not None:
                 side = float(np.ptp(expected_corners, axis=0).max())
                 consistent = consistent and float(np.abs(corners - expected_corners).max()) < 0.1 * side
@@ -218,9 +230,9 @@ def split_markers_and_ball(regions: list[Region], *, shape: tuple[int, ...] | No
     if shape is not None and any(b.touches_edge(shape) for j, b in enumerate(blobs) if j != i):
         raise MarkersNotFoundError("a marker is cut by the image edge: the board is not fully in view", found=3)
     if marker_area is not None:
-        areas = np.array([b.area for j, b in enumerate(blobs) if j != i], dtype=float)
+        areas = _areas_by_corner([b for j, b in enumerate(blobs) if j != i], corners)
         if np.any(np.abs(np.log(areas / marker_area)) >= np.log(area_tolerance)):
             raise MarkersNotFoundError("the red regions around the ball do not match the offline markers' size "
-                                       f"({areas.astype(int).tolist()} px vs {marker_area:.0f}): a marker is "
+                                       f"({areas.astype(int).tolist()} px vs {marker_area.astype(int).tolist()}): a marker is "
                                        "hidden or the board left the view", found=3)
     return corners, blobs[i]

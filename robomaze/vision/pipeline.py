@@ -106,7 +106,7 @@ class VisionPipeline:
         self.keep_images = keep_images
         self.offline: VisionResult | None = None
         self.images: dict[str, np.ndarray] = {}
-        self._marker_area: float | None = None
+        self._marker_area: np.ndarray | None = None
 
     def _homographies(self, corners: np.ndarray, box) -> dict[str, np.ndarray]:
         """Image -> grid units for the wall tops ("grid"), the floor and the ball's centre."""
@@ -162,7 +162,7 @@ class VisionPipeline:
                               maze_box=box, grid_size=n,
                               confidence=1.0 - diag["uncertain_cells"] / float(n * n), diagnostics=diag)
         self.offline = result
-        self._marker_area = float(np.mean([r.area for r in regions]))
+        self._marker_area = np.array([r.area for r in regions], dtype=float)  # per corner, TL TR BR BL
         if self.keep_images:
             self.images = {"frame": frame, "hsv": hsv, "red_mask": mask, "rectified": rect, "labels": labels,
                            "floor": floor, "floor_labels": floor_labels}
@@ -181,11 +181,16 @@ class VisionPipeline:
         corners, ball_region = split_markers_and_ball(regions, shape=frame.shape, marker_area=self._marker_area,
                                                       expected_corners=off.corners)
         hs = self._homographies(corners, off.maze_box)
-        ball: BallReading = read_ball(frame, ball_region, hs["ball"], n)
+        known_r = None
+        if self.layout is not None and self.layout.ball_radius > 0:
+            x0, _, x1, _ = self.layout.maze_rect
+            known_r = self.layout.ball_radius * n / (x1 - x0)
+        ball: BallReading = read_ball(frame, ball_region, hs["ball"], n, radius_cells=known_r)
         ms = 1e3 * (time.perf_counter() - t0)
         drift = float(np.abs(corners - off.corners).max())
         diag = dict(off.diagnostics, online_ms=ms, marker_drift_px=drift, ball_radius_cells=ball.radius_cells,
-                    hough_offset_cells=ball.hough_offset_cells, ball_on_wall=bool(off.grid[ball.cell]))
+                    hough_offset_cells=ball.hough_offset_cells, hough_position=ball.hough_position,
+                    ball_on_wall=bool(off.grid[ball.cell]))
         conf = off.confidence * (1.0 if ball.hough_confirmed else 0.5)
         return replace(off, homography=hs["grid"], corners=corners, ball_cell=ball.cell,
                        ball_position=ball.position, ball_confirmed=ball.hough_confirmed, confidence=conf,

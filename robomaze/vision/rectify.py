@@ -105,19 +105,28 @@ def cell_fractions(labels: np.ndarray, n: int, classes) -> np.ndarray:
 
 
 def extract_grid(labels: np.ndarray, n: int) -> tuple[np.ndarray, dict]:
-    """Walls by cell majority: a cell is a wall if wall pixels are at least as many
-    as open-floor pixels (path, pads, red); ties count as wall, as in
-    `robomaze.maze.rasterize`. Returns (walls, diagnostics)."""
+    """Walls by cell majority: a cell is a wall if lit wall-top pixels are at least
+    as many as the open-floor pixels (path, pads, red) and wall-face pixels
+    together; ties count as wall, as in `robomaze.maze.rasterize`.
+
+    Wall faces vote against "wall" because every wall's top is in view from
+    above (all walls have one height), so in the wall-top rectification a face
+    always lies over a *neighbouring* cell; an oblique camera can hide a free
+    cell's floor completely behind the face of the wall in front of it.
+    Returns (walls, diagnostics)."""
     wall = cell_fractions(labels, n, (WALL,))
     open_ = cell_fractions(labels, n, (PATH, START, GOAL, RED))
-    walls = wall >= open_
-    seen = wall + open_
-    margin = np.abs(wall - open_)
+    face = cell_fractions(labels, n, (SIDE,))
+    against = open_ + face
+    walls = wall >= against
+    seen = wall + against
+    margin = np.abs(wall - against)
     diag = {
         "classified_fraction": float(seen.mean()),
         "min_cell_margin": float(margin.min()),
         "uncertain_cells": int((margin < 0.25).sum()),
         "unclassified_cells": int((seen < 0.5).sum()),
+        "floor_hidden_cells": int((~walls & (open_ < 0.2)).sum()),
     }
     return walls, diag
 
@@ -136,17 +145,24 @@ def find_pad(labels: np.ndarray, walls: np.ndarray, cls: int, name: str) -> tupl
     out = cv2.connectedComponentsWithStats(mask, connectivity=8)
     count = int(out[0])
     stats = np.asarray(out[2]).reshape(count, -1)
-    best, best_area = -1, 0
+    best, best_area, sliver, sliver_area = -1, 0, -1, 0
     for i in range(1, count):
         x, y, w, h, area = (int(v) for v in stats[i, :5])
         fill = area / float(w * h)
         aspect = max(w, h) / float(max(1, min(w, h)))
         if fill >= 0.3 and aspect <= 2.5 and area > best_area:
             best, best_area = i, area
+        if area > sliver_area:
+            sliver, sliver_area = i, area
     area_cells = best_area / float(k * k)
     if best < 0 or area_cells < 0.15:
-        raise PadNotFoundError(f"no {name} pad: no compact region of its colour covers 0.15 cells or more "
-                               f"(largest {area_cells:.2f})", pad=name)
+        # An oblique camera can hide most of a pad behind the wall in front of it;
+        # the visible strip still lies on the pad's cell (floor-plane view).
+        if sliver >= 0 and sliver_area / float(k * k) >= 0.05:
+            best, area_cells = sliver, sliver_area / float(k * k)
+        else:
+            raise PadNotFoundError(f"no {name} pad: no compact region of its colour covers 0.15 cells or more "
+                                   f"(largest {area_cells:.2f})", pad=name)
     comp = (np.asarray(out[1]) == best).astype(np.float32)[: n * k, : n * k]
     frac = comp.reshape(n, k, n, k).mean(axis=(1, 3))
     # Pads sit on the path; a cell the majority vote made a wall cannot hold one.
