@@ -123,7 +123,7 @@ def test_1e5_steps_of_random_tilts_never_put_the_ball_in_a_wall_or_off_the_board
             world.step()
             steps += 1
             assert not world.ball_in_wall(), (seed, world.ball_xy, world.ball_cell)
-            assert -world.geo.pocket_depth - 1e-3 < world.ball_z < z_max
+            assert 0.0 < world.ball_z < z_max
         counts = [int(world.data.warning[i].number) for i in range(int(mujoco.mjtWarning.mjNWARNING))]
         assert not any(counts), counts
     assert steps == 100_000

@@ -290,9 +290,8 @@ class BallMazeEnv(gym.Env):
         ax, ay = w._act
         ctrl[ax] = min(lim, max(-lim, ctrl[ax] - float(action[1]) * step))
         ctrl[ay] = min(lim, max(-lim, ctrl[ay] + float(action[0]) * step))
-        w.step(self.frame_skip)
+        self._captured = w.step_until_captured(self.frame_skip)
         cell = w.ball_cell
-        self._captured = cell == self.maze.goal
         d_before, d_after = int(self._dist[before]), int(self._dist[cell])
         r_prog = (d_before - d_after) / self._d0 if d_before >= 0 and d_after >= 0 else 0.0
         r_goal = self.goal_reward if self._captured else 0.0

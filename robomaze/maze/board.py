@@ -3,8 +3,9 @@
 `board_spec(maze)` returns a spec whose world body holds one body, ``board``: a
 flat board in the path colour, the maze's walls merged into few boxes, a rim
 that keeps the ball on the board, four red corner markers on the rim, start and
-goal pads, a goal pocket (a hole in the floor the ball drops into) and a
-handle. The ball is a child body of the board. MuJoCo 4 only allows free joints
+goal pads, a goal pocket and a handle. The pocket catches the ball the moment
+its centre is over the goal cell (the tilt MDP's rule): `hold_in_pocket`
+narrows the ball's slide limits to that cell, so it stays there at any tilt. The ball is a child body of the board. MuJoCo 4 only allows free joints
 on top-level bodies, so the ball moves on three slide joints along the board's
 axes (its coordinates are the board-frame position) and the part stays
 attachable to any mount or hand (``parent_site.attach_body(spec.body("board"),
@@ -124,7 +125,6 @@ class BoardGeometry:
     ball_radius: float
     wall_height: float
     floor_thickness: float
-    pocket_depth: float
     marker_radius: float
     origin: tuple[float, float, float]  # board-frame position of the spec body's frame origin
 
@@ -190,7 +190,7 @@ def board_geometry(maze: Maze, *, board_size: float = 0.30, rim: float = 0.02, b
     cell = (board_size - 2 * rim) / max(maze.shape)
     r = ball_frac * cell
     geo = BoardGeometry(maze=maze, cell=cell, rim=rim, ball_radius=r, wall_height=2.4 * r,
-                        floor_thickness=max(0.004, 1.2 * r), pocket_depth=0.8 * r,
+                        floor_thickness=max(0.004, 1.2 * r),
                         marker_radius=0.4 * rim, origin=(0.0, 0.0, 0.0))
     if origin == "handle":
         g = geo.handle_grip()
@@ -236,19 +236,17 @@ def build_board(parent, geo: BoardGeometry):
         return board.add_geom(name=name, type=BOX, size=list(half), pos=list(np.asarray(centre) + o),
                               rgba=rgba(colour), density=BOARD_DENSITY, **kw)
 
-    # Floor: the whole board except the goal cell (the pocket's mouth), four boxes.
+    # Floor: one seamless box. Coplanar floor pieces around a hole would give the
+    # soft contact an edge at every seam, and a ball slowed to a crawl stalls there.
     ex, ey = hx + rim, hy + rim
     gx, gy = geo.cell_center(maze.goal)
     c2 = cell / 2.0
     zc = -ft / 2.0
-    pieces = [  # (x0, x1, y0, y1) around the goal hole
-        (-ex, ex, gy + c2, ey), (-ex, ex, -ey, gy - c2), (-ex, gx - c2, gy - c2, gy + c2), (gx + c2, ex, gy - c2, gy + c2)]
-    for i, (x0, x1, y0, y1) in enumerate(pieces):
-        if x1 - x0 > 1e-9 and y1 - y0 > 1e-9:
-            box(f"floor{i}", ((x0 + x1) / 2, (y0 + y1) / 2, zc), ((x1 - x0) / 2, (y1 - y0) / 2, ft / 2), PATH_RGB)
-    # Goal pocket: a dark floor sunk by pocket_depth under the hole.
-    pz = -geo.pocket_depth
-    box("goal_pocket", (gx, gy, pz - ft / 2), (c2, c2, ft / 2), GOAL_RGB)
+    box("floor", (0.0, 0.0, zc), (ex, ey, ft / 2), PATH_RGB)
+    # Goal pocket: a dark pad; the catch that holds a captured ball is the slides'
+    # joint limits, narrowed to the goal cell by `hold_in_pocket`.
+    board.add_geom(name="goal_pocket", type=BOX, size=[c2, c2, 0.0002], pos=[gx + o[0], gy + o[1], 0.0002 + o[2]],
+                   rgba=rgba(GOAL_RGB), contype=0, conaffinity=0, mass=0)
     # Start pad: visual only, a hair above the floor (no bump for the ball).
     sx, sy = geo.cell_center(maze.start)
     board.add_geom(name="start_pad", type=BOX, size=[c2 * 0.9, c2 * 0.9, 0.0002], pos=[sx + o[0], sy + o[1], 0.0002 + o[2]],
@@ -295,19 +293,37 @@ def build_board(parent, geo: BoardGeometry):
     # 5/7 g sin(tilt), exactly a solid ball rolling without slipping.
     mass = BALL_DENSITY * 4.0 / 3.0 * math.pi * r ** 3
     arm = 0.4 * mass if ROLLING_MODEL == "effective_mass" else 0.0
+    # The in-plane slides are limited to the maze area (never reached: the rim
+    # stops the ball first); `hold_in_pocket` narrows them to the goal cell.
+    lim = dict(limited=mujoco.mjtLimited.mjLIMITED_TRUE)
     carriage.add_joint(name="ball_x", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[1, 0, 0], ref=float(bx), damping=drag,
-                       armature=arm)
+                       armature=arm, range=[-hx, hx], **lim)
     ball = carriage.add_body(name="ball")
     ball.add_joint(name="ball_y", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[0, 1, 0], ref=float(by), damping=drag,
-                   armature=arm)
+                   armature=arm, range=[-hy, hy], **lim)
     # The z slide's upper limit is the lid: a bouncing ball stays below the wall
     # tops (a joint limit costs nothing until reached; a lid geom would be a
     # collision candidate at every step).
     ball.add_joint(name="ball_z", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[0, 0, 1], ref=float(r),
-                   limited=mujoco.mjtLimited.mjLIMITED_TRUE, range=[r - geo.pocket_depth - 0.001, wh - r])
+                   limited=mujoco.mjtLimited.mjLIMITED_TRUE, range=[0.0, wh - r])
     if ROLLING_MODEL == "spin":
         ball.add_joint(name="ball_rot", type=mujoco.mjtJoint.mjJNT_BALL)
     ball.add_geom(name="ball", type=SPHERE, size=[r, 0, 0], rgba=rgba(BALL_RGB), density=BALL_DENSITY,
                   contype=2, conaffinity=0, condim=3 if ROLLING_MODEL == "spin" else 1,
                   friction=[SLIDING_FRICTION, 0.005, ROLLING_RESISTANCE * r])
     return board
+
+
+def hold_in_pocket(model: mujoco.MjModel, geo: BoardGeometry, *, hold: bool = True, prefix: str = "") -> None:
+    """Close (``hold=True``) or open the goal pocket's catch on a compiled model.
+
+    The catch is the ball's x/y slide limits: closed, they keep its centre within
+    the goal cell (it touches no wall there); open, they span the maze area.
+    ``prefix`` is the one the board was attached with.
+    """
+    hx, hy = geo.half_extent
+    gx, gy = geo.cell_center(geo.maze.goal)
+    room = max(1e-4, geo.cell / 2.0 - geo.ball_radius)
+    for axis, centre, half in (("x", gx, hx), ("y", gy, hy)):
+        j = model.joint(f"{prefix}ball_{axis}").id
+        model.jnt_range[j] = (centre - room, centre + room) if hold else (-half, half)

@@ -22,7 +22,7 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
-from .board import HIDDEN_GROUP, MARKER_NAMES, BoardGeometry, board_geometry, build_board
+from .board import HIDDEN_GROUP, MARKER_NAMES, BoardGeometry, board_geometry, build_board, hold_in_pocket
 from .layout import Cell, Maze
 
 TILT_LIMIT_DEG = 10.0
@@ -194,8 +194,9 @@ class BallMazeWorld:
         if self.maze.walls[cell]:
             raise ValueError(f"ball position {tuple(xy)} lies inside wall cell {cell}")
         d = self.data
-        d.qpos[self._qb] = [xy[0], xy[1], self.geo.ball_radius - (self.geo.pocket_depth if cell == self.maze.goal
-                                                                     else 0.0)]
+        self._held = cell == self.maze.goal
+        hold_in_pocket(self.model, self.geo, hold=self._held)
+        d.qpos[self._qb] = [xy[0], xy[1], self.geo.ball_radius]
         d.qvel[self._vb] = [vel[0], vel[1], 0.0]
         if self._qrot is not None:
             d.qpos[self._qrot:self._qrot + 4] = [1, 0, 0, 0]
@@ -255,6 +256,18 @@ class BallMazeWorld:
     def step(self, n: int = 1) -> None:
         mujoco.mj_step(self.model, self.data, nstep=int(n))
 
+    def step_until_captured(self, n: int, every: int = 2) -> bool:
+        """``n`` physics steps, checking the pocket every ``every`` steps (a ball at
+        0.4 m/s crosses under half a cell between checks); True once captured."""
+        done = 0
+        while done < n:
+            k = min(every, n - done)
+            mujoco.mj_step(self.model, self.data, nstep=k)
+            done += k
+            if self.capture_check():
+                return True
+        return False
+
     # ------------------------------------------------------------------ macro
     def macro_tilt(self, direction, *, on_frame=None, frame_dt: float = 1 / 15, check_dt: float = 0.01,
                    level_time: float = 0.2, offset=(0.0, 0.0)) -> MacroResult:
@@ -269,7 +282,7 @@ class BallMazeWorld:
         chunk = max(1, int(round(check_dt / self.model.opt.timestep)))
         fchunk = max(1, int(round(frame_dt / (chunk * self.model.opt.timestep)))) if on_frame else 0
         path = [self.ball_cell]
-        captured = path[0] == goal
+        captured = self.capture_check()
         settled = False
         ticks = 0
 
@@ -292,7 +305,7 @@ class BallMazeWorld:
             cell = self.ball_cell
             if cell != path[-1]:
                 path.append(cell)
-            if self.in_pocket():
+            if not captured and self.capture_check():
                 captured = True
 
         rest_ticks, need = 0, max(1, int(round(0.1 / (chunk * self.model.opt.timestep))))
@@ -352,15 +365,18 @@ class BallMazeWorld:
         rot = self.data.xmat[self._board].reshape(3, 3)
         return p @ rot.T + self.data.xpos[self._board]
 
-    def in_pocket(self) -> bool:
-        """True when the ball's centre is over the goal hole.
+    def capture_check(self) -> bool:
+        """Close the pocket's catch if the ball's centre is over the goal cell; True when caught.
 
-        The hole is the whole goal cell, 2.9 ball radii wide: a ball whose centre
-        is over it has lost the floor under its centre and drops in (the tilt
-        MDP's rule: captured the moment it enters the goal cell, even mid-roll).
-        Once in, the pocket holds it at every tilt within the limits (tested).
+        The tilt MDP's rule: captured the moment the ball enters the goal cell,
+        even mid-roll. Once caught it stays in the goal cell at every tilt (tested).
         """
-        return self.ball_cell == self.maze.goal
+        if self.ball_cell != self.maze.goal:
+            return False
+        if not self._held:
+            hold_in_pocket(self.model, self.geo, hold=True)
+            self._held = True
+        return True
 
     def ball_in_wall(self) -> bool:
         """True when the ball's centre lies in a wall cell or outside the maze area."""
