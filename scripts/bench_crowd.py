@@ -50,7 +50,6 @@ def bench_robomaze(pos0, steps, repeats, policy):
         a = greedy_from_obs(state["obs"]) if policy == "greedy" else rng.integers(0, 5, len(pos0))
         state["obs"], *_ = env.step_array(a)
 
-    # the world's step and observation alone (no policy, no env bookkeeping)
     t = _best(fn, steps, repeats)
     return t, env.world.dt
 
@@ -76,7 +75,7 @@ def bench_pysocialforce(pos0, steps, repeats):
         holder["s"].step(1)
 
     t = _best(fn, steps, repeats)
-    return t, float(holder["s"].config("scene", {}).get("step_width", 1.0)) if hasattr(holder["s"], "config") else 1.0
+    return t, float(holder["s"].scene_config("step_width", 1.0))
 
 
 def bench_jupedsim(pos0, steps, repeats, dt=0.01, radius=0.3):

@@ -36,7 +36,7 @@ def pictures():
         cv2.imwrite(os.path.join(OUT, f"{scen}.png"), frame[..., ::-1])
 
 
-def social_force_table(duration: float = 90.0, seeds=(0, 1)):
+def social_force_table(duration: float = 90.0, seeds=(0,)):
     lines = ["| setting | RiMEA 1 arrival (s) | 0.8 m door: arrived in 90 s (of 90) | exit flow (p/s) |",
              "|---|---|---|---|"]
     rimea = SocialForce(rimea_test1(), np.array([[0.3, 1.0]]), params=HFVParams(v0=1.33))

@@ -252,35 +252,46 @@ class CrowdWorld:
             # still agents are immovable; of two movers the one behind yields
             mi, mj = moving[i], moving[j]
             wi = np.where(mi & mj, gdist[i] > gdist[j], mi).astype(float)
-        wj = 1.0 - wi
         contact = 2 * r + _PUSH_GAP
+        # only pairs / agents touched by the last round's changes can overlap anew
+        dirty = moving.copy()
+        near = np.zeros(m, dtype=bool)
+        near[near_wall] = True
         for _ in range(self.push_iters):
-            pushed = False
+            changed = np.zeros(m, dtype=bool)
             if len(i):
-                diff = q[i] - q[j]
-                d = np.hypot(diff[:, 0], diff[:, 1])
-                over = d < 2 * r + _TOUCH  # only real contacts push, resting neighbours stay put
-                if over.any():
-                    pushed = True
-                    oi, oj = i[over], j[over]
-                    n_ = diff[over] / np.maximum(d[over], 1e-12)[:, None]
-                    depth = (contact - d[over])[:, None]
-                    corr = np.zeros_like(q)
-                    np.add.at(corr, oi, depth * wi[over, None] * n_)
-                    np.add.at(corr, oj, -depth * wj[over, None] * n_)
-                    q += corr
-                    crash_a[oi[wi[over] > 0]] = True
-                    crash_a[oj[wj[over] > 0]] = True
-            if len(near_wall):
-                dq, cq = point_segment(q[near_wall], walls)
+                sel = np.flatnonzero(dirty[i] | dirty[j])
+                if len(sel):
+                    si, sj = i[sel], j[sel]
+                    diff = q[si] - q[sj]
+                    d = np.hypot(diff[:, 0], diff[:, 1])
+                    over = d < 2 * r + _TOUCH  # only real contacts push, resting neighbours stay put
+                    if over.any():
+                        oi, oj, ws = si[over], sj[over], wi[sel[over]]
+                        n_ = diff[over] / np.maximum(d[over], 1e-12)[:, None]
+                        depth = (contact - d[over])[:, None]
+                        corr = np.zeros_like(q)
+                        np.add.at(corr, oi, depth * ws[:, None] * n_)
+                        np.add.at(corr, oj, -depth * (1.0 - ws)[:, None] * n_)
+                        q += corr
+                        crash_a[oi[ws > 0]] = True
+                        crash_a[oj[ws < 1]] = True
+                        changed[oi[ws > 0]] = True
+                        changed[oj[ws < 1]] = True
+            cand = np.flatnonzero(near & (dirty | changed))
+            if len(cand):
+                dq, cq = point_segment(q[cand], walls)
                 pen = dq < r + _TOUCH
                 if pen.any():
-                    pushed = True
-                    nrm = (q[near_wall, None, :] - cq) / np.maximum(dq, 1e-12)[..., None]
+                    hit = pen.any(1)
+                    ch, dq, cq, pen = cand[hit], dq[hit], cq[hit], pen[hit]
+                    nrm = (q[ch, None, :] - cq) / np.maximum(dq, 1e-12)[..., None]
                     out = np.where(pen, r + _PUSH_GAP - dq, 0.0)[..., None] * nrm
-                    q[near_wall] += out.sum(1)
-                    crash_w[near_wall[pen.any(1)]] = True
-            if not pushed:
+                    q[ch] += out.sum(1)
+                    crash_w[ch] = True
+                    changed[ch] = True
+            dirty = changed
+            if not dirty.any():
                 break
         # validation: a path that touches a wall keeps the agent where it was
         chk = near_wall[np.any(q[near_wall] != p[near_wall], axis=1)]

@@ -59,7 +59,7 @@ class PedestrianGymEnv(gym.Env):
     ## Arguments
 
     ``scenario`` ("room" / "corridor", set by the id), ``n_agents`` (90 room, 8
-    corridor), ``max_cycles``, ``render_mode`` ("rgb_array") and every keyword of
+    corridor), ``max_cycles``, ``render_mode`` (None; "rgb_array" draws the top view) and every keyword of
     `PedestrianParallelEnv` (``dt``, ``dv``, ``dtheta``, ``sensing``,
     ``rewards``, ``scenario_kwargs``). ``reset(options=...)`` accepts
     ``positions`` and ``headings``. ``env.unwrapped.crowd`` is the PettingZoo env

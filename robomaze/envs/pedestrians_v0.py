@@ -86,7 +86,7 @@ class PedestrianParallelEnv(ParallelEnv):
 
     ``scenario`` ("room", "corridor", "rimea1"), ``n_agents`` (90 room, 8
     corridor), ``max_cycles``, ``dt`` (0.2 s), ``dv``, ``dtheta``, ``sensing``
-    (3 m), ``rewards`` (a `Rewards`), ``render_mode`` ("rgb_array"),
+    (3 m), ``rewards`` (a `Rewards`), ``render_mode`` (None; or "rgb_array"),
     ``trail`` (20 decisions of trail in the picture), scenario keyword
     arguments through ``scenario_kwargs`` (e.g. ``{"door_width": 1.2}``).
 
