@@ -235,3 +235,13 @@ def test_sampled_model_is_a_distribution_and_value_iteration_solves_on_it():
         res = world.macro_tilt(((-1, 1), (-1, -1), (1, -1), (1, 1))[a - 1])
         cell, moves = res.rest_cell, moves + 1
     assert cell == maze.goal
+
+
+def test_segment_square_test_behind_continuous_capture():
+    from robomaze.maze.physics import _segment_hits_square
+
+    assert _segment_hits_square(-2, 0.5, 2, 0.5, 1.0)  # straight through
+    assert _segment_hits_square(-2, -1.5, 0.0, 0.5, 1.0)  # cuts a corner
+    assert not _segment_hits_square(-2, -1.5, -0.5, 1.6, 0.4)
+    assert not _segment_hits_square(2, 2, 3, 3, 1.0)
+    assert _segment_hits_square(0.1, 0.1, 0.2, 0.2, 1.0)  # wholly inside

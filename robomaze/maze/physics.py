@@ -121,6 +121,23 @@ def scene_spec(maze: Maze, *, timestep: float = TIMESTEP, kp: float = TILT_KP, k
     return spec, geo
 
 
+def _segment_hits_square(x0: float, y0: float, x1: float, y1: float, h: float) -> bool:
+    """Does the segment (x0, y0)-(x1, y1) meet the square |x|, |y| < h? (slab test)"""
+    t0, t1 = 0.0, 1.0
+    for p, d in ((x0, x1 - x0), (y0, y1 - y0)):
+        if d == 0.0:
+            if not -h < p < h:
+                return False
+            continue
+        ta, tb = (-h - p) / d, (h - p) / d
+        if ta > tb:
+            ta, tb = tb, ta
+        t0, t1 = max(t0, ta), min(t1, tb)
+        if t0 >= t1:
+            return False
+    return True
+
+
 @dataclass
 class MacroResult:
     """What one macro tilt did."""
@@ -256,16 +273,21 @@ class BallMazeWorld:
     def step(self, n: int = 1) -> None:
         mujoco.mj_step(self.model, self.data, nstep=int(n))
 
-    def step_until_captured(self, n: int, every: int = 2) -> bool:
-        """``n`` physics steps, checking the pocket every ``every`` steps (a ball at
-        0.4 m/s crosses under half a cell between checks); True once captured."""
-        done = 0
-        while done < n:
-            k = min(every, n - done)
-            mujoco.mj_step(self.model, self.data, nstep=k)
-            done += k
-            if self.capture_check():
-                return True
+    def step_until_captured(self, n: int) -> bool:
+        """``n`` physics steps in one call; True if the ball's centre entered the goal
+        cell on the way (the straight segment between the two positions crosses it,
+        which holds for the few millimetres a ball moves in a control step). A ball
+        that crossed the cell is put to rest in the pocket."""
+        q, a = self.data.qpos, self._sqb.start
+        x0, y0 = float(q[a]), float(q[a + 1])
+        mujoco.mj_step(self.model, self.data, nstep=int(n))
+        if self.capture_check():
+            return True
+        x1, y1 = float(q[a]), float(q[a + 1])
+        gx, gy = self.geo.cell_center(self.maze.goal)
+        if _segment_hits_square(x0 - gx, y0 - gy, x1 - gx, y1 - gy, self.geo.cell / 2.0):
+            self.set_ball((gx, gy))
+            return self.capture_check()
         return False
 
     # ------------------------------------------------------------------ macro
