@@ -96,6 +96,48 @@ def figures(out_dir: str, seed: int = 6) -> list[str]:
     return paths
 
 
+def loop_study(mazes: int, seed: int) -> dict:
+    """The thesis loop on ``mazes`` generated mazes (the eval protocol's seeds), three ways:
+    acting on the vision's ball cell; the same, answering an unreadable frame
+    (``vision_ok == 0``) with the thesis's action 0 (a random tilt) instead of
+    re-using the stale reading; and acting on the true cell (vision bypassed)."""
+    from robomaze.agents.maze import plan
+    from robomaze.envs.icub_maze import IcubMazeEnv
+
+    env = IcubMazeEnv()
+    out = {}
+    for mode in ("vision", "vision+random-on-failure", "true-cell"):
+        solved, moves, ratio, failures, t0 = 0, [], [], 0, time.perf_counter()
+        for i in range(mazes):
+            maze_seed = seed * 100_003 + i  # robomaze.agents.maze.evaluate's seeds
+            obs, info = env.reset(seed=maze_seed)
+            if not env.solvable:
+                failures += info["vision_failures"]
+                continue
+            policy = plan(env.tabular_model(), env.maze, "value-iteration", budget=None, seed=maze_seed)
+            term = trunc = False
+            n = 0
+            while not (term or trunc):
+                if mode == "true-cell":
+                    a = policy(info["ball_cell"])
+                elif mode == "vision+random-on-failure" and not obs["vision_ok"]:
+                    a = 0
+                else:
+                    a = policy.act(obs)
+                obs, _, term, trunc, info = env.step(a)
+                n += 1
+            failures += info["vision_failures"]
+            solved += bool(term)
+            if term:
+                moves.append(n)
+                ratio.append(n / info["optimal_moves"])
+        out[mode] = {"solved": solved, "mazes": mazes, "mean_moves": float(np.mean(moves)) if moves else None,
+                     "moves_over_optimal": float(np.mean(ratio)) if ratio else None, "vision_failures": failures,
+                     "wall_s": time.perf_counter() - t0}
+    env.close()
+    return out
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--mazes", type=int, default=3)
@@ -104,7 +146,11 @@ def main(argv=None):
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--json", action="store_true")
     ap.add_argument("--figures", metavar="DIR", help="write the iCub page's pictures to DIR and exit")
+    ap.add_argument("--loop", type=int, metavar="N", help="run the loop study on N mazes and exit")
     args = ap.parse_args(argv)
+    if args.loop:
+        print(json.dumps(loop_study(args.loop, args.seed if args.seed else 1000)))
+        return
     if args.figures:
         for p in figures(args.figures):
             print(p)

@@ -58,10 +58,10 @@ MECHANICS_RGBA = (0.60, 0.61, 0.64, 1.0)
 _URDF_SHELL_RGBA = (0.635, 0.137, 0.114)
 
 # Pinned gains, per joint: (kp [N m/rad], kv [N m s/rad], armature [kg m^2], damping [N m s/rad]).
-# Tuned here (tests/test_robot_model.py): with gravity compensation the shoulder
-# settles a 0.2 rad step within 0.4 s, overdamped, no overshoot beyond 2 %; the
-# wrist carries the board's inertia. A 2 ms step with implicitfast integration
-# is stable with margin for all of them.
+# Tuned here (tests/test_robot_model.py): with gravity compensation every joint
+# tracks a 0.2 rad step to within 3 % after 0.5 s, overdamped (no overshoot beyond
+# 2 %); the wrist gains carry the board's inertia. A 2 ms step with implicitfast
+# integration is stable with margin for all of them.
 ARM_GAINS: dict[str, tuple[float, float, float, float]] = {
     "r_shoulder_pitch": (60.0, 6.0, 0.02, 0.5),
     "r_shoulder_roll": (60.0, 6.0, 0.02, 0.5),

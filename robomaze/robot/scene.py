@@ -33,7 +33,8 @@ import mujoco
 import numpy as np
 import pinocchio as pin
 
-from robomaze.maze.board import HIDDEN_GROUP, MARKER_NAMES, BoardGeometry, board_geometry, build_board
+from robomaze.maze.board import (HIDDEN_GROUP, MARKER_NAMES, BoardGeometry, board_geometry, build_board,
+                                 hold_in_pocket)
 from robomaze.maze.layout import Cell, Maze
 from robomaze.maze.physics import MacroResult
 
@@ -138,7 +139,7 @@ def icub_board_spec(maze: Maze, *, base_pos=BASE_POS, board_size: float = BOARD_
     spec.visual.headlight.diffuse = [0.45, 0.45, 0.45]
     spec.visual.headlight.specular = [0.0, 0.0, 0.0]
     world = spec.worldbody
-    world.add_geom(name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[2.0, 2.0, 0.05],
+    world.add_geom(name="ground", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[2.0, 2.0, 0.05],
                    rgba=[0.42, 0.43, 0.47, 1.0], contype=0, conaffinity=0)
     world.add_light(name="sun", pos=[-0.6, 0.3, 2.2], dir=[0.2, -0.1, -1.0], diffuse=[0.55, 0.55, 0.55],
                     specular=[0.0, 0.0, 0.0], castshadow=False)
@@ -200,8 +201,9 @@ class IcubBoardWorld:
         self._qa, self._act = rm.arm_qpos_adr(m), rm.arm_actuators(m)
         self._qb = np.array([m.joint(n).qposadr[0] for n in ("ball_x", "ball_y", "ball_z")])
         self._vb = np.array([m.joint(n).dofadr[0] for n in ("ball_x", "ball_y", "ball_z")])
-        self._qrot = int(m.joint("ball_rot").qposadr[0])
-        self._vrot = int(m.joint("ball_rot").dofadr[0])
+        rot = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, "ball_rot")  # only in the board's "spin" model
+        self._qrot = int(m.jnt_qposadr[rot]) if rot >= 0 else None
+        self._vrot = int(m.jnt_dofadr[rot]) if rot >= 0 else None
         self._board = m.body("board").id
         self._centre_site = m.site("board_center").id
         self._renderers: dict = {}
@@ -224,12 +226,26 @@ class IcubBoardWorld:
         if self.maze.walls[cell]:
             raise ValueError(f"ball position {tuple(xy)} lies inside wall cell {cell}")
         d = self.data
-        sunk = self.geo.pocket_depth if cell == self.maze.goal else 0.0
-        d.qpos[self._qb] = [xy[0], xy[1], self.geo.ball_radius - sunk]
-        d.qpos[self._qrot:self._qrot + 4] = [1, 0, 0, 0]
+        # The goal pocket's catch (robomaze.maze.board.hold_in_pocket) is closed
+        # only while the ball is in the goal cell.
+        self._held = cell == self.maze.goal
+        hold_in_pocket(self.model, self.geo, hold=self._held)
+        d.qpos[self._qb] = [xy[0], xy[1], self.geo.ball_radius]
         d.qvel[self._vb] = [vel[0], vel[1], 0.0]
-        d.qvel[self._vrot:self._vrot + 3] = 0.0
+        if self._qrot is not None:
+            d.qpos[self._qrot:self._qrot + 4] = [1, 0, 0, 0]
+            d.qvel[self._vrot:self._vrot + 3] = 0.0
         mujoco.mj_forward(self.model, self.data)
+
+    def capture_check(self) -> bool:
+        """The tilt MDP's rule: caught the moment the ball's centre enters the goal
+        cell; the pocket's catch then keeps it there."""
+        if self.ball_cell != self.maze.goal:
+            return False
+        if not self._held:
+            hold_in_pocket(self.model, self.geo, hold=True)
+            self._held = True
+        return True
 
     @property
     def time(self) -> float:
@@ -278,7 +294,7 @@ class IcubBoardWorld:
         t0 = self.time
         c0 = self.board_center
         path = [self.ball_cell]
-        state = {"captured": path[0] == goal, "drift": 0.0, "tilt": 0.0, "next_frame": t0}
+        state = {"captured": self.capture_check(), "drift": 0.0, "tilt": 0.0, "next_frame": t0}
 
         def advance(ctrl=None):
             # One control period: new servo targets, then `chunk` physics steps.
@@ -288,7 +304,7 @@ class IcubBoardWorld:
             cell = self.ball_cell
             if cell != path[-1]:
                 path.append(cell)
-            if cell == goal:
+            if not state["captured"] and self.capture_check():
                 state["captured"] = True
             state["drift"] = max(state["drift"], float(np.linalg.norm(self.board_center - c0)))
             state["tilt"] = max(state["tilt"], self.board_tilt_deg())
