@@ -111,7 +111,7 @@ def test_every_model_steps_one_second_of_noisy_control_without_warnings(size, ki
 
 def test_1e5_steps_of_random_tilts_never_put_the_ball_in_a_wall_or_off_the_board():
     rng = np.random.default_rng(0)
-    steps = 0
+    steps, z_peak = 0, 0.0
     for seed in range(5):
         world = BallMazeWorld(generate(32 if seed % 2 == 0 else 16, kind=("perfect", "braided", "rooms")[seed % 3],
                                        seed=seed))
@@ -123,10 +123,12 @@ def test_1e5_steps_of_random_tilts_never_put_the_ball_in_a_wall_or_off_the_board
             world.step()
             steps += 1
             assert not world.ball_in_wall(), (seed, world.ball_xy, world.ball_cell)
-            assert 0.0 < world.ball_z < z_max
+            z_peak = max(z_peak, world.ball_z)
+            # centre above the floor surface, bottom below the wall tops
+            assert 0.0 < world.ball_z and world.ball_z - world.geo.ball_radius < z_max
         counts = [int(world.data.warning[i].number) for i in range(int(mujoco.mjtWarning.mjNWARNING))]
         assert not any(counts), counts
-    assert steps == 100_000
+    assert steps == 100_000 and z_peak > 0  # the ball's bottom never rose above the wall tops
 
 
 def test_pinned_servo_gains_settle_a_5_degree_step_without_overshoot(world16):

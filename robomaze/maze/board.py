@@ -242,7 +242,9 @@ def build_board(parent, geo: BoardGeometry):
     gx, gy = geo.cell_center(maze.goal)
     c2 = cell / 2.0
     zc = -ft / 2.0
-    box("floor", (0.0, 0.0, zc), (ex, ey, ft / 2), PATH_RGB)
+    # Stiffer than MuJoCo's default contact (time constant 0.02 s): a ball on a
+    # board whipped between tilt extremes sinks under a third of its radius.
+    box("floor", (0.0, 0.0, zc), (ex, ey, ft / 2), PATH_RGB, solref=[0.01, 1.0], solimp=[0.95, 0.99, 0.001, 0.5, 2])
     # Goal pocket: a dark pad; the catch that holds a captured ball is the slides'
     # joint limits, narrowed to the goal cell by `hold_in_pocket`.
     board.add_geom(name="goal_pocket", type=BOX, size=[c2, c2, 0.0002], pos=[gx + o[0], gy + o[1], 0.0002 + o[2]],
@@ -305,7 +307,7 @@ def build_board(parent, geo: BoardGeometry):
     # tops (a joint limit costs nothing until reached; a lid geom would be a
     # collision candidate at every step).
     ball.add_joint(name="ball_z", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[0, 0, 1], ref=float(r),
-                   limited=mujoco.mjtLimited.mjLIMITED_TRUE, range=[0.0, wh - r])
+                   limited=mujoco.mjtLimited.mjLIMITED_TRUE, range=[0.0, wh - r], solref_limit=[0.01, 1.0])
     if ROLLING_MODEL == "spin":
         ball.add_joint(name="ball_rot", type=mujoco.mjtJoint.mjJNT_BALL)
     ball.add_geom(name="ball", type=SPHERE, size=[r, 0, 0], rgba=rgba(BALL_RGB), density=BALL_DENSITY,

@@ -77,7 +77,10 @@ def scene_spec(maze: Maze, *, timestep: float = TIMESTEP, kp: float = TILT_KP, k
     spec.modelname = "ball_maze"
     spec.compiler.degree = False  # joint ranges below are radians
     spec.option.timestep = timestep
-    spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    # Semi-implicit Euler (joint damping, hence the ball's rolling drag, is
+    # integrated implicitly): the servo's kv * dt / I is about 0.5, well inside
+    # explicit stability, and a step costs 40 % less than with implicitfast.
+    spec.option.integrator = mujoco.mjtIntegrator.mjINT_EULER
     spec.option.cone = mujoco.mjtCone.mjCONE_PYRAMIDAL
     spec.option.iterations = 20
     spec.option.ls_iterations = 10
@@ -192,6 +195,9 @@ class BallMazeWorld:
         self._vt = np.array([m.joint(n).dofadr[0] for n in ("tilt_x", "tilt_y")])
         self._act = np.array([m.actuator(n).id for n in ("act_tilt_x", "act_tilt_y")])
         self._board = m.body("board").id
+        self._h2, self._w2 = maze.shape[0] / 2.0, maze.shape[1] / 2.0
+        self._inv_cell = 1.0 / self.geo.cell
+        self._goal = tuple(maze.goal)
         self._renderers: dict = {}
         self._scene_option = mujoco.MjvOption()
         self.reset()
@@ -240,8 +246,10 @@ class BallMazeWorld:
 
     @property
     def ball_cell(self) -> Cell:
-        q = self.data.qpos
-        return self.geo.cell_of((q[self._sqb.start], q[self._sqb.start + 1]))
+        q, a = self.data.qpos, self._sqb.start
+        # BoardGeometry.cell_of, inlined: this runs several times per control step.
+        return (math.floor(self._h2 - float(q[a + 1]) * self._inv_cell),
+                math.floor(float(q[a]) * self._inv_cell + self._w2))
 
     @property
     def ball_world(self) -> np.ndarray:
@@ -393,7 +401,7 @@ class BallMazeWorld:
         The tilt MDP's rule: captured the moment the ball enters the goal cell,
         even mid-roll. Once caught it stays in the goal cell at every tilt (tested).
         """
-        if self.ball_cell != self.maze.goal:
+        if self.ball_cell != self._goal:
             return False
         if not self._held:
             hold_in_pocket(self.model, self.geo, hold=True)
