@@ -43,7 +43,7 @@ class BallMazeEnv(gym.Env):
     (CyberRunner-style): component 0 lowers the east side, component 1 the north
     side, at up to ``max_tilt_rate`` degrees per second; the servo targets are
     integrated and held inside the +-10 degree tilt limits (the mount's end
-    stops). One step lasts ``frame_skip`` physics steps of 5 ms (``dt`` =
+    stops). One step lasts ``frame_skip`` physics steps of 6.25 ms (``dt`` =
     0.05 s: 20 Hz control).
 
     ## Observation Space
@@ -94,7 +94,7 @@ class BallMazeEnv(gym.Env):
     macro tilt, drawn from ``self.np_random`` (a real wrist is not exact; the
     noise also keeps a policy from looping forever where physics and the MDP
     disagree); ``tilt_deg`` (6.0), ``diagonal_ratio`` (0.8),
-    ``max_wait`` (3.0 s); ``max_tilt_rate`` (40 deg/s), ``frame_skip`` (10);
+    ``max_wait`` (3.0 s); ``max_tilt_rate`` (40 deg/s), ``frame_skip`` (8);
     ``camera`` ("top"), ``width`` / ``height`` (84) for pixel observations;
     ``render_camera`` ("eye"), ``render_width`` / ``render_height`` (480 / 360),
     ``render_dt`` (1/8 s: in macro mode ``render()`` returns the frames taken
@@ -122,7 +122,7 @@ class BallMazeEnv(gym.Env):
                  action_set: str = "diagonal", model: str = "mdp", samples: int = 1, tilt_deg: float = 6.0,
                  diagonal_ratio: float = 0.8, max_wait: float = 3.0, tilt_noise: float = 0.5,
                  max_tilt_rate: float = 40.0,
-                 frame_skip: int = 10, camera: str = "top", width: int = 84, height: int = 84,
+                 frame_skip: int = 8, camera: str = "top", width: int = 84, height: int = 84,
                  render_camera: str = "eye", render_width: int = 480, render_height: int = 360,
                  render_dt: float = 1 / 8, goal_reward: float = 1.0, step_cost: float = 0.01,
                  time_cost: float = 0.001, min_moves: int = 4, board_size: float = 0.30,

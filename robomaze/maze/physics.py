@@ -31,10 +31,13 @@ TILT_LIMIT_DEG = 10.0
 # about 0.25 s without overshoot. Pinned: tests/test_board.py checks the step.
 TILT_KP = 10.0  # N m / rad
 TILT_KV = 0.5  # N m s / rad
-# s; at the fastest speed seen under random extreme tilts (0.36 m/s, rolling
-# drag included) the ball moves 0.6 radii per step on a 32 x 32 board, and its
-# centre never enters a wall cell (tests/test_board.py, scripts/bench_ballmaze.py).
-TIMESTEP = 0.005
+# s. Chosen by measurement (scripts/bench_ballmaze.py, tests/test_board.py):
+# with servo targets jumping between random tilt extremes every 0.05 s for
+# 1500 s, 5 ms and 6.25 ms never put the ball's centre in a wall cell, 8.3 ms
+# did (37 steps); the MDP agreement is 0.926 at 5 ms, 0.923 at 6.5 ms, 0.921
+# at 8.3 ms. 6.25 ms is 1.25x cheaper than 5 ms, and 8 steps make a 0.05 s
+# control step.
+TIMESTEP = 0.00625
 MOUNT_HEIGHT = 0.80  # m, table top to tilt axes
 OFFSCREEN = (1280, 960)  # largest render size
 
@@ -78,7 +81,7 @@ def scene_spec(maze: Maze, *, timestep: float = TIMESTEP, kp: float = TILT_KP, k
     spec.compiler.degree = False  # joint ranges below are radians
     spec.option.timestep = timestep
     # Semi-implicit Euler (joint damping, hence the ball's rolling drag, is
-    # integrated implicitly): the servo's kv * dt / I is about 0.5, well inside
+    # integrated implicitly): the servo's kv * dt / I is about 0.7, well inside
     # explicit stability, and a step costs 40 % less than with implicitfast.
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_EULER
     spec.option.cone = mujoco.mjtCone.mjCONE_PYRAMIDAL
