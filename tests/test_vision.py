@@ -302,3 +302,20 @@ def test_marker_cut_by_the_frame_edge_is_refused():
     frame = render(MAZE, pose)
     with pytest.raises(MarkersNotFoundError, match="cut by the image edge"):
         VisionPipeline(32).analyse_offline(frame)
+
+
+def test_lit_wall_faces_are_told_from_tops_by_geometry():
+    # One column of a wall-top view, camera towards +y (down): a wall top (rows
+    # 0-31), its lit face band (32-59, looks like a top), a 4-pixel floor strip,
+    # then the next wall's top (64-95). The face band hangs 28 px towards the camera.
+    from robomaze.vision.rectify import mark_wall_faces
+
+    labels = np.full((96, 8), PATH, np.uint8)
+    labels[:60] = WALL
+    labels[64:] = WALL
+    shift = np.zeros((96, 8, 2))
+    shift[..., 1] = 28.0
+    out = mark_wall_faces(labels, shift)
+    assert (out[:32] == WALL).all()  # the top: its segment stays on the wall and its face
+    assert (out[32:60] == SIDE).all()  # the face: its segment crosses the floor strip
+    assert (out[64:] == WALL).all() and (out[60:64] == PATH).all()

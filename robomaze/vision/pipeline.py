@@ -31,7 +31,7 @@ from .colour import START as START_CLASS
 from .errors import BoardNotFoundError, NotCalibratedError, VisionError
 from .geometry import BoardLayout, CameraModel, camera_pose, metric_to_grid, plane_homography
 from .markers import find_markers, min_region_area, red_regions, red_regions_coarse, split_markers_and_ball
-from .rectify import (BOARD_PX, extract_grid, find_maze_box, find_pad, grid_homography, marker_square_homography,
+from .rectify import (BOARD_PX, extract_grid, mark_wall_faces, find_maze_box, find_pad, grid_homography, marker_square_homography,
                       px_per_cell, warp_grid)
 
 GRID_SIZES = (16, 32, 50)
@@ -107,6 +107,7 @@ class VisionPipeline:
         self.offline: VisionResult | None = None
         self.images: dict[str, np.ndarray] = {}
         self._marker_area: np.ndarray | None = None
+        self._camera_centre: np.ndarray | None = None
 
     def _homographies(self, corners: np.ndarray, box) -> dict[str, np.ndarray]:
         """Image -> grid units for the wall tops ("grid"), the floor and the ball's centre."""
@@ -115,11 +116,28 @@ class VisionPipeline:
             lay = self.layout
             rot, t = camera_pose(corners, lay, self.camera)
             to_grid = metric_to_grid(lay, n)
+            self._camera_centre = -rot.T @ t  # board frame, metres (z into the board: above = negative)
             return {"grid": to_grid @ plane_homography(rot, t, self.camera, lay.wall_height),
                     "floor": to_grid @ plane_homography(rot, t, self.camera, 0.0),
                     "ball": to_grid @ plane_homography(rot, t, self.camera, lay.ball_radius)}
         h = grid_homography(marker_square_homography(corners, BOARD_PX), box, n)
         return {"grid": h, "floor": h, "ball": h}
+
+    def _face_shift(self, n: int) -> np.ndarray:
+        """Per pixel of the wall-top view, the (dx, dy) in pixels from a wall's top edge
+        to where its face's foot appears, towards the camera: (C - q) * h / H for
+        a camera at height H above the floor and walls of height h."""
+        lay, k = self.layout, self.cell_px
+        x0, y0, x1, y1 = lay.maze_rect
+        side = n * k
+        px = (np.arange(side) + 0.5) / side
+        qx, qy = np.meshgrid(x0 + px * (x1 - x0), y0 + px * (y1 - y0))
+        c = self._camera_centre
+        height = -float(c[2])
+        if height <= lay.wall_height:
+            raise BoardNotFoundError("the camera is not above the wall tops: the board cannot be read from here")
+        f = lay.wall_height / (height - lay.wall_height)
+        return np.stack([(c[0] - qx) * f * side / (x1 - x0), (c[1] - qy) * f * side / (y1 - y0)], axis=-1)
 
     # ---------------------------------------------------------------- offline
     def analyse_offline(self, frame: np.ndarray) -> VisionResult:
@@ -140,6 +158,8 @@ class VisionPipeline:
         hs = self._homographies(corners, box)
         rect = warp_grid(frame, hs["grid"], n, self.cell_px)
         labels = classify(to_hsv(rect), th)
+        if self.camera is not None and self.layout.wall_height > 0:
+            labels = mark_wall_faces(labels, self._face_shift(n))
         walls, diag = extract_grid(labels, n)
         if diag["classified_fraction"] < 0.6:
             raise BoardNotFoundError(f"only {100 * diag['classified_fraction']:.0f}% of the maze area has path or "

@@ -11,7 +11,7 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
-from .colour import GOAL, PATH, RED, SIDE, START, WALL, ColourThresholds, classify, to_hsv
+from .colour import GOAL, OTHER, PATH, RED, SIDE, START, WALL, ColourThresholds, classify, to_hsv
 from .errors import BoardNotFoundError, PadNotFoundError
 
 BOARD_PX = 480  # side of the marker-square view used to find the maze's border
@@ -104,7 +104,7 @@ def cell_fractions(labels: np.ndarray, n: int, classes) -> np.ndarray:
     return hit.reshape(n, k, n, k).mean(axis=(1, 3))
 
 
-def extract_grid(labels: np.ndarray, n: int) -> tuple[np.ndarray, dict]:
+def extract_grid(labels: np.ndarray, n: int, *, exclude: np.ndarray | None = None) -> tuple[np.ndarray, dict]:
     """Walls by cell majority: a cell is a wall if lit wall-top pixels are at least
     as many as the open-floor pixels (path, pads, red) and wall-face pixels
     together; ties count as wall, as in `robomaze.maze.rasterize`.
@@ -113,22 +113,56 @@ def extract_grid(labels: np.ndarray, n: int) -> tuple[np.ndarray, dict]:
     above (all walls have one height), so in the wall-top rectification a face
     always lies over a *neighbouring* cell; an oblique camera can hide a free
     cell's floor completely behind the face of the wall in front of it.
+    ``exclude`` (bool, same shape) marks pixels that do not vote (`face_shadow`).
     Returns (walls, diagnostics)."""
-    wall = cell_fractions(labels, n, (WALL,))
-    open_ = cell_fractions(labels, n, (PATH, START, GOAL, RED))
-    face = cell_fractions(labels, n, (SIDE,))
+    votes = labels if exclude is None else np.where(exclude, OTHER, labels).astype(labels.dtype)
+    wall = cell_fractions(votes, n, (WALL,))
+    open_ = cell_fractions(votes, n, (PATH, START, GOAL, RED))
+    face = cell_fractions(votes, n, (SIDE,))
     against = open_ + face
     walls = wall >= against
     seen = wall + against
     margin = np.abs(wall - against)
+    if exclude is not None:
+        seen = seen + cell_fractions(exclude.astype(np.uint8), n, (1,))
     diag = {
-        "classified_fraction": float(seen.mean()),
+        "classified_fraction": float(np.minimum(seen, 1.0).mean()),
         "min_cell_margin": float(margin.min()),
         "uncertain_cells": int((margin < 0.25).sum()),
         "unclassified_cells": int((seen < 0.5).sum()),
         "floor_hidden_cells": int((~walls & (open_ < 0.2)).sum()),
     }
     return walls, diag
+
+
+def mark_wall_faces(labels: np.ndarray, shift: np.ndarray, *, step_px: float = 1.5) -> np.ndarray:
+    """Relabel as SIDE the wall-coloured pixels that are a wall's vertical face, by geometry.
+
+    In the wall-top view a face hangs from its wall top's camera-side edge
+    towards the camera, as far as ``shift`` (pixels, per pixel: see
+    `VisionPipeline._face_shift`). Along that direction a wall-coloured run is
+    the top followed by its face band, so a pixel q is a top only if the whole
+    segment q .. q + shift is wall-coloured; a face pixel's segment leaves the
+    run onto the floor in front. (A lone endpoint test would take a face for a
+    top when the next wall lies a corridor's width in front.) Needed where a
+    face is lit like a top (an oblique camera with a headlight): colour alone
+    cannot tell them apart. Faces do not vote in `extract_grid`.
+    """
+    wall = labels == WALL
+    wall_or_face = np.isin(labels, (WALL, SIDE)).astype(np.uint8)
+    h, w = labels.shape
+    gx, gy = np.meshgrid(np.arange(w, dtype=np.float32), np.arange(h, dtype=np.float32))
+    sx, sy = shift[..., 0].astype(np.float32), shift[..., 1].astype(np.float32)
+    steps = max(1, int(np.ceil(float(np.hypot(sx, sy).max()) / step_px)))
+    top = wall.copy()
+    for i in range(1, steps + 1):
+        t = i / steps
+        # Replicate at the border: the rim beyond the maze is wall-coloured.
+        ahead = cv2.remap(wall_or_face, gx + t * sx, gy + t * sy, cv2.INTER_NEAREST, borderMode=cv2.BORDER_REPLICATE)
+        top &= ahead > 0
+    out = labels.copy()
+    out[wall & ~top] = SIDE
+    return out
 
 
 def find_pad(labels: np.ndarray, walls: np.ndarray, cls: int, name: str) -> tuple[tuple[int, int], float]:
@@ -177,5 +211,5 @@ def px_per_cell(n: int, target: int = 512) -> int:
     return max(4, int(round(target / n)))
 
 
-__all__ = ["BOARD_PX", "GOAL", "START", "cell_fractions", "extract_grid", "find_maze_box", "find_pad",
+__all__ = ["BOARD_PX", "cell_fractions", "extract_grid", "mark_wall_faces", "find_maze_box", "find_pad",
            "grid_homography", "marker_square_homography", "px_per_cell", "scale_translate", "warp_grid"]
