@@ -96,6 +96,7 @@ def bench_throughput(size: int, seconds: float) -> tuple[dict, dict | None]:
             ctrl[0] = min(lim, max(-lim, ctrl[0] + r[0]))
             ctrl[1] = min(lim, max(-lim, ctrl[1] + r[1]))
             mujoco.mj_step(model, data, nstep=fs)
+            world.ball_in_wall()  # the same instrumentation as the env run, so it cancels out
         state["i"] = i + 100
         return 100  # env-step equivalents
 
@@ -169,7 +170,7 @@ def main() -> None:
 
     print(f"{'':34}{'BallMaze-v0 ' + str(args.size) + 'x' + str(args.size):>22}{'PointMaze_Large-v3':>22}")
     rows = [("sim s / wall s", "sim_s_per_wall_s", "{:.1f}"), ("env steps / s", "env_steps_per_s", "{:.0f}"),
-            ("env dt (s)", "dt", "{:.3f}"), ("physics timestep (s)", "timestep", "{:.3f}"),
+            ("env dt (s)", "dt", "{:.3f}"), ("physics timestep (s)", "timestep", "{:.5f}"),
             ("wall cells", "walls", "{}"), ("geoms", "ngeom", "{}"), ("ball-in-wall steps", "ball_in_wall_steps", "{}")]
     for label, key, fmt in rows:
         a = fmt.format(ours[key]) if ours.get(key) is not None else "-"

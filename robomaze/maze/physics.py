@@ -201,6 +201,8 @@ class BallMazeWorld:
         self._h2, self._w2 = maze.shape[0] / 2.0, maze.shape[1] / 2.0
         self._inv_cell = 1.0 / self.geo.cell
         self._goal = tuple(maze.goal)
+        self._goal_xy = tuple(float(v) for v in self.geo.cell_center(maze.goal))
+        self._half_cell = self.geo.cell / 2.0
         self._renderers: dict = {}
         self._scene_option = mujoco.MjvOption()
         self.reset()
@@ -295,8 +297,8 @@ class BallMazeWorld:
         if self.capture_check():
             return True
         x1, y1 = float(q[a]), float(q[a + 1])
-        gx, gy = self.geo.cell_center(self.maze.goal)
-        if _segment_hits_square(x0 - gx, y0 - gy, x1 - gx, y1 - gy, self.geo.cell / 2.0):
+        gx, gy = self._goal_xy
+        if _segment_hits_square(x0 - gx, y0 - gy, x1 - gx, y1 - gy, self._half_cell):
             self.set_ball((gx, gy))
             return self.capture_check()
         return False
