@@ -21,10 +21,15 @@ def test_offline_vision_reads_the_board_and_the_loop_solves_it(env):
     np.testing.assert_array_equal(obs["walls"].astype(bool), env.maze.walls)
     assert tuple(obs["ball"]) == info["ball_cell"] == env.maze.start
     assert env.solvable and info["solvable"]
-    policy = plan(env.tabular_model(), env.maze, "value-iteration", budget=None, seed=0)
+    model = env.tabular_model()  # "reachable": sampled on a simulated twin of the board it read
+    assert env.model_samples >= 4
+    policy = plan(model, env.maze, "value-iteration", budget=None, seed=0)
     env.show_policy(policy.actions)
     res = run_episode(env, lambda o, i: policy.act(o), seed=0)
     assert res["solved"] and not res["refused"]
+    for cell, a, nxt in zip(res["rest_cells"], res["actions"], res["rest_cells"][1:]):
+        s = model.state(tuple(cell))
+        assert model.prob[s, a][model.succ[s, a] == model.state(tuple(nxt))].sum() > 0  # the model knew it
     assert res["moves"] <= 2 * res["optimal_moves"]
     assert env.vision_failures == 0
     assert env.sim_time > res["moves"] * 1.0  # every tilt takes simulated time

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections import deque
 from typing import Any
 
 import cv2
@@ -9,7 +10,8 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from robomaze.maze import ACTION_NAMES, KINDS, Maze, as_maze, directions, generate, optimal_moves, roll, tilt_model
+from robomaze.maze import (ACTION_NAMES, KINDS, Maze, TabularModel, as_maze, directions, generate, optimal_moves,
+                           roll, tilt_model)
 from robomaze.robot.scene import BOARD_SIZE, EYE_FOVY, IcubBoardWorld
 from robomaze.vision.errors import VisionError
 from robomaze.vision.geometry import BoardLayout, CameraModel
@@ -17,7 +19,7 @@ from robomaze.vision.pipeline import VisionPipeline
 
 _RESET_OPTIONS = {"layout", "kind", "unsolvable"}
 OBS_MODES = ("vision", "pixels")
-MODELS = ("mdp", "sampled")
+MODELS = ("mdp", "sampled", "reachable")
 # Arrow per diagonal action (d_row, d_col) for the policy overlay.
 _DIRS = directions("diagonal")
 
@@ -76,8 +78,9 @@ class IcubMazeEnv(gym.Env):
     ``layout`` (a square `Maze`, layout text, file path or list map), or
     ``size`` (16) and ``kind`` ("perfect", "rooms", "braided");
     ``unsolvable`` (False); ``obs_mode`` ("vision"); ``render_mode``
-    ("rgb_array" or None); ``model`` ("mdp") and ``samples`` (1), see
-    ``tabular_model()``; ``tilt_deg`` (6.0) on the north-south axis and
+    ("rgb_array" or None); ``model`` ("reachable"; or "mdp", "sampled") and
+    ``samples`` (1: per cell and tilt, or arrival states per cell for
+    "reachable"), see ``tabular_model()``; ``tilt_deg`` (6.0) on the north-south axis and
     ``diagonal_ratio`` (0.8) times that on the east-west axis of a diagonal tilt
     (as `robomaze/BallMaze-v0`: fewer disagreements with the tilt MDP at wall
     corners), ``move_time`` (0.5 s), ``max_wait`` (3.0 s); ``width`` / ``height`` (480 / 360) of the eye camera;
@@ -110,7 +113,8 @@ class IcubMazeEnv(gym.Env):
     metadata = {"render_modes": ["rgb_array"], "render_fps": 4}
 
     def __init__(self, layout: Any = None, *, size: int = 16, kind: str = "perfect", unsolvable: bool = False,
-                 obs_mode: str = "vision", render_mode: str | None = None, model: str = "mdp", samples: int = 1,
+                 obs_mode: str = "vision", render_mode: str | None = None, model: str = "reachable",
+                 samples: int = 1,
                  tilt_deg: float = 6.0, diagonal_ratio: float = 0.8, move_time: float = 0.5, max_wait: float = 3.0, width: int = 480, height: int = 360,
                  render_width: int = 320, render_height: int = 240, render_dt: float = 0.25,
                  goal_reward: float = 1.0, step_cost: float = 0.01, min_moves: int = 4,
@@ -124,6 +128,7 @@ class IcubMazeEnv(gym.Env):
         if samples < 1:
             raise ValueError(f"samples must be >= 1, got {samples}")
         self.model_kind, self.samples = model, int(samples)
+        self.reach_states = int(samples)
         self._model_cache = None
         if render_dt <= 0:
             raise ValueError(f"render_dt must be > 0 s, got {render_dt}")
@@ -204,7 +209,6 @@ class IcubMazeEnv(gym.Env):
                 self.world.close()
             self.world = IcubBoardWorld(maze, **self._world_kwargs)
             self._policy_overlay = None  # a policy drawn for another maze
-            self._model_cache = None
         self.maze = maze
         self.world.reset()
         self._t0 = self.world.time
@@ -273,24 +277,105 @@ class IcubMazeEnv(gym.Env):
         return self._optimal is not None
 
     def tabular_model(self):
-        """The model the robot plans on. ``model="mdp"``: the tilt MDP of the maze its eye
-        read ("vision" mode) or of the true maze ("pixels"). ``model="sampled"``: the
-        thesis's sample-based model, ``samples`` arm-driven macro tilts per free cell
-        and direction on a twin of this board (`robomaze.maze.sampled`; slow: about
-        0.07 s of wall time per sample)."""
-        if self.model_kind == "sampled":
-            if self._model_cache is None:
-                from robomaze.maze.sampled import sample_model
+        """The model the robot plans on, for the maze it knows: the one its eye read
+        ("vision" mode) or the true one ("pixels").
 
-                twin = IcubBoardWorld(self.maze, **self._world_kwargs)  # the episode's world stays untouched
-                self._model_cache = sample_model(twin, action_set="diagonal", samples=self.samples,
-                                                 goal_reward=self.goal_reward, step_cost=self.step_cost)
-                twin.close()
-            return self._model_cache
+        ``model="mdp"``: the tilt MDP. ``model="reachable"``: the thesis's
+        sample-based model where it matters: on a simulated twin of that maze (the
+        same arm and board), macro tilts are run from the start and, breadth first,
+        from the state each new rest cell was first reached in (the simulation
+        continues from there: arm, ball and time as they were); one sample per
+        cell and tilt, about 0.1 s each; cells never reached keep the MDP's
+        transitions. In simulation the twin of a correctly read maze is exact, so
+        this model is optimistic about how well it transfers (a real board would
+        not repeat itself).
+        ``model="sampled"``: `robomaze.maze.sampled.sample_model` on the twin,
+        ``samples`` tilts from every free cell (slow: ~500 tilts per 16x16 maze).
+        """
         maze = self.vision_maze if self.obs_mode == "vision" else self.maze
         if maze is None:
             raise RuntimeError("the offline vision could not read this board: there is nothing to plan on")
-        return tilt_model(maze, action_set="diagonal", goal_reward=self.goal_reward, step_cost=self.step_cost)
+        exact = tilt_model(maze, action_set="diagonal", goal_reward=self.goal_reward, step_cost=self.step_cost)
+        if self.model_kind == "mdp":
+            return exact
+        if self._model_cache is None or self._model_cache[0] is not maze:
+            twin = IcubBoardWorld(maze, **self._world_kwargs)  # the episode's world stays untouched
+            try:
+                if self.model_kind == "sampled":
+                    from robomaze.maze.sampled import sample_model
+
+                    model = sample_model(twin, action_set="diagonal", samples=self.samples,
+                                         goal_reward=self.goal_reward, step_cost=self.step_cost)
+                else:
+                    model = self._reachable_model(twin, exact)
+            finally:
+                twin.close()
+            self._model_cache = (maze, model)
+        return self._model_cache[1]
+
+    def _reachable_model(self, twin: IcubBoardWorld, exact):
+        maze = twin.maze
+        nd = len(self._dirs)
+        observed: dict = {}  # (cell, k) -> {rest cell: count}
+        twin.reset()
+        queue = deque([(tuple(maze.start), twin.get_state())])
+        arrivals = {tuple(maze.start): 1}
+        samples = 0
+        while queue:
+            cell, state = queue.popleft()
+            if cell == tuple(maze.goal):
+                continue
+            for k, d in enumerate(self._dirs):
+                twin.set_state(state)
+                res = twin.macro_tilt(d)
+                samples += 1
+                rest = tuple(int(v) for v in res.rest_cell)
+                if exact.index[rest] < 0:
+                    raise RuntimeError(f"physics left the ball in wall or off-board cell {rest}")
+                counts = observed.setdefault((cell, k), {})
+                counts[rest] = counts.get(rest, 0) + 1
+                # Where a ball rests within its cell changes what the next tilt does:
+                # each cell is explored from up to `reach_states` arrival states.
+                if arrivals.get(rest, 0) < self.reach_states:
+                    arrivals[rest] = arrivals.get(rest, 0) + 1
+                    queue.append((rest, twin.get_state()))
+        self.model_samples = samples
+        n = exact.n_states
+        per_sa = []
+        for s in range(n):
+            cell = tuple(int(v) for v in exact.cells[s])
+            dirs = []
+            for k in range(nd):
+                if (cell, k) in observed:
+                    counts = observed[(cell, k)]
+                    total = float(sum(counts.values()))
+                    dirs.append({int(exact.index[c2]): n2 / total for c2, n2 in counts.items()})
+                else:
+                    dist: dict = {}
+                    for s2, p in zip(exact.succ[s, k + 1], exact.prob[s, k + 1]):
+                        if p > 0:
+                            dist[int(s2)] = dist.get(int(s2), 0.0) + float(p)
+                    dirs.append(dist)
+            mix: dict = {}
+            for dist in dirs:  # action 0, the random tilt: the four directions alike
+                for s2, p in dist.items():
+                    mix[s2] = mix.get(s2, 0.0) + p / nd
+            per_sa.append([mix] + dirs)
+        width = max(len(d) for row in per_sa for d in row)
+        succ = np.zeros((n, nd + 1, width), dtype=np.int64)
+        prob = np.zeros((n, nd + 1, width))
+        for s in range(n):
+            for a in range(nd + 1):
+                succ[s, a, :] = s  # padding entries carry zero probability
+                for j, (s2, p) in enumerate(sorted(per_sa[s][a].items())):
+                    succ[s, a, j], prob[s, a, j] = s2, p
+        terminal = exact.terminal.copy()
+        reward = np.where(terminal[succ], self.goal_reward, -self.step_cost)
+        g = np.flatnonzero(terminal)
+        succ[g] = g[:, None, None]
+        reward[g] = 0.0
+        return TabularModel(succ=succ, prob=prob, reward=reward, terminal=terminal, cells=exact.cells,
+                            index=exact.index)
 
     def show_policy(self, actions) -> None:
         """Draw these per-cell actions (``actions[row, col]``, -1 = none) as arrows on rendered eye views."""

@@ -237,6 +237,22 @@ class IcubBoardWorld:
             d.qvel[self._vrot:self._vrot + 3] = 0.0
         mujoco.mj_forward(self.model, self.data)
 
+    _STATE = mujoco.mjtState.mjSTATE_INTEGRATION
+
+    def get_state(self):
+        """The full integration state (time, qpos, qvel, ctrl, warm start, ...) and the pocket's catch."""
+        buf = np.empty(mujoco.mj_stateSize(self.model, self._STATE))
+        mujoco.mj_getState(self.model, self.data, buf, self._STATE)
+        return buf, self._held
+
+    def set_state(self, state) -> None:
+        """Restore a `get_state` snapshot: the simulation continues exactly as it did from there."""
+        buf, held = state
+        mujoco.mj_setState(self.model, self.data, np.asarray(buf), self._STATE)
+        self._held = bool(held)
+        hold_in_pocket(self.model, self.geo, hold=self._held)
+        mujoco.mj_forward(self.model, self.data)
+
     def capture_check(self) -> bool:
         """The tilt MDP's rule: caught the moment the ball's centre enters the goal
         cell; the pocket's catch then keeps it there."""
