@@ -84,3 +84,17 @@ def test_policy_rejects_wall_cells():
     pol = value_iteration(tilt_model(m))
     with pytest.raises(ValueError, match="wall"):
         pol((0, 0))
+
+
+def test_cells_without_a_route_get_the_random_tilt():
+    # In a sealed maze no tilt helps anywhere: a fixed tilt would repeat forever on a
+    # real board, so the policy (raw and smoothed) falls back to the random tilt 0.
+    m = generate(16, seed=3, unsolvable=True)
+    pol = value_iteration(tilt_model(m))
+    free = ~m.walls
+    free[m.goal] = False
+    assert (pol.actions[free] == 0).all()
+    assert (smooth_policy(pol).actions[free] == 0).all()
+    # ... while on a solvable maze the start cell has a real tilt.
+    ok = generate(16, seed=3)
+    assert value_iteration(tilt_model(ok))(ok.start) != 0

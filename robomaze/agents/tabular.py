@@ -55,6 +55,11 @@ def _policy_from_q(model: TabularModel, q: np.ndarray, info: dict, tie_tol: floa
     qa = q.copy()
     qa[:, 0] -= 1e-6 * max(1.0, float(np.abs(q).max()))
     greedy = np.argmax(qa >= qa.max(axis=1, keepdims=True) - tie_tol, axis=1)
+    # Where every action looks the same (a cell from which the model sees no way
+    # to the goal), a fixed tilt would repeat forever if the real board put the
+    # ball there; the random tilt at least shakes it loose.
+    flat = (q.max(axis=1) - q.min(axis=1)) <= tie_tol
+    greedy[flat] = 0
     actions = np.full(model.index.shape, -1, dtype=np.int64)
     actions[model.cells[:, 0], model.cells[:, 1]] = greedy
     return TabularPolicy(actions=actions, q=q, model=model, info=info)
@@ -212,6 +217,7 @@ def smooth_policy(policy: TabularPolicy, *, radius: int = 1, tolerance: float = 
     q = policy.q
     cand = mode[cells[:, 0], cells[:, 1]]
     ok = q[s, cand] >= q[s].max(axis=1) - tolerance
+    ok &= q[s].max(axis=1) - q[s].min(axis=1) > 1e-9  # cells with no preference keep the random tilt
     new = acts.copy()
     new[cells[ok, 0], cells[ok, 1]] = cand[ok]
     info = dict(policy.info, smoothed=True, changed=int((new != acts).sum()))
