@@ -57,3 +57,20 @@ def test_camera_agent_solves_and_refuses():
     row = camera_episode(env, seed=0)
     env.close()
     assert row["refused"] and row["vision_failure"] is None and row["moves"] == 0
+
+
+def test_vision_image_on_a_mujoco_frame(tmp_path, capsys, scenes):
+    import json
+
+    import cv2
+
+    from robomaze.cli import main
+
+    sc = scenes[0]
+    img = tmp_path / "top.png"
+    cv2.imwrite(str(img), cv2.cvtColor(sc.offline, cv2.COLOR_RGB2BGR))
+    assert main(["vision", "--image", str(img), "--out", str(tmp_path / "f"), "--fovy", "45", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["mode"] == "camera+layout" and out["ball_cell"] is None and out["connected"] == sc.maze.connected
+    assert main(["vision", "--image", str(img), "--out", str(tmp_path / "g"), "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["mode"] == "layout"  # auto: colour refused, board geometry

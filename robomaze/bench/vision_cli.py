@@ -315,12 +315,18 @@ def write_figures(pipe: VisionPipeline, res: VisionResult, out: str, *, online: 
 def image_command(args) -> int:
     """Read one image, write the thesis's figures 11-19 for it into ``args.out``."""
     frame = read_image(args.image)
-    layout = physics_layout() if args.board == "physics" else None
-    pipe = VisionPipeline(args.grid, layout=layout, keep_images=True)
+    camera = None
+    if args.fovy is not None:
+        if args.board == "colour":
+            raise ValueError("--fovy needs the board's geometry: use --board physics (or auto)")
+        camera = CameraModel.from_fovy(args.fovy, frame.shape[1], frame.shape[0])
+    use_physics = args.board == "physics" or camera is not None
+    pipe = VisionPipeline(args.grid, layout=physics_layout() if use_physics else None, camera=camera,
+                          keep_images=True)
     try:
         res = pipe.analyse_offline(frame)
     except BoardNotFoundError:
-        if args.board != "auto":
+        if args.board != "auto" or use_physics:
             raise
         pipe = VisionPipeline(args.grid, layout=physics_layout(), keep_images=True)
         res = pipe.analyse_offline(frame)
@@ -362,6 +368,9 @@ def add_parsers(sub) -> None:
     p.add_argument("--board", choices=("auto", "physics", "colour"), default="auto",
                    help="where the maze ends: 'physics' = the MuJoCo board's geometry, 'colour' = crop by colour "
                         "(boards with a neutral border), 'auto' = colour, else the MuJoCo geometry (default)")
+    p.add_argument("--fovy", type=float, default=None, metavar="DEG",
+                   help="the camera's vertical field of view (45 for the MuJoCo cameras): with the board's "
+                        "geometry, rectify each height on its own plane")
     p.add_argument("--json", action="store_true")
 
     p = sub.add_parser("vision-eval", help="measure the vision pipeline on rendered scenes")
