@@ -6,7 +6,7 @@
 Single game: ``gym.make`` of each env (default wrappers: order enforcing, env
 checker, time limit), a pre-drawn action sequence (jump on 10 % of steps, the
 random baseline of both games), reset when an episode ends; steps per second
-counts steps including resets. FlappyBird-v0 runs in its 12-feature mode
+counts steps including resets; repeats alternate between the two envs. FlappyBird-v0 runs in its 12-feature mode
 (``use_lidar=False``). Batched: `SwingyMonkeyVectorEnv` through
 ``gym.make_vec(..., vectorization_mode="vector_entry_point")`` with ``--batch``
 games, NEXT_STEP autoreset, and for scale gymnasium's SyncVectorEnv over the
@@ -61,15 +61,22 @@ def main(argv=None) -> int:
     rows = []
 
     swingy = gym.make("robomaze/SwingyMonkey-v0")
-    rows.append(("robomaze/SwingyMonkey-v0 (single)", max(single(swingy, acts) for _ in range(args.repeats))))
     try:
         import flappy_bird_gymnasium  # noqa: F401
     except ImportError:
-        flappy_sps = None
+        flappy = None
         print("flappy-bird-gymnasium is not installed: pip install flappy-bird-gymnasium")
     else:
         flappy = gym.make("FlappyBird-v0", use_lidar=False)
-        flappy_sps = max(single(flappy, acts) for _ in range(args.repeats))
+    # Interleaved repeats: on a shared machine both envs then see the same load.
+    swingy_runs, flappy_runs = [], []
+    for _ in range(args.repeats):
+        swingy_runs.append(single(swingy, acts))
+        if flappy is not None:
+            flappy_runs.append(single(flappy, acts))
+    rows.append(("robomaze/SwingyMonkey-v0 (single)", max(swingy_runs)))
+    flappy_sps = max(flappy_runs) if flappy_runs else None
+    if flappy_sps:
         rows.append(("FlappyBird-v0, 12 features (single)", flappy_sps))
 
     vacts = (rng.random((args.batch_ticks, args.batch)) < 0.1).astype(np.int64)

@@ -12,7 +12,8 @@ from robomaze.bench.run import run_one  # noqa: E402
 
 def test_hyperparameters_are_data_and_overridable():
     hp = default_hyperparams("ppo", "robomaze/SwingyMonkey-v0")
-    assert hp == HYPERPARAMS["ppo"]["robomaze/SwingyMonkey-v0"] and hp is not HYPERPARAMS["ppo"]["robomaze/SwingyMonkey-v0"]
+    table = HYPERPARAMS["ppo"]["robomaze/SwingyMonkey-v0"]
+    assert hp == table and hp is not table  # a copy: a run's overrides never edit the table
     assert default_hyperparams("dqn", "CartPole-v1")["n_envs"] == 1
     with pytest.raises(ValueError, match="unknown algorithm"):
         default_hyperparams("a2c", "CartPole-v1")

@@ -33,7 +33,7 @@ HYPERPARAMS: dict[str, dict[str, dict[str, Any]]] = {
             gae_lambda=0.95, ent_coef=0.01, clip_range=0.2, policy_kwargs=dict(net_arch=[64, 64])),
     },
 }
-DEFAULT_BUDGET = {"dqn": 200_000, "ppo": 300_000}
+DEFAULT_BUDGET = {"dqn": 200_000, "ppo": 100_000}
 
 
 def default_hyperparams(algo: str, env_id: str) -> dict:

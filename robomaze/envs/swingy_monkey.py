@@ -9,7 +9,7 @@ import numpy as np
 from gymnasium import spaces
 from gymnasium.vector.utils import batch_space
 
-from robomaze.swingy import DEFAULT, EVENT_EDGE, EVENT_TREE, SwingyBatch, SwingyGame
+from robomaze.swingy import DEFAULT, EVENT_EDGE, SwingyBatch, SwingyGame
 from robomaze.swingy.draw import draw_frame
 
 GRAVITY_OBS = ("hidden", "inferred", "revealed")
@@ -157,11 +157,16 @@ class SwingyMonkeyEnv(gym.Env):
     def step(self, action):
         if self.game is None:
             raise RuntimeError("call reset() before step()")
-        if not self.action_space.contains(action):
+        # Discrete.contains costs more than a whole game tick: check Python/NumPy integers directly.
+        if isinstance(action, (int, np.integer)) and not isinstance(action, bool) and (action == 0 or action == 1):
+            action = int(action)
+        elif self.action_space.contains(action):
+            action = int(action)
+        else:
             raise ValueError(f"action must be 0 (no jump) or 1 (jump), got {action!r}")
         game = self.game
         v0 = game.vel
-        reward = game.step(action == 1)
+        reward = game.step(action)
         if not action and not self._g_seen:
             self._g_seen = float(v0 - game.vel)
         info = {"score": game.score, "tick": game.tick, "reward_tree": reward if reward > 0 else 0.0,
@@ -238,7 +243,7 @@ class SwingyMonkeyVectorEnv(gym.vector.VectorEnv):
             raise RuntimeError("call reset() before step()")
         b = self.batch
         actions = np.asarray(actions)
-        if actions.shape != (self.num_envs,) or not np.isin(actions, (0, 1)).all():
+        if actions.shape != (self.num_envs,) or not ((actions == 0) | (actions == 1)).all():
             raise ValueError(f"actions must be {self.num_envs} values in {{0, 1}}, got shape {actions.shape}")
         restart = self._needs_reset.copy()
         if restart.any():

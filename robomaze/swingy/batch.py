@@ -13,6 +13,7 @@ import numpy as np
 from robomaze.swingy.game import DEFAULT, EVENT_EDGE, EVENT_NONE, EVENT_TREE, SwingyConfig, check_gravity
 
 TREE_SLOTS = 3
+_BIG = np.int32(1 << 30)
 
 
 class SwingyBatch:
@@ -41,8 +42,9 @@ class SwingyBatch:
         self.next_tree = np.zeros(n, np.int64)
         self.over = np.zeros(n, bool)
         self.event = np.zeros(n, np.int8)
-        self.tx = np.zeros((n, k), np.int64)
-        self.ty = np.zeros((n, k), np.int64)
+        # int32 halves the memory traffic of the per-tick tree arithmetic (|x| < 1000)
+        self.tx = np.zeros((n, k), np.int32)
+        self.ty = np.zeros((n, k), np.int32)
         self.alive = np.zeros((n, k), bool)
         self.passed = np.zeros((n, k), bool)
         self._rows = np.arange(n)
@@ -76,7 +78,7 @@ class SwingyBatch:
             return
         c, rng = self.config, self.rng
         self.next_tree[idx] = c.tree_spacing + rng.geometric(1.0 / c.tree_mean, size=idx.size)
-        y = ((0.3 + rng.random(idx.size) * 0.65) * (c.screen_height - c.tree_gap)).astype(np.int64)
+        y = ((0.3 + rng.random(idx.size) * 0.65) * (c.screen_height - c.tree_gap)).astype(np.int32)
         slot = np.argmin(self.alive[idx], axis=1)  # first free slot
         self.tx[idx, slot] = c.screen_width + 1
         self.ty[idx, slot] = y
@@ -129,12 +131,12 @@ class SwingyBatch:
         c = self.config
         if self.original_offsets:
             cand = self.alive & (self.tx + c.legacy_select >= c.monkey_left)
-            fallback = np.where(self.alive, self.tx, np.iinfo(np.int64).max).argmin(axis=1)  # oldest
-            first = np.where(cand, self.tx, np.iinfo(np.int64).max).argmin(axis=1)
+            fallback = np.where(self.alive, self.tx, _BIG).argmin(axis=1)  # oldest
+            first = np.where(cand, self.tx, _BIG).argmin(axis=1)
         else:
             cand = self.alive & ~self.passed
-            fallback = np.where(self.alive, self.tx, np.iinfo(np.int64).min).argmax(axis=1)  # newest
-            first = np.where(cand, self.tx, np.iinfo(np.int64).max).argmin(axis=1)
+            fallback = np.where(self.alive, self.tx, -_BIG).argmax(axis=1)  # newest
+            first = np.where(cand, self.tx, _BIG).argmin(axis=1)
         return np.where(cand.any(axis=1), first, fallback)
 
     def features(self, out: np.ndarray | None = None) -> np.ndarray:
