@@ -201,11 +201,17 @@ class VisionPipeline:
         corners, ball_region = split_markers_and_ball(regions, shape=frame.shape, marker_area=self._marker_area,
                                                       expected_corners=off.corners)
         hs = self._homographies(corners, off.maze_box)
-        known_r = None
+        known_r = foot = cam_h = None
         if self.layout is not None and self.layout.ball_radius > 0:
-            x0, _, x1, _ = self.layout.maze_rect
-            known_r = self.layout.ball_radius * n / (x1 - x0)
-        ball: BallReading = read_ball(frame, ball_region, hs["ball"], n, radius_cells=known_r)
+            x0, y0, x1, y1 = self.layout.maze_rect
+            g = n / (x1 - x0)
+            known_r = self.layout.ball_radius * g
+            if self.camera is not None:
+                c = self._camera_centre
+                foot = ((c[1] - y0) * n / (y1 - y0), (c[0] - x0) * g)
+                cam_h = (-float(c[2]) - self.layout.ball_radius) * g
+        ball: BallReading = read_ball(frame, ball_region, hs["ball"], n, radius_cells=known_r, camera_foot=foot,
+                                      camera_height_cells=cam_h)
         ms = 1e3 * (time.perf_counter() - t0)
         drift = float(np.abs(corners - off.corners).max())
         diag = dict(off.diagnostics, online_ms=ms, marker_drift_px=drift, ball_radius_cells=ball.radius_cells,
