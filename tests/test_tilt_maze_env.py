@@ -81,9 +81,12 @@ def test_layouts_of_different_sizes(tmp_path):
 
 
 def test_random_agent_is_a_floor():
-    vi, _ = evaluate("robomaze/TiltMaze-v0", "value-iteration", seed=1, mazes=10)
-    rnd, _ = evaluate("robomaze/TiltMaze-v0", "random", seed=1, mazes=10)
+    vi, _ = evaluate("robomaze/TiltMaze-v0", "value-iteration", seed=1, mazes=10, unsolvable=2)
+    rnd, _ = evaluate("robomaze/TiltMaze-v0", "random", seed=1, mazes=10, unsolvable=2)
     assert rnd["mean_return"] < vi["mean_return"]
+    # Refusing is the agent's own decision: the random agent never refuses.
+    assert vi["refusal_rate"] == 1.0 and rnd["refusal_rate"] == 0.0
+    assert vi["false_refusals"] == 0
 
 
 def test_render_shows_ball_and_pads():

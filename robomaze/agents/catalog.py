@@ -43,7 +43,8 @@ def _resolve(ref: str) -> Callable:
     return getattr(importlib.import_module(module), fn)
 
 
-_MAZE_GRID = ("robomaze/TiltMaze-v0",)
+# Every world of the ball-maze family speaks the same env protocol (robomaze.agents.maze).
+_MAZE_GRID = ("robomaze/TiltMaze-v0", "robomaze/BallMaze-v0", "robomaze/IcubMaze-v0")
 _MAZE_POLICY = "robomaze.agents.maze:make_policy"
 
 _PEDESTRIANS = ("robomaze/PedestrianRoom-v0", "robomaze/PedestrianCorridor-v0")

@@ -51,7 +51,9 @@ def run_episode(env, policy_fn, *, seed: int | None = None, options: dict | None
               "return": 0.0, "actions": [], "rest_cells": [list(info["ball_cell"])]}
     if on_step is not None:
         on_step(env)
-    if not info["solvable"] or policy_fn is None:
+    # Refusing is the agent's decision (policy_fn None), made on what it knows --
+    # the vision's grid in a camera world -- never on the ground truth in info.
+    if policy_fn is None:
         result["refused"] = True
         return result
     done = False
@@ -70,6 +72,8 @@ def run_episode(env, policy_fn, *, seed: int | None = None, options: dict | None
             on_step(env)
     if hasattr(env.unwrapped, "sim_time"):
         result["sim_time_s"] = float(env.unwrapped.sim_time)
+    if "vision_failures" in info:  # camera worlds: frames the pipeline refused this episode
+        result["vision_failures"] = int(info["vision_failures"])
     return result
 
 
@@ -143,6 +147,8 @@ def summarize(rows: list[dict], *, wall_time_s: float) -> dict:
         "mean_return": float(np.mean([r["return"] for r in solvable])) if solvable else None,
         "unsolvable_n": len(unsolv),
         "refusal_rate": (sum(r["refused"] for r in unsolv) / len(unsolv)) if unsolv else None,
+        # Refusing a solvable maze is an error too (a camera world may misread one).
+        "false_refusals": sum(r["refused"] for r in solvable),
         "wall_time_s": wall_time_s,
     } | _physics_summary(rows)
 
@@ -152,6 +158,8 @@ def _physics_summary(rows: list[dict]) -> dict:
     out = {}
     if any("sim_time_s" in r for r in rows):
         out["sim_time_s"] = float(sum(r.get("sim_time_s", 0.0) for r in rows))
+    if any("vision_failures" in r for r in rows):
+        out["vision_failures"] = int(sum(r.get("vision_failures", 0) for r in rows))
     moved = [r for r in rows if "mdp_agree_n" in r]  # the key appears with the first physical step
     if moved:
         out["mdp_agreement"] = sum(r["mdp_agree_n"] for r in moved) / sum(r["moves"] for r in moved)
