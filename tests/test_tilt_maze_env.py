@@ -99,3 +99,27 @@ def test_render_shows_ball_and_pads():
     assert (frame[8:16, 8:16] == BALL_RGB).all(axis=-1).any()
     assert (frame[24:32, 40:48] == GOAL_RGB).all(axis=-1).all()
     np.testing.assert_array_equal(frame[0, 0], (40, 140, 60))
+
+
+def test_replanning_policy_recovers_from_a_wrong_model():
+    from robomaze.agents.maze import ReplanningPolicy, run_episode
+    from robomaze.maze import tilt_model
+
+    # The planner is told (wrongly) that NE from the start drops the ball in the
+    # goal; the board disagrees. A fixed policy would tilt NE forever.
+    maze = generate(16, seed=4)
+    env = gym.make("robomaze/TiltMaze-v0", layout=maze)
+    model = tilt_model(maze)
+    s0, g = model.state(maze.start), model.state(maze.goal)
+    model.succ[s0, 1, :] = g
+    model.reward[s0, 1, :] = 1.0
+    policy = ReplanningPolicy(model)
+    assert policy(env.reset(seed=0)[0], {}) == 1  # it believes the lie at first
+    row = run_episode(env, ReplanningPolicy(model), seed=0)
+    assert row["solved"] and row["moves"] <= optimal_moves_plus(maze, 2)
+
+
+def optimal_moves_plus(maze, k):
+    from robomaze.maze import optimal_moves
+
+    return optimal_moves(maze) + k
