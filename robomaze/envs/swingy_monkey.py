@@ -98,7 +98,7 @@ class SwingyMonkeyEnv(gym.Env):
 
     ``gravity`` (None: drawn per game from {1, 4}; an integer 1..20 fixes it);
     ``gravity_obs`` ("hidden", "inferred", "revealed"); ``original_offsets``
-    (False); ``render_mode`` ("rgb_array"); ``render_scale`` (1.0).
+    (False); ``render_mode`` (None), or "rgb_array"; ``render_scale`` (1.0).
     ``reset(options={"gravity": g})`` fixes gravity for that game only
     (None draws it). ``env.unwrapped.game.state()`` is the original's state
     dictionary. The batched form is `SwingyMonkeyVectorEnv`
