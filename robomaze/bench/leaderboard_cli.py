@@ -35,10 +35,17 @@ def film_best(rows: list[dict], tasks, out_dir: str) -> dict:
     from robomaze.bench.pages import best_agents, summarise
     from robomaze.bench.video import record_agent_video
 
+    from robomaze.agents.catalog import get_agent
+
     scores = load_presets().get("scores", {})
-    best = best_agents(summarise(rows, scores), scores)
+    summary = summarise(rows, scores)
     videos: dict = {}
-    for env_id, agent in sorted(best.items()):
+    for env_id, agent in sorted(best_agents(summary, scores, filmable=True).items()):
+        if agent is None:
+            print(f"no video for {env_id}: none of its agents has a policy hook", file=sys.stderr)
+            continue
+        if get_agent(agent, env_id).policy is None:
+            continue
         task = next(t for t in tasks if t.env == env_id and t.agent == agent)
         rel = os.path.join("videos", f"{env_id.replace('/', '_')}__{agent}.mp4")
         path = os.path.join(out_dir, rel)

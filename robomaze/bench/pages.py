@@ -69,12 +69,18 @@ def summarise(rows: list[dict], scores: dict) -> dict:
     return out
 
 
-def best_agents(summary: dict, scores: dict) -> dict[str, str]:
-    best = {}
+def best_agents(summary: dict, scores: dict, *, filmable: bool = False) -> dict[str, str | None]:
+    """The best agent of each env by IQM; with ``filmable``, the best one that has a
+    policy hook for videos (None when no agent of the env has one)."""
+    from robomaze.agents.catalog import get_agent
+
+    best: dict[str, str | None] = {}
     for fam in summary.values():
         for env_id, by_agent in fam.items():
             hib = score_spec(env_id, scores).get("higher_is_better", True)
-            best[env_id] = max(by_agent, key=lambda a: (by_agent[a]["iqm"] if hib else -by_agent[a]["iqm"]))
+            names = [a for a in by_agent if not filmable or get_agent(a, env_id).policy is not None]
+            best[env_id] = max(names, key=lambda a: (by_agent[a]["iqm"] if hib else -by_agent[a]["iqm"])) \
+                if names else None
     return best
 
 
