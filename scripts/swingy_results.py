@@ -86,16 +86,19 @@ def write_report(summary: list[dict], rows: list[dict]) -> None:
              "interquartile mean of all evaluation games pooled (game scores are heavy-tailed, so it sits "
              "below the mean); [95 % bootstrap interval], seeds then games within each seed resampled.", "",
              "| agent | budget | g | seeds | mean [95 % CI] | IQM [95 % CI] | game IQM [95 % CI] | per-seed means "
-             "| train s/seed |",
-             "|---|---|---|---|---|---|---|---|---|"]
+             "| train s/seed | games cut short (both g) |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
     for s in summary:
         lines.append(f"| {s['agent']} | {s['budget']} | {s['gravity']} | {s['seeds']} | "
                      f"{s['mean']:.1f} [{s['mean_ci'][0]:.1f}, {s['mean_ci'][1]:.1f}] | "
                      f"{s['iqm']:.1f} [{s['iqm_ci'][0]:.1f}, {s['iqm_ci'][1]:.1f}] | "
                      f"{s['games_iqm']:.1f} [{s['games_iqm_ci'][0]:.1f}, {s['games_iqm_ci'][1]:.1f}] | "
-                     f"{', '.join(f'{m:.1f}' for m in s['seed_means'])} | {s['train_s']:.0f} |")
-    trunc = sum(s["truncated"] for s in summary)
-    lines += ["", f"Evaluation games cut short by the 100 000-tick cap: {trunc}.", "",
+                     f"{', '.join(f'{m:.1f}' for m in s['seed_means'])} | {s['train_s']:.0f} | "
+                     f"{s['truncated']} |")
+    trunc = sum(s["truncated"] for s in summary if s["gravity"] == 4)  # per run, not per gravity row
+    lines += ["", f"Evaluation games cut short by the 100 000-tick cap (~4 100 trees): {trunc} in all; a row "
+              "with games cut short (counted per run over both gravities and all seeds) reports a lower bound.",
+              "",
               "Versions: " + json.dumps(rows[-1].get("versions", {})), ""]
     with open(os.path.join(OUT, "results.md"), "w") as f:
         f.write("\n".join(lines))

@@ -88,6 +88,9 @@ def test_evaluate_scores_the_scripted_rule_per_gravity():
     m = score_metrics(ev, per_game=True)
     assert m["eval_games_g1"] == m["eval_games_g4"] == 100 and len(m["per_game"]["g4"]) == 100
     assert m["mean_score_g4"] >= 50 and m["mean_score_g1"] <= 5
+    # the rule outlives the 2 400-tick cap in some g = 4 games, never at g = 1
+    assert m["eval_truncated_g4"] > 0 and m["eval_truncated_g1"] == 0
+    assert m["eval_truncated"] == m["eval_truncated_g4"]
     again = evaluate(lambda obs: simple_rule(obs).astype(np.int64), n_games=100, max_ticks=2400)
     assert (again[4] == ev[4]).all()  # a fixed evaluation: the same games every time
 

@@ -56,7 +56,8 @@ def evaluate(policy: Callable[[np.ndarray], np.ndarray], env_id: str = "robomaze
     """Greedy scores of ``policy`` (``(n, d) obs -> (n,) actions``) on ``n_games`` games per gravity.
 
     Games run side by side in the batched env; each index plays one game. Returns
-    ``{g: scores array}`` and, under ``"truncated"``, how many games hit the tick cap.
+    ``{g: scores array}`` and, under ``"truncated"`` (and ``"truncated_g{g}"``), how many games hit
+    the tick cap.
     """
     out: dict = {"truncated": 0}
     for i, g in enumerate(gravities):
@@ -72,6 +73,7 @@ def evaluate(policy: Callable[[np.ndarray], np.ndarray], env_id: str = "robomaze
             end = (term | trunc) & ~done
             scores[end] = info["score"][end]
             out["truncated"] += int((trunc & end).sum())
+            out[f"truncated_g{g}"] = out.get(f"truncated_g{g}", 0) + int((trunc & end).sum())
             done |= end
         venv.close()
         out[int(g)] = scores
@@ -83,10 +85,11 @@ def score_metrics(result: dict, per_game: bool = False) -> dict:
     with ``per_game`` also every game's score under ``per_game`` (``{"g1": [...], "g4": [...]}``)."""
     m: dict = {}
     if per_game:
-        m["per_game"] = {f"g{g}": [int(v) for v in s] for g, s in result.items() if g != "truncated"}
+        m["per_game"] = {f"g{g}": [int(v) for v in s] for g, s in result.items() if isinstance(g, int)}
     for g, s in result.items():
-        if g == "truncated":
+        if not isinstance(g, int):
             continue
+        m[f"eval_truncated_g{g}"] = int(result.get(f"truncated_g{g}", 0))
         m[f"mean_score_g{g}"] = float(np.mean(s))
         m[f"median_score_g{g}"] = float(np.median(s))
         m[f"max_score_g{g}"] = int(np.max(s))
