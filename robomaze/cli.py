@@ -45,6 +45,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--unsolvable", action="store_true", help="generate a maze whose goal is sealed off")
     p.add_argument("--figures", metavar="DIR", help="write the value-function and policy PNGs here")
     p.add_argument("--video", metavar="FILE.mp4", help="render the solve off-screen to an mp4")
+    p.add_argument("--report", metavar="FILE.json", help="also write the JSON result to this file")
     p.add_argument("--observe", choices=("state", "camera"), default="state",
                    help="camera: plan and act only on the vision pipeline's reading of the top camera "
                         "(needs --world physics)")

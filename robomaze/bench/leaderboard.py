@@ -114,6 +114,11 @@ def build_matrix(preset: str, *, envs: str = "*", agents: str = "*", seeds: int 
         for a in AGENTS:
             if not a.supports(e.id) or not fnmatch.fnmatchcase(a.name, agents):
                 continue
+            missing = _missing_extra(a.extra)
+            if missing:
+                skipped.append(f"{a.name} on {e.id}: needs the '{a.extra}' extra ({missing} is not installed: "
+                               f"pip install 'robomaze[{a.extra}]')")
+                continue
             cfg = configs.get((a.name, e.id))
             if cfg is None or preset not in cfg:
                 skipped.append(f"{a.name} on {e.id}: no '{preset}' entry in the presets files")
@@ -125,6 +130,19 @@ def build_matrix(preset: str, *, envs: str = "*", agents: str = "*", seeds: int 
     if not tasks:
         raise ValueError(f"no runs match --envs {envs!r} and --agents {agents!r} in preset {preset!r}")
     return tasks, skipped
+
+
+_EXTRA_MODULES = {"deep": ("torch", "stable_baselines3"), "multiagent": ("pettingzoo",), "ray": ("ray",)}
+
+
+def _missing_extra(extra: str | None) -> str | None:
+    """The first module of a pip extra that cannot be imported here, or None."""
+    import importlib.util
+
+    for mod in _EXTRA_MODULES.get(extra or "", ()):
+        if importlib.util.find_spec(mod) is None:
+            return mod
+    return None
 
 
 # ------------------------------------------------------------------ results

@@ -8,7 +8,7 @@ import time
 
 import gymnasium as gym
 
-from robomaze.agents.maze import evaluate, plan, run_episode
+from robomaze.agents.maze import ReplanningPolicy, evaluate, plan, run_episode
 from robomaze.maze import ACTION_NAMES, Maze, generate, load_layouts
 
 # --world NAME -> the env id that world is. Later worlds (physics, icub) add rows.
@@ -46,14 +46,18 @@ def solve(args) -> int:
     env = gym.make(world_env(args.world), layout=maze, **_world_kwargs(args))
     inner = env.unwrapped
     env.reset(seed=args.seed)
-    policy = None
+    policy = policy_fn = None
     if inner.solvable:
-        policy = plan(inner.tabular_model(), maze, args.agent, budget=args.budget, seed=args.seed)
+        if args.agent == "value-iteration":  # the same replanning agent `robomaze eval` scores
+            policy_fn = ReplanningPolicy(inner.tabular_model())
+            policy = policy_fn.policy
+        else:
+            policy = plan(inner.tabular_model(), maze, args.agent, budget=args.budget, seed=args.seed)
+            policy_fn = lambda obs, info: policy.act(obs)  # noqa: E731
         if hasattr(inner, "show_policy"):  # the iCub's video overlays the policy's arrows
             inner.show_policy(policy.actions)
     recorder = _video_recorder(args)
-    result = run_episode(env, (lambda obs, info: policy.act(obs)) if policy is not None else None,
-                         seed=args.seed, on_step=recorder)
+    result = run_episode(env, policy_fn, seed=args.seed, on_step=recorder)
     if recorder is not None:
         recorder.close()
     result["actions"] = [ACTION_NAMES[a] for a in result["actions"]]
@@ -66,6 +70,10 @@ def solve(args) -> int:
     if args.figures and policy is not None:
         result["figures"] = _figures(maze, policy, args.figures, args)
     env.close()
+    if getattr(args, "report", None):
+        os.makedirs(os.path.dirname(os.path.abspath(args.report)), exist_ok=True)
+        with open(args.report, "w") as fh:
+            json.dump(result, fh, indent=1)
     if args.json:
         print(json.dumps(result))
     else:
