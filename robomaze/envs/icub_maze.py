@@ -10,14 +10,24 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from robomaze.maze import (ACTION_NAMES, KINDS, Maze, TabularModel, as_maze, directions, generate, optimal_moves,
-                           roll, tilt_model)
+from robomaze.envs.maze_episodes import apply_reset_options, episode_maze
+from robomaze.maze import (
+    ACTION_NAMES,
+    KINDS,
+    Maze,
+    TabularModel,
+    as_maze,
+    directions,
+    generate,
+    optimal_moves,
+    roll,
+    tilt_model,
+)
 from robomaze.robot.scene import BOARD_SIZE, EYE_FOVY, IcubBoardWorld
 from robomaze.vision.errors import VisionError
 from robomaze.vision.geometry import BoardLayout, CameraModel
 from robomaze.vision.pipeline import VisionPipeline
 
-_RESET_OPTIONS = {"layout", "kind", "unsolvable"}
 OBS_MODES = ("vision", "pixels")
 MODELS = ("mdp", "sampled", "reachable")
 # Arrow per diagonal action (d_row, d_col) for the policy overlay.
@@ -183,27 +193,8 @@ class IcubMazeEnv(gym.Env):
     # ----------------------------------------------------------------- gym API
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
-        options = dict(options or {})
-        unknown = set(options) - _RESET_OPTIONS
-        if unknown:
-            raise ValueError(f"unknown reset option(s) {sorted(unknown)}: expected some of {sorted(_RESET_OPTIONS)}")
-        if "kind" in options:
-            if options["kind"] not in KINDS:
-                raise ValueError(f"unknown kind {options['kind']!r}: expected one of {KINDS}")
-            self.kind = options["kind"]
-        if "unsolvable" in options:
-            self.unsolvable = bool(options["unsolvable"])
-        if "layout" in options:
-            maze = as_maze(options["layout"])
-            if maze.shape != self.shape:
-                raise ValueError(f"reset layout has shape {maze.shape}; this env's spaces are {self.shape} "
-                                 f"(make a new env for another size)")
-            self.fixed_layout = maze
-        if self.fixed_layout is not None:
-            maze = self.fixed_layout
-        else:
-            maze = generate(self.shape[0], kind=self.kind, seed=int(self.np_random.integers(2**31 - 1)),
-                            min_moves=self.min_moves, unsolvable=self.unsolvable, action_set="diagonal")
+        apply_reset_options(self, options)
+        maze = episode_maze(self, action_set="diagonal")
         if self.world is None or self.world.maze != maze:
             if self.world is not None:
                 self.world.close()
