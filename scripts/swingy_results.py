@@ -111,9 +111,10 @@ def plot(summary: list[dict]) -> None:
     import matplotlib.pyplot as plt
 
     for s in summary:
-        s["label"] = f"{s['agent']}\n{s['budget']}"
+        n, unit = s["budget"].split()
+        s["label"] = f"{s['agent']}\n{n} games" if unit == "games" else f"{s['agent']}\n{int(n) // 1000}k steps"
     agents = list(dict.fromkeys(s["label"] for s in summary))
-    fig, axes = plt.subplots(1, 2, figsize=(10, 4))
+    fig, axes = plt.subplots(1, 2, figsize=(14, 4.5))
     for ax, g in zip(axes, (1, 4)):
         for j, (key, colour) in enumerate((("mean", "C0"), ("iqm", "C1"))):
             xs, ys, err = [], [], [[], []]
