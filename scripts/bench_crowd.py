@@ -105,6 +105,7 @@ def main():
     ap.add_argument("--steps", type=int, default=300)
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--agents", type=int, default=90)
+    ap.add_argument("--json", action="store_true", help="print one JSON object (for robomaze perf)")
     args = ap.parse_args()
     from robomaze.envs.pedestrians_v0 import parallel_env
 
@@ -123,6 +124,16 @@ def main():
             continue
         rows.append((name, t, sim_dt, ""))
     psf_t = next((r[1] for r in rows if r[0].startswith("pysocialforce") and r[1]), None)
+    if args.json:
+        import json
+
+        out = {"agents": args.agents, "goal_ms_per_step": 0.3, "engines": {}}
+        for name, t, dt, note in rows:
+            out["engines"][name] = ({"missing": note} if t is None else
+                                    {"ms_per_step": t * 1e3, "sim_s_per_step": dt, "sim_s_per_s": dt / t,
+                                     "speedup_vs_pysocialforce": (psf_t / t) if psf_t else None})
+        print(json.dumps(out))
+        return
     print(f"{args.agents} agents, same room (15 x 15 m, 0.8 m door), same start positions; best of {args.repeats}")
     print(f"{'engine':44s} {'ms/step':>9s} {'sim s/step':>10s} {'sim s per s':>12s} {'vs pysocialforce':>17s}")
     for name, t, dt, note in rows:
