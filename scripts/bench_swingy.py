@@ -55,6 +55,7 @@ def main(argv=None) -> int:
     p.add_argument("--batch", type=int, default=4096)
     p.add_argument("--batch-ticks", type=int, default=500)
     p.add_argument("--repeats", type=int, default=3)
+    p.add_argument("--json", action="store_true", help="print one JSON object (for robomaze perf)")
     args = p.parse_args(argv)
     rng = np.random.default_rng(0)
     acts = (rng.random(args.steps) < 0.1).astype(np.int64).tolist()
@@ -65,7 +66,8 @@ def main(argv=None) -> int:
         import flappy_bird_gymnasium  # noqa: F401
     except ImportError:
         flappy = None
-        print("flappy-bird-gymnasium is not installed: pip install flappy-bird-gymnasium")
+        if not args.json:
+            print("flappy-bird-gymnasium is not installed: pip install flappy-bird-gymnasium")
     else:
         flappy = gym.make("FlappyBird-v0", use_lidar=False)
     # Interleaved repeats: on a shared machine both envs then see the same load.
@@ -86,6 +88,15 @@ def main(argv=None) -> int:
     sync = gym.make_vec("robomaze/SwingyMonkey-v0", num_envs=64, vectorization_mode="sync")
     rows.append(("SyncVectorEnv(64 x SwingyMonkey-v0)", batched(sync, vacts[:200, :64])))
 
+    if args.json:
+        import json
+
+        swingy_sps = rows[0][1]
+        print(json.dumps({"steps_per_s": dict(rows), "flappy_bird": flappy_sps if flappy_sps else "missing",
+                          "single_ratio_vs_flappy": swingy_sps / flappy_sps if flappy_sps else None,
+                          "target_single_ratio": 2.0, "batched_steps_per_s": batch_sps,
+                          "target_batched": 1e6}))
+        return 0
     print(f"# bench_swingy on {platform.processor() or platform.machine()}, python {platform.python_version()}, "
           f"numpy {np.__version__}, gymnasium {gym.__version__}")
     print(f"{'env':45s} {'steps/s':>12s}")

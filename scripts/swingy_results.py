@@ -12,8 +12,8 @@ gives, per agent and gravity: the mean over seeds of each seed's mean score,
 the IQM (interquartile mean, rliable) of the per-seed means and that of all
 evaluation games pooled, each with 95 %
 bootstrap intervals from a two-level bootstrap (seeds, then games within each
-seed; 2 000 resamples), and the per-seed means. Written: envs/swingy/results.md,
-envs/swingy/scores.png, envs/swingy/frame.png.
+seed; 2 000 resamples), and the per-seed means. Written: envs/swingy/study.md,
+envs/swingy/study_scores.png, envs/swingy/frame.png.
 """
 
 from __future__ import annotations
@@ -100,7 +100,7 @@ def write_report(summary: list[dict], rows: list[dict]) -> None:
               "with games cut short (counted per run over both gravities and all seeds) reports a lower bound.",
               "",
               "Versions: " + json.dumps(rows[-1].get("versions", {})), ""]
-    with open(os.path.join(OUT, "results.md"), "w") as f:
+    with open(os.path.join(OUT, "study.md"), "w") as f:
         f.write("\n".join(lines))
 
 
@@ -139,7 +139,7 @@ def plot(summary: list[dict]) -> None:
         ax.legend(fontsize=7)
     fig.suptitle("Swingy Monkey: score per learner, 95 % bootstrap intervals")
     fig.tight_layout()
-    fig.savefig(os.path.join(OUT, "scores.png"), dpi=110)
+    fig.savefig(os.path.join(OUT, "study_scores.png"), dpi=110)
     plt.close(fig)
 
 
