@@ -155,7 +155,59 @@ class MacroResult:
     duration: float = 0.0  # simulated seconds
 
 
-class BallMazeWorld:
+class BoardBall:
+    """What every world that holds the board shares: placing the ball, the goal
+    pocket's catch and the board frame. Used by `BallMazeWorld` (two-axis mount)
+    and `robomaze.robot.scene.IcubBoardWorld` (the iCub's hand).
+
+    The world provides ``model``, ``data``, ``geo`` (`BoardGeometry`), ``maze``,
+    the ball's slide joints' addresses ``_qb`` / ``_vb`` (x, y, z), its rotation
+    joint's ``_qrot`` / ``_vrot`` (or None), the board body id ``_board`` and
+    ``ball_cell``.
+    """
+
+    def set_ball(self, xy, vel=(0.0, 0.0)) -> None:
+        """Place the ball on the floor at board-frame ``xy`` (m) with velocity ``vel`` (m/s)."""
+        xy = np.asarray(xy, dtype=float)
+        if not self.geo.inside_grid(xy):
+            raise ValueError(f"ball position {tuple(xy)} lies outside the maze area")
+        cell = self.geo.cell_of(xy)
+        if self.maze.walls[cell]:
+            raise ValueError(f"ball position {tuple(xy)} lies inside wall cell {cell}")
+        d = self.data
+        self._held = cell == self.maze.goal
+        hold_in_pocket(self.model, self.geo, hold=self._held)
+        d.qpos[self._qb] = [xy[0], xy[1], self.geo.ball_radius]
+        d.qvel[self._vb] = [vel[0], vel[1], 0.0]
+        if self._qrot is not None:
+            d.qpos[self._qrot:self._qrot + 4] = [1, 0, 0, 0]
+            d.qvel[self._vrot:self._vrot + 3] = 0.0
+        mujoco.mj_forward(self.model, self.data)
+
+    @property
+    def time(self) -> float:
+        return float(self.data.time)
+
+    def board_to_world(self, points) -> np.ndarray:
+        p = np.atleast_2d(np.asarray(points, dtype=float)) - np.asarray(self.geo.origin)
+        rot = self.data.xmat[self._board].reshape(3, 3)
+        return p @ rot.T + self.data.xpos[self._board]
+
+    def capture_check(self) -> bool:
+        """Close the pocket's catch if the ball's centre is over the goal cell; True when caught.
+
+        The tilt MDP's rule: captured the moment the ball enters the goal cell,
+        even mid-roll. Once caught it stays in the goal cell at every tilt (tested).
+        """
+        if self.ball_cell != self.maze.goal:
+            return False
+        if not self._held:
+            hold_in_pocket(self.model, self.geo, hold=True)
+            self._held = True
+        return True
+
+
+class BallMazeWorld(BoardBall):
     """One maze board on its mount: step, tilt, read the ball, render.
 
     ``tilt_deg`` is the tilt of each active axis in a macro action (a diagonal
@@ -212,28 +264,6 @@ class BallMazeWorld:
         """Level board at rest, ball at rest at ``ball_xy`` (board frame; default: start cell centre)."""
         mujoco.mj_resetData(self.model, self.data)
         self.set_ball(self.geo.cell_center(self.maze.start) if ball_xy is None else ball_xy)
-
-    def set_ball(self, xy, vel=(0.0, 0.0)) -> None:
-        """Place the ball on the floor at board-frame ``xy`` (m) with velocity ``vel`` (m/s)."""
-        xy = np.asarray(xy, dtype=float)
-        if not self.geo.inside_grid(xy):
-            raise ValueError(f"ball position {tuple(xy)} lies outside the maze area")
-        cell = self.geo.cell_of(xy)
-        if self.maze.walls[cell]:
-            raise ValueError(f"ball position {tuple(xy)} lies inside wall cell {cell}")
-        d = self.data
-        self._held = cell == self.maze.goal
-        hold_in_pocket(self.model, self.geo, hold=self._held)
-        d.qpos[self._qb] = [xy[0], xy[1], self.geo.ball_radius]
-        d.qvel[self._vb] = [vel[0], vel[1], 0.0]
-        if self._qrot is not None:
-            d.qpos[self._qrot:self._qrot + 4] = [1, 0, 0, 0]
-            d.qvel[self._vrot:self._vrot + 3] = 0.0
-        mujoco.mj_forward(self.model, self.data)
-
-    @property
-    def time(self) -> float:
-        return float(self.data.time)
 
     @property
     def ball_xy(self) -> np.ndarray:
@@ -394,24 +424,6 @@ class BallMazeWorld:
             "ball_cell": self.ball_cell,
             "tilt": self.tilt,
         }
-
-    def board_to_world(self, points) -> np.ndarray:
-        p = np.atleast_2d(np.asarray(points, dtype=float)) - np.asarray(self.geo.origin)
-        rot = self.data.xmat[self._board].reshape(3, 3)
-        return p @ rot.T + self.data.xpos[self._board]
-
-    def capture_check(self) -> bool:
-        """Close the pocket's catch if the ball's centre is over the goal cell; True when caught.
-
-        The tilt MDP's rule: captured the moment the ball enters the goal cell,
-        even mid-roll. Once caught it stays in the goal cell at every tilt (tested).
-        """
-        if self.ball_cell != self._goal:
-            return False
-        if not self._held:
-            hold_in_pocket(self.model, self.geo, hold=True)
-            self._held = True
-        return True
 
     def ball_in_wall(self) -> bool:
         """True when the ball's centre lies in a wall cell or outside the maze area."""

@@ -36,7 +36,7 @@ import pinocchio as pin
 from robomaze.maze.board import (HIDDEN_GROUP, MARKER_NAMES, BoardGeometry, board_geometry, build_board,
                                  hold_in_pocket)
 from robomaze.maze.layout import Cell, Maze
-from robomaze.maze.physics import MacroResult
+from robomaze.maze.physics import BoardBall, MacroResult
 
 from . import model as rm
 from .kinematics import ArmKinematics
@@ -169,7 +169,7 @@ def icub_board_spec(maze: Maze, *, base_pos=BASE_POS, board_size: float = BOARD_
     return spec, geo, kin, q_level
 
 
-class IcubBoardWorld:
+class IcubBoardWorld(BoardBall):
     """The iCub and its board: reset, macro tilts by the arm, ground truth, rendering.
 
     ``tilt_deg`` per board axis (a diagonal tilt turns the board by ``tilt_deg *
@@ -218,25 +218,6 @@ class IcubBoardWorld:
         self.data.ctrl[self._act] = self.q_level
         self.set_ball(self.geo.cell_center(self.maze.start) if ball_xy is None else ball_xy)
 
-    def set_ball(self, xy, vel=(0.0, 0.0)) -> None:
-        xy = np.asarray(xy, dtype=float)
-        if not self.geo.inside_grid(xy):
-            raise ValueError(f"ball position {tuple(xy)} lies outside the maze area")
-        cell = self.geo.cell_of(xy)
-        if self.maze.walls[cell]:
-            raise ValueError(f"ball position {tuple(xy)} lies inside wall cell {cell}")
-        d = self.data
-        # The goal pocket's catch (robomaze.maze.board.hold_in_pocket) is closed
-        # only while the ball is in the goal cell.
-        self._held = cell == self.maze.goal
-        hold_in_pocket(self.model, self.geo, hold=self._held)
-        d.qpos[self._qb] = [xy[0], xy[1], self.geo.ball_radius]
-        d.qvel[self._vb] = [vel[0], vel[1], 0.0]
-        if self._qrot is not None:
-            d.qpos[self._qrot:self._qrot + 4] = [1, 0, 0, 0]
-            d.qvel[self._vrot:self._vrot + 3] = 0.0
-        mujoco.mj_forward(self.model, self.data)
-
     _STATE = mujoco.mjtState.mjSTATE_INTEGRATION
 
     def get_state(self):
@@ -252,20 +233,6 @@ class IcubBoardWorld:
         self._held = bool(held)
         hold_in_pocket(self.model, self.geo, hold=self._held)
         mujoco.mj_forward(self.model, self.data)
-
-    def capture_check(self) -> bool:
-        """The tilt MDP's rule: caught the moment the ball's centre enters the goal
-        cell; the pocket's catch then keeps it there."""
-        if self.ball_cell != self.maze.goal:
-            return False
-        if not self._held:
-            hold_in_pocket(self.model, self.geo, hold=True)
-            self._held = True
-        return True
-
-    @property
-    def time(self) -> float:
-        return float(self.data.time)
 
     @property
     def ball_xy(self) -> np.ndarray:
@@ -356,11 +323,6 @@ class IcubBoardWorld:
                            settled=settled or captured, duration=self.time - t0)
 
     # ------------------------------------------------------------ ground truth
-    def board_to_world(self, points) -> np.ndarray:
-        p = np.atleast_2d(np.asarray(points, dtype=float)) - np.asarray(self.geo.origin)
-        rot = self.data.xmat[self._board].reshape(3, 3)
-        return p @ rot.T + self.data.xpos[self._board]
-
     def ground_truth(self) -> dict:
         d, m = self.data, self.model
         return {
