@@ -317,3 +317,37 @@ def run_dqn(env_id: str, *, seed: int, budget: int | None = None, **hyperparamet
 def run_ppo(env_id: str, *, seed: int, budget: int | None = None, **hyperparameters) -> dict:
     """SB3 PPO on the inferred-gravity observation for ``budget`` steps, then `evaluate`."""
     return _run_deep("ppo", env_id, seed, budget, dict(hyperparameters))
+
+
+def make_policy(env, agent: str, *, seed: int, budget: int | None = None, **hyperparameters):
+    """The catalog's video hook for ``tabular`` and ``linear``: train as `run_tabular` /
+    `run_linear` do, then act greedily in one game of ``env`` (made with the
+    default, hidden gravity) through `InferredGravityPolicy`."""
+    if agent not in ("tabular", "linear"):
+        raise ValueError(f"no video policy for Swingy agent {agent!r}")
+    hp = dict(hyperparameters)
+    hp.pop("eval_games", None)
+    hp.pop("per_game", None)
+    learner = (TabularQ if agent == "tabular" else LinearQ)(seed=seed, **hp)
+    train(learner, env.spec.id if env.spec is not None else "robomaze/SwingyMonkey-v0",
+          games=DEFAULT_GAMES if budget is None else int(budget), seed=seed)
+    return InferredGravityPolicy(learner.greedy)
+
+
+class InferredGravityPolicy:
+    """Feeds a learner trained on ``gravity_obs="inferred"`` from a hidden-gravity game:
+    gravity is read off the first tick without a jump (velocity before minus after),
+    exactly as the env infers it. One instance per game."""
+
+    def __init__(self, greedy):
+        self.greedy, self.gravity = greedy, 0.0
+        self._v: float | None = None
+        self._a: int | None = None
+
+    def __call__(self, obs, info) -> int:
+        if self._a == 0 and not self.gravity:
+            self.gravity = float(self._v - obs[0])
+        x = np.append(np.asarray(obs, np.float32), np.float32(self.gravity))[None, :]
+        a = int(self.greedy(x)[0])
+        self._v, self._a = float(obs[0]), a
+        return a
