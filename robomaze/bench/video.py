@@ -66,7 +66,11 @@ def record_agent_video(env_id: str, agent: str, seed: int, out: str, *, budget: 
         raise ValueError(f"{env_id} has no rgb_array render mode, so it cannot be filmed")
     env.reset(seed=seed)
     policy_fn = entry.load_policy()(env, agent, seed=seed, budget=budget, **(hyperparameters or {}))
-    rec = VideoRecorder(out, fps=fps)
+    # Real-time envs play at their own frame rate; slow macro envs (a tilt per
+    # frame) hold each frame so that the video runs at ``fps``.
+    env_fps = int(env.metadata.get("render_fps") or fps)
+    rec = VideoRecorder(out, fps=env_fps, hold=1) if env_fps >= fps else \
+        VideoRecorder(out, fps=fps, hold=-(-fps // env_fps))
     obs, info = env.reset(seed=seed)
     rec(env)
     steps, ret, term, trunc = 0, 0.0, False, False
