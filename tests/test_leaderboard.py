@@ -120,6 +120,7 @@ def test_pages_numbers_from_fixture(presets, tmp_path):
 
     rows = [_row("robomaze/TiltMaze-v0", "value-iteration", s, v) for s, v in enumerate([0.9, 0.95, 1.0])]
     rows += [_row("robomaze/TiltMaze-v0", "random", s, v, solve_rate=0.5) for s, v in enumerate([0.1, 0.2, 0.3])]
+    rows[0]["metrics"]["learning_curve"] = [0.0, 0.5, 1.0]
     out = tmp_path / "lb"
     out.mkdir()
     written = write_pages(rows, str(out), preset="quick", pages_dir=str(tmp_path / "envs"),
@@ -134,6 +135,8 @@ def test_pages_numbers_from_fixture(presets, tmp_path):
     page = (tmp_path / "envs" / "maze" / "results.md").read_text()
     assert "| thesis | 100 % | value-iteration on robomaze/TiltMaze-v0, solve_rate: 1 |" in page
     assert (tmp_path / "envs" / "maze" / "scores.png").exists()
+    assert (tmp_path / "envs" / "maze" / "learning_curves.png").exists()
+    assert "learning_curves.png" in page
     assert len(written) >= 3
 
 

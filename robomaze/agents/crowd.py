@@ -160,6 +160,9 @@ def _finish(env_id, learner, sch, *, seed, episodes, n_eval, train_s, cfg) -> di
     m.update(train_s=round(train_s, 1), prototypes=int(learner.vq.size),
              train_last10_arrived=float(np.mean(last)), iterations=len(sch.iterations))
     total = sum(len(h) for h in sch.iterations)
+    arrived = np.array([h["arrived"] for it in sch.iterations for h in it], dtype=float)
+    m["learning_curve"] = [float(b.mean()) for b in np.array_split(arrived, min(50, arrived.size))] \
+        if arrived.size else []
     return {"metrics": m, "budget": total, "budget_unit": "episodes", "learner": learner, "scheme": sch}
 
 

@@ -256,8 +256,17 @@ def _run(kind: str, env_id: str, seed: int, budget, hyperparameters: dict) -> di
     for g in (1, 4):
         sel = last[0][last[1] == g]
         metrics[f"train_last50_mean_g{g}"] = float(sel.mean()) if sel.size else float("nan")
-    metrics.update(train_ticks=int(log["ticks"]), train_s=round(train_s, 2))
+    metrics.update(train_ticks=int(log["ticks"]), train_s=round(train_s, 2),
+                   learning_curve=learning_curve(log["scores"]))
     return {"metrics": metrics, "budget": games, "budget_unit": "games"}
+
+
+def learning_curve(values, points: int = 50) -> list[float]:
+    """Training scores averaged in up to ``points`` consecutive blocks (for the leaderboard's plots)."""
+    v = np.asarray(values, dtype=float)
+    if v.size == 0:
+        return []
+    return [float(b.mean()) for b in np.array_split(v, min(points, v.size))]
 
 
 def run_tabular(env_id: str, *, seed: int, budget: int | None = None, **hyperparameters) -> dict:

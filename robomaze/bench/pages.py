@@ -64,7 +64,9 @@ def summarise(rows: list[dict], scores: dict) -> dict:
                               "iqm": point, "ci": (lo, hi), "secondary": secondary,
                               "wall_time_s": float(np.mean([r["wall_time_s"] for r in rs])),
                               "seeds": sorted(r["seed"] for r in rs),
-                              "budget": rs[0].get("budget"), "budget_unit": rs[0].get("budget_unit", "")}
+                              "budget": rs[0].get("budget"), "budget_unit": rs[0].get("budget_unit", ""),
+                              "curves": [r["metrics"]["learning_curve"] for r in rs
+                                         if r["metrics"].get("learning_curve")]}
         out[family_of.get(env_id, "other")][env_id] = env_out
     return out
 
@@ -191,6 +193,31 @@ def _plots(family: str, env_summaries: dict, agg: dict, out_dir: str) -> list[st
     fig.savefig(p, dpi=90)
     plt.close(fig)
     made.append(p)
+    curves = {(e, a): s["curves"] for e, by_agent in env_summaries.items() for a, s in by_agent.items()
+              if s.get("curves")}
+    if curves:
+        envs = sorted({e for e, _ in curves})
+        fig, axes = plt.subplots(1, len(envs), figsize=(4.5 * len(envs), 3.2), squeeze=False)
+        for ax, env_id in zip(axes[0], envs):
+            for (e, a), cs in sorted(curves.items()):
+                if e != env_id:
+                    continue
+                n = min(len(c) for c in cs)
+                arr = np.array([c[:n] for c in cs])
+                x = np.linspace(0, 1, n)
+                ax.plot(x, arr.mean(axis=0), label=f"{a} ({len(cs)} seeds)")
+                if len(cs) > 1:
+                    ax.fill_between(x, arr.min(axis=0), arr.max(axis=0), alpha=0.2)
+            ax.set_xlabel("fraction of the training budget")
+            ax.set_ylabel("training score (block mean)")
+            ax.set_title(env_id.split("/")[-1], fontsize=9)
+            ax.legend(fontsize=7)
+        fig.suptitle(f"{family}: learning curves (mean, min-max band over seeds)", fontsize=10)
+        fig.tight_layout()
+        p = os.path.join(out_dir, "learning_curves.png")
+        fig.savefig(p, dpi=90)
+        plt.close(fig)
+        made.append(p)
     if len(agg["agents"]) >= 2:
         taus = np.linspace(0, 1, 41)
         fig, ax = plt.subplots(figsize=(4.5, 3.2))
