@@ -162,7 +162,9 @@ def main() -> None:
     p.add_argument("--size", type=int, default=32, help="maze size of the BallMaze throughput run")
     p.add_argument("--agreement-mazes", type=int, default=3)
     p.add_argument("--agreement-size", type=int, default=16)
-    p.add_argument("--json", metavar="FILE", help="also write the figures as JSON")
+    p.add_argument("--json", metavar="FILE", nargs="?", const="-",
+                   help="also write the figures as JSON to FILE, or as the last stdout line without FILE "
+                        "(what robomaze perf reads)")
     args = p.parse_args()
     ours, peer = bench_throughput(args.size, args.seconds)
     cams = bench_camera(args.size)
@@ -187,8 +189,14 @@ def main() -> None:
         print(f"MDP/physics agreement: {agr['fraction']:.3f} of {agr['macro_tilts']} macro tilts "
               f"({agr['mazes']} mazes {agr['size']}x{agr['size']})")
     if args.json:
-        with open(args.json, "w") as fh:
-            json.dump({"ballmaze": ours, "pointmaze": peer, "camera": cams, "agreement": agr}, fh, indent=1)
+        report = {"ballmaze": ours, "pointmaze": peer if peer else "missing (pip install gymnasium-robotics)",
+                  "speed_ratio": ours["sim_s_per_wall_s"] / peer["sim_s_per_wall_s"] if peer else None,
+                  "target_speed_ratio": 2.0, "camera": cams, "agreement": agr}
+        if args.json == "-":
+            print(json.dumps(report))
+        else:
+            with open(args.json, "w") as fh:
+                json.dump(report, fh, indent=1)
 
 
 if __name__ == "__main__":
