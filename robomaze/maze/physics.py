@@ -157,13 +157,13 @@ class MacroResult:
 
 class BoardBall:
     """What every world that holds the board shares: placing the ball, the goal
-    pocket's catch and the board frame. Used by `BallMazeWorld` (two-axis mount)
+    pocket's catch, the board frame and cached off-screen rendering. Used by `BallMazeWorld` (two-axis mount)
     and `robomaze.robot.scene.IcubBoardWorld` (the iCub's hand).
 
     The world provides ``model``, ``data``, ``geo`` (`BoardGeometry`), ``maze``,
     the ball's slide joints' addresses ``_qb`` / ``_vb`` (x, y, z), its rotation
-    joint's ``_qrot`` / ``_vrot`` (or None), the board body id ``_board`` and
-    ``ball_cell``.
+    joint's ``_qrot`` / ``_vrot`` (or None), the board body id ``_board``,
+    ``ball_cell`` and a ``_renderers`` dict.
     """
 
     def set_ball(self, xy, vel=(0.0, 0.0)) -> None:
@@ -205,6 +205,29 @@ class BoardBall:
             hold_in_pocket(self.model, self.geo, hold=True)
             self._held = True
         return True
+
+    def _render_view(self, camera: str, width: int, height: int, scene_option, *, shadows: bool = False):
+        """Render from ``camera`` with one cached off-screen renderer per size."""
+        w, h = int(width), int(height)
+        if not (1 <= w <= OFFSCREEN[0] and 1 <= h <= OFFSCREEN[1]):
+            raise ValueError(f"render size {w}x{h} outside 1x1 .. {OFFSCREEN[0]}x{OFFSCREEN[1]}")
+        r = self._renderers.get((w, h))
+        if r is None:
+            r = self._renderers[(w, h)] = mujoco.Renderer(self.model, height=h, width=w)
+        r.update_scene(self.data, camera=camera, scene_option=scene_option)
+        r.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = bool(shadows)
+        r.scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = False
+        return r.render().copy()
+
+    def close(self) -> None:
+        for r in self._renderers.values():
+            r.close()
+        self._renderers.clear()
+
+    def __getstate__(self):
+        state = self.__dict__.copy()
+        state["_renderers"] = {}  # GL contexts do not pickle; rebuilt on demand
+        return state
 
 
 class BallMazeWorld(BoardBall):
@@ -480,26 +503,11 @@ class BallMazeWorld(BoardBall):
         """An RGB uint8 image (height, width, 3) from a named camera, shadows off by default."""
         if camera not in CAMERAS and mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_CAMERA, camera) < 0:
             raise ValueError(f"unknown camera {camera!r}: expected one of {sorted(CAMERAS)}")
-        w, h = int(width), int(height)
-        if not (1 <= w <= OFFSCREEN[0] and 1 <= h <= OFFSCREEN[1]):
-            raise ValueError(f"render size {w}x{h} outside 1x1 .. {OFFSCREEN[0]}x{OFFSCREEN[1]}")
-        r = self._renderers.get((w, h))
-        if r is None:
-            r = self._renderers[(w, h)] = mujoco.Renderer(self.model, height=h, width=w)
-        r.update_scene(self.data, camera=camera, scene_option=self._scene_option)
-        r.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = bool(shadows)
-        r.scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = False
-        return r.render().copy()
-
-    def close(self) -> None:
-        for r in self._renderers.values():
-            r.close()
-        self._renderers.clear()
+        return self._render_view(camera, width, height, self._scene_option, shadows=shadows)
 
     def __getstate__(self):
-        state = self.__dict__.copy()
-        state["_renderers"] = {}  # GL contexts do not pickle; rebuilt on demand
-        state["_scene_option"] = None
+        state = super().__getstate__()
+        state["_scene_option"] = None  # MjvOption does not pickle either
         return state
 
     def __setstate__(self, state):

@@ -359,23 +359,4 @@ class IcubBoardWorld(BoardBall):
     def render(self, camera: str = "eye", width: int = 320, height: int = 240) -> np.ndarray:
         if camera not in CAMERAS:
             raise ValueError(f"unknown camera {camera!r}: expected one of {CAMERAS}")
-        w, h = int(width), int(height)
-        if not (1 <= w <= OFFSCREEN[0] and 1 <= h <= OFFSCREEN[1]):
-            raise ValueError(f"render size {w}x{h} outside 1x1 .. {OFFSCREEN[0]}x{OFFSCREEN[1]}")
-        r = self._renderers.get((w, h))
-        if r is None:
-            r = self._renderers[(w, h)] = mujoco.Renderer(self.model, height=h, width=w)
-        r.update_scene(self.data, camera=camera, scene_option=self.scene_option(camera))
-        r.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = False
-        r.scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = False
-        return r.render().copy()
-
-    def close(self) -> None:
-        for r in self._renderers.values():
-            r.close()
-        self._renderers.clear()
-
-    def __getstate__(self):
-        state = self.__dict__.copy()
-        state["_renderers"] = {}  # GL contexts do not pickle; rebuilt on demand
-        return state
+        return self._render_view(camera, width, height, self.scene_option(camera))
