@@ -169,6 +169,14 @@ def _fidelity_lines(family: str, summary_env: dict) -> list[str]:
     return lines
 
 
+def _save(plt, fig, out_dir: str, name: str) -> str:
+    fig.tight_layout()
+    path = os.path.join(out_dir, name)
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+    return path
+
+
 def _plots(family: str, env_summaries: dict, agg: dict, out_dir: str) -> list[str]:
     import matplotlib
 
@@ -188,11 +196,7 @@ def _plots(family: str, env_summaries: dict, agg: dict, out_dir: str) -> list[st
         ax.set_xticks(range(len(agents)), agents, rotation=30, ha="right", fontsize=8)
         ax.set_title(env_id.split("/")[-1], fontsize=9)
     fig.suptitle(f"{family}: score per seed (bar = IQM)", fontsize=10)
-    fig.tight_layout()
-    p = os.path.join(out_dir, "scores.png")
-    fig.savefig(p, dpi=90)
-    plt.close(fig)
-    made.append(p)
+    made.append(_save(plt, fig, out_dir, "scores.png"))
     curves = {(e, a): s["curves"] for e, by_agent in env_summaries.items() for a, s in by_agent.items()
               if s.get("curves")}
     if curves:
@@ -213,11 +217,7 @@ def _plots(family: str, env_summaries: dict, agg: dict, out_dir: str) -> list[st
             ax.set_title(env_id.split("/")[-1], fontsize=9)
             ax.legend(fontsize=7)
         fig.suptitle(f"{family}: learning curves (mean, min-max band over seeds)", fontsize=10)
-        fig.tight_layout()
-        p = os.path.join(out_dir, "learning_curves.png")
-        fig.savefig(p, dpi=90)
-        plt.close(fig)
-        made.append(p)
+        made.append(_save(plt, fig, out_dir, "learning_curves.png"))
     if len(agg["agents"]) >= 2:
         taus = np.linspace(0, 1, 41)
         fig, ax = plt.subplots(figsize=(4.5, 3.2))
@@ -227,11 +227,7 @@ def _plots(family: str, env_summaries: dict, agg: dict, out_dir: str) -> list[st
         ax.set_ylabel("fraction of runs > τ")
         ax.legend(fontsize=7)
         ax.set_title(f"{family}: performance profile", fontsize=10)
-        fig.tight_layout()
-        p = os.path.join(out_dir, "profile.png")
-        fig.savefig(p, dpi=90)
-        plt.close(fig)
-        made.append(p)
+        made.append(_save(plt, fig, out_dir, "profile.png"))
     return made
 
 
