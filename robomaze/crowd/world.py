@@ -110,15 +110,7 @@ class CrowdWorld:
         self.dim = obs_dim(self.k)
         self.pos = np.zeros((self.n, 2))
         self.heading = np.zeros(self.n)
-        self.speed = np.zeros(self.n)
-        self.active = np.zeros(self.n, dtype=bool)
-        self.arrival_step = np.full(self.n, -1)
-        self.path_length = np.zeros(self.n)
-        self.crashes_wall = np.zeros(self.n, dtype=np.int64)
-        self.crashes_agent = np.zeros(self.n, dtype=np.int64)
-        self.steps = 0
-        self._tree = None
-        self._wall_cache = None
+        self._clear(active=False)
         self._idx_cache = None
 
     # ------------------------------------------------------------------ set-up
@@ -140,8 +132,13 @@ class CrowdWorld:
             self.heading = _wrap(centre + rng.uniform(-1.0, 1.0, self.n) * spread)
         else:
             self.heading = _wrap(np.asarray(headings, dtype=np.float64).reshape(self.n))
+        self._clear(active=True)
+        self._goal_dist = self._goal_vectors(self.pos)[1]
+
+    def _clear(self, *, active: bool) -> None:
+        """Speeds, counters and caches of a fresh episode (positions and headings aside)."""
         self.speed = np.zeros(self.n)
-        self.active = np.ones(self.n, dtype=bool)
+        self.active = np.full(self.n, active, dtype=bool)
         self.arrival_step = np.full(self.n, -1)
         self.path_length = np.zeros(self.n)
         self.crashes_wall = np.zeros(self.n, dtype=np.int64)
@@ -149,7 +146,6 @@ class CrowdWorld:
         self.steps = 0
         self._tree = None
         self._wall_cache = None
-        self._goal_dist = self._goal_vectors(self.pos)[1]
 
     def _check_valid(self, what: str) -> None:
         idx = np.flatnonzero(self.active) if self.active.any() else np.arange(self.n)
@@ -235,7 +231,6 @@ class CrowdWorld:
         crash_a = np.zeros(m, dtype=bool)
         if not moving.any():
             return p.copy(), crash_w, crash_a
-        step_len = np.hypot(disp[:, 0], disp[:, 1]) * moving
         wd0 = self._wall_cache if self._wall_cache is not None else point_segment(p, walls)[0]
         near_wall = np.flatnonzero(wd0.min(1) < r + self.v_max * self.dt + 0.1)
         pairs = np.empty((0, 2), dtype=np.int64)
