@@ -37,10 +37,12 @@ class PedestrianParallelEnv(ParallelEnv):
     start area (the first 3 m of the far end). Agents are discs of radius 0.3 m,
     speed 0..1.8 m/s. The world is `robomaze.crowd.CrowdWorld`: every decision
     each agent's action changes its velocity, then everyone moves at constant
-    velocity for ``dt``; a move into a wall slides along it, agents in contact are
-    pushed apart (the one farther from its goal gives way) and whoever still
-    conflicts stays in place; every such event is a crash. Discs never overlap
-    each other or a wall at any decision.
+    velocity for ``dt``, one after another (nearest to its goal first): a move
+    that would touch a wall or another disc stops at the contact and slides on
+    with the tangential rest of the move; a mover may push discs behind it
+    (farther from their goal, not yet moved) out of its way. Every contact is a
+    crash; speed and heading stay as the actions set them. Discs never overlap
+    each other or a wall.
 
     ## Action Space
 

@@ -1,0 +1,400 @@
+"""numba kernels of the kinematic crowd: one decision step and the deictic observation.
+
+90 agents step every decision and the learners call the world hundreds of
+thousands of times, so the per-agent loops (sequential collision resolution,
+k-nearest-neighbour and nearest-wall queries) are compiled; a NumPy version
+spent most of its time in small-array overhead. ``cache=True`` keeps the
+compiled code under ``__pycache__`` so only the first process on a machine
+pays the compile (see `warm_up`).
+
+Collision model (`step_kernel`): agents move one after another, nearest to
+their goal first. Each one sweeps its disc along its displacement against the
+walls and every other disc *where it stands now* (already moved this step or
+not yet), stops at the first contact (a gap of ``_GAP`` is kept), and carries
+on with the tangential part of what is left of its displacement (it slides
+along the wall or round the other disc), up to ``max_slides`` contacts. Since
+each move is checked against a configuration that is overlap-free, no two discs
+ever overlap and no disc enters a wall; a final exact check reverts any move
+that floating point would let through. A contact is a crash (wall or agent).
+Moving the front of the queue first lets the crowd behind it follow into the
+space it leaves in the same decision, as in a forward-sweep pedestrian cellular
+automaton.
+
+A mover that meets a disc farther from the goal that has not moved yet may
+push it (``push``): the other disc is displaced along the contact normal by
+what the mover would still gain, itself sliding against walls and discs but
+pushing nobody. That is how a pressing crowd breaks the two-disc arches that
+would otherwise clog a door 1.33 diameters wide for good (frictionless rigid
+discs jam there like grains in a silo). Both count an agent crash.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+_GAP = 1e-6  # m kept between surfaces at contact (float safety; exact check is >= contact)
+_BIG = 1e30
+_MAX_PUSHES = 2  # times one disc may be pushed in a step (keeps a jam's push chains linear in N)
+_TANGENT = 1e-9  # |cos| below which a move counts as parallel to a contact surface
+
+
+@njit(cache=True, inline="always")
+def _disc_toi(px, py, ux, uy, cx, cy, rr):
+    """Earliest t in [0, 1] at which the point p + t u comes within ``rr`` of c,
+    or 2.0 if never. Moving away or along the tangent counts as never: after a
+    slide the rest of a move is tangent up to rounding, and reading that as a
+    new contact would stop the slide."""
+    dx, dy = px - cx, py - cy
+    b = dx * ux + dy * uy
+    a = ux * ux + uy * uy
+    if b >= -_TANGENT * np.sqrt(a * (dx * dx + dy * dy)):
+        return 2.0
+    cc = dx * dx + dy * dy - rr * rr
+    if cc <= 0.0:
+        return 0.0
+    disc = b * b - a * cc
+    if disc < 0.0:
+        return 2.0
+    t = (-b - np.sqrt(disc)) / a
+    return t if t <= 1.0 else 2.0
+
+
+@njit(cache=True)
+def _wall_toi(px, py, ux, uy, walls, rr):
+    """Earliest contact of the point p + t u with a wall inflated by ``rr``:
+    (t, normal x, normal y); t = 2.0 if none within the move."""
+    best, nx, ny = 2.0, 0.0, 0.0
+    for w in range(walls.shape[0]):
+        ax, ay = walls[w, 0, 0], walls[w, 0, 1]
+        bx, by = walls[w, 1, 0], walls[w, 1, 1]
+        ex, ey = bx - ax, by - ay
+        ln = np.sqrt(ex * ex + ey * ey)
+        if ln > 0.0:
+            # the flat side: signed distance to the wall's line
+            lx, ly = -ey / ln, ex / ln
+            s0 = (px - ax) * lx + (py - ay) * ly
+            side = 1.0 if s0 >= 0.0 else -1.0
+            approach = -side * (ux * lx + uy * ly)
+            if approach > _TANGENT * np.sqrt(ux * ux + uy * uy):
+                t = (abs(s0) - rr) / approach
+                if t < 0.0:
+                    t = 0.0
+                if t < best:
+                    qx, qy = px + t * ux, py + t * uy
+                    f = ((qx - ax) * ex + (qy - ay) * ey) / (ln * ln)
+                    if 0.0 <= f <= 1.0:
+                        best, nx, ny = t, side * lx, side * ly
+        # the two ends
+        for k in range(2):
+            cx, cy = walls[w, k, 0], walls[w, k, 1]
+            t = _disc_toi(px, py, ux, uy, cx, cy, rr)
+            if t < best:
+                qx, qy = px + t * ux - cx, py + t * uy - cy
+                d = np.sqrt(qx * qx + qy * qy)
+                if d > 0.0:
+                    best, nx, ny = t, qx / d, qy / d
+    return best, nx, ny
+
+
+@njit(cache=True)
+def _wall_clear(px, py, walls, r):
+    """True when the disc at p keeps at least ``r`` from every wall."""
+    for w in range(walls.shape[0]):
+        ax, ay = walls[w, 0, 0], walls[w, 0, 1]
+        ex, ey = walls[w, 1, 0] - ax, walls[w, 1, 1] - ay
+        den = ex * ex + ey * ey
+        f = ((px - ax) * ex + (py - ay) * ey) / den if den > 0.0 else 0.0
+        f = min(max(f, 0.0), 1.0)
+        dx, dy = px - ax - f * ex, py - ay - f * ey
+        if dx * dx + dy * dy < r * r:
+            return False
+    return True
+
+
+@njit(cache=True)
+def _clear_at(i, px, py, pos, nbr, nbr_n, walls, r):
+    """Exact no-overlap check of agent i placed at p."""
+    if not _wall_clear(px, py, walls, r):
+        return False
+    lim = 4.0 * r * r
+    for q in range(nbr_n[i]):
+        j = nbr[i, q]
+        dx, dy = px - pos[j, 0], py - pos[j, 1]
+        if dx * dx + dy * dy < lim:
+            return False
+    return True
+
+
+@njit(cache=True)
+def _move(i, ux, uy, depth, pos, nbr, nbr_n, walls, r, max_iter, goal_dist, group, done, budget, npush, crash_w, crash_a):
+    """Move agent i by (ux, uy) against the walls and the discs where they stand,
+    sliding at contacts; a disc in the way that has not moved yet and is farther
+    from its goal is pushed along the contact normal (``depth`` levels of pushing
+    left, at most ``budget[j]`` metres in all per disc). Commits the new position
+    to ``pos``; flags crashes."""
+    px, py = pos[i, 0], pos[i, 1]
+    rw, ra = r + _GAP, 2.0 * r + _GAP
+    for _ in range(max_iter):
+        if ux == 0.0 and uy == 0.0:
+            break
+        t, nx, ny = _wall_toi(px, py, ux, uy, walls, rw)
+        who = -1
+        for q in range(nbr_n[i]):
+            j = nbr[i, q]
+            tj = _disc_toi(px, py, ux, uy, pos[j, 0], pos[j, 1], ra)
+            if tj < t:
+                t, who = tj, j
+        if t > 1.0:
+            px += ux
+            py += uy
+            break
+        px += t * ux
+        py += t * uy
+        rx, ry = (1.0 - t) * ux, (1.0 - t) * uy
+        if who >= 0:
+            crash_a[i] = True
+            dx, dy = px - pos[who, 0], py - pos[who, 1]
+            d = np.sqrt(dx * dx + dy * dy)
+            nx, ny = dx / d, dy / d
+            into = rx * nx + ry * ny
+            if into < 0.0 and depth > 0 and not done[who] and budget[who] > 0.0 and npush[who] < _MAX_PUSHES \
+                    and goal_dist[who] > goal_dist[i] \
+                    and _clear_at(i, px, py, pos, nbr, nbr_n, walls, r):
+                pos[i, 0], pos[i, 1] = px, py
+                amt = min(-into, budget[who])
+                npush[who] += 1
+                ox, oy = pos[who, 0], pos[who, 1]
+                _move(who, -amt * nx, -amt * ny, depth - 1, pos, nbr, nbr_n, walls, r, max_iter, goal_dist,
+                      group, done, budget, npush, crash_w, crash_a)
+                sx, sy = pos[who, 0] - ox, pos[who, 1] - oy
+                shift = np.sqrt(sx * sx + sy * sy)
+                if shift > 0.0:
+                    budget[who] -= shift
+                    crash_a[who] = True
+                    ux, uy = rx, ry  # try the rest again now that the way is (partly) clear
+                    continue
+        else:
+            crash_w[i] = True
+        # what is left, less its part into the obstacle
+        into = rx * nx + ry * ny
+        if into < 0.0:
+            rx -= into * nx
+            ry -= into * ny
+        ux, uy = rx, ry
+    if _clear_at(i, px, py, pos, nbr, nbr_n, walls, r):
+        pos[i, 0], pos[i, 1] = px, py
+    else:  # float rounding let a move through: stay at the last checked place
+        crash_w[i] = True
+
+
+@njit(cache=True)
+def _goal_point(px, py, tg):
+    ax, ay = tg[0, 0], tg[0, 1]
+    ex, ey = tg[1, 0] - ax, tg[1, 1] - ay
+    den = ex * ex + ey * ey
+    f = ((px - ax) * ex + (py - ay) * ey) / den if den > 1e-18 else 0.0
+    f = min(max(f, 0.0), 1.0)
+    return ax + f * ex - px, ay + f * ey - py
+
+
+@njit(cache=True)
+def goal_distances(pos, target, out):
+    for i in range(pos.shape[0]):
+        gx, gy = _goal_point(pos[i, 0], pos[i, 1], target[i])
+        out[i] = np.sqrt(gx * gx + gy * gy)
+
+
+@njit(cache=True)
+def step_kernel(pos, heading, speed, active, actions, walls, target, axis, thr, sign, goal_dist, group,
+                dt, dv, dtheta, v_max, r, max_iter, push_depth,
+                crash_w, crash_a, moved, arrived, vel):
+    """One decision of every active agent, in place on ``pos``, ``heading``,
+    ``speed``, ``goal_dist``; per-agent flags/lengths into ``crash_w``, ``crash_a``,
+    ``moved`` (m covered), ``arrived``, ``vel`` (the velocity actually achieved).
+    Speed and heading stay what the action made them (the walker's intent; a
+    crash costs reward, not speed). Returns the number of active agents."""
+    n = pos.shape[0]
+    idx = np.empty(n, np.int64)
+    m = 0
+    for i in range(n):
+        crash_w[i] = False
+        crash_a[i] = False
+        moved[i] = 0.0
+        arrived[i] = False
+        if active[i]:
+            idx[m] = i
+            m += 1
+    if m == 0:
+        return 0
+    idx = idx[:m]
+    ux = np.empty(n)
+    uy = np.empty(n)
+    two_pi = 2.0 * np.pi
+    for q in range(m):
+        i = idx[q]
+        a = actions[i]
+        sp = speed[i]
+        if a == 0:
+            sp += dv
+        elif a == 1:
+            sp -= dv
+        sp = min(max(sp, 0.0), v_max)
+        h = heading[i]
+        if a == 3:
+            h += dtheta
+        elif a == 2:
+            h -= dtheta
+        h = (h + np.pi) % two_pi - np.pi
+        speed[i] = sp
+        heading[i] = h
+        ux[i] = sp * dt * np.cos(h)
+        uy[i] = sp * dt * np.sin(h)
+    # candidate neighbours: anyone who could touch i this step (each disc covers
+    # at most its own move plus one push, each <= v_max dt)
+    reach = 2.0 * r + 4.0 * v_max * dt + 1e-3
+    reach2 = reach * reach
+    cnt = np.zeros(n, np.int64)
+    for a_ in range(m):
+        i = idx[a_]
+        for b_ in range(a_ + 1, m):
+            j = idx[b_]
+            dx, dy = pos[i, 0] - pos[j, 0], pos[i, 1] - pos[j, 1]
+            if dx * dx + dy * dy < reach2:
+                cnt[i] += 1
+                cnt[j] += 1
+    cap = 1
+    for q in range(m):
+        cap = max(cap, cnt[idx[q]])
+    nbr = np.empty((n, cap), np.int64)
+    nbr_n = np.zeros(n, np.int64)
+    for a_ in range(m):
+        i = idx[a_]
+        for b_ in range(a_ + 1, m):
+            j = idx[b_]
+            dx, dy = pos[i, 0] - pos[j, 0], pos[i, 1] - pos[j, 1]
+            if dx * dx + dy * dy < reach2:
+                nbr[i, nbr_n[i]] = j
+                nbr_n[i] += 1
+                nbr[j, nbr_n[j]] = i
+                nbr_n[j] += 1
+    order = idx[np.argsort(goal_dist[idx], kind="mergesort")]
+    done = np.zeros(n, np.bool_)
+    budget = np.full(n, v_max * dt)
+    npush = np.zeros(n, np.int64)
+    start = pos.copy()
+    for q in range(m):
+        i = order[q]
+        _move(i, ux[i], uy[i], push_depth, pos, nbr, nbr_n, walls, r, max_iter, goal_dist, group, done, budget,
+              npush, crash_w, crash_a)
+        done[i] = True
+    for q in range(m):
+        i = idx[q]
+        dx, dy = pos[i, 0] - start[i, 0], pos[i, 1] - start[i, 1]
+        d = np.sqrt(dx * dx + dy * dy)
+        moved[i] = d
+        vel[i, 0], vel[i, 1] = dx / dt, dy / dt
+        arrived[i] = sign[i] * (pos[i, axis[i]] - thr[i]) >= 0.0
+    return m
+
+
+@njit(cache=True)
+def observe_kernel(pos, heading, speed, vel, active, walls, target, r, v_max, sensing, extent, k, out):
+    """Deictic rows (see `CrowdWorld.observe`) into ``out`` (N, 10 + 4k) float32;
+    rows of inactive agents are zeros. Also returns nothing: ``out`` is filled."""
+    n = pos.shape[0]
+    out[:] = 0.0
+    nw = walls.shape[0]
+    bound = sensing + 2.0 * r
+    kd = np.empty(k)
+    kj = np.empty(k, np.int64)
+    for i in range(n):
+        if not active[i]:
+            continue
+        px, py = pos[i, 0], pos[i, 1]
+        c, s = np.cos(heading[i]), np.sin(heading[i])
+        out[i, 0] = speed[i] / v_max
+        out[i, 1] = c
+        out[i, 2] = s
+        gx, gy = _goal_point(px, py, target[i])
+        gd = np.sqrt(gx * gx + gy * gy)
+        if gd > 1e-12:
+            gx, gy = gx / gd, gy / gd
+        else:
+            gx, gy = 1.0, 0.0
+        out[i, 3] = c * gx + s * gy
+        out[i, 4] = -s * gx + c * gy
+        out[i, 5] = gd / extent
+        # the two nearest walls (ties: lower index first)
+        d0, d1 = _BIG, _BIG
+        x0 = y0 = x1 = y1 = 0.0
+        for w in range(nw):
+            ax, ay = walls[w, 0, 0], walls[w, 0, 1]
+            ex, ey = walls[w, 1, 0] - ax, walls[w, 1, 1] - ay
+            den = max(ex * ex + ey * ey, 1e-18)
+            f = min(max(((px - ax) * ex + (py - ay) * ey) / den, 0.0), 1.0)
+            rx, ry = ax + f * ex - px, ay + f * ey - py
+            d = np.sqrt(rx * rx + ry * ry)
+            if d < d0:
+                d1, x1, y1 = d0, x0, y0
+                d0, x0, y0 = d, rx, ry
+            elif d < d1:
+                d1, x1, y1 = d, rx, ry
+        for slot in range(min(2, nw)):
+            d, rx, ry = (d0, x0, y0) if slot == 0 else (d1, x1, y1)
+            prox = min(max(1.0 - (d - r) / sensing, 0.0), 1.0) / max(d, 1e-12)
+            out[i, 6 + 2 * slot] = (c * rx + s * ry) * prox
+            out[i, 7 + 2 * slot] = (-s * rx + c * ry) * prox
+        # the k nearest neighbours within sensing range (ties: lower index first)
+        found = 0
+        for j in range(n):
+            if j == i or not active[j]:
+                continue
+            dx, dy = pos[j, 0] - px, pos[j, 1] - py
+            d = np.sqrt(dx * dx + dy * dy)
+            if d >= bound:
+                continue
+            if found < k:
+                slot = found
+                found += 1
+            elif d < kd[k - 1]:
+                slot = k - 1
+            else:
+                continue
+            while slot > 0 and kd[slot - 1] > d:
+                kd[slot] = kd[slot - 1]
+                kj[slot] = kj[slot - 1]
+                slot -= 1
+            kd[slot] = d
+            kj[slot] = j
+        vix, viy = speed[i] * c, speed[i] * s
+        for q in range(found):
+            j, d = kj[q], kd[q]
+            rx, ry = pos[j, 0] - px, pos[j, 1] - py
+            vx, vy = (vel[j, 0] - vix) / v_max, (vel[j, 1] - viy) / v_max
+            prox = min(max(1.0 - (d - 2.0 * r) / sensing, 0.0), 1.0)
+            o = 10 + 4 * q
+            out[i, o] = (c * rx + s * ry) * prox / d
+            out[i, o + 1] = (-s * rx + c * ry) * prox / d
+            out[i, o + 2] = (c * vx + s * vy) * prox
+            out[i, o + 3] = (-s * vx + c * vy) * prox
+
+
+def warm_up() -> float:
+    """Compile (or load from the cache) every kernel on a tiny crowd; seconds spent."""
+    import time
+
+    t0 = time.perf_counter()
+    walls = np.array([[[0.0, 0.0], [4.0, 0.0]], [[4.0, 0.0], [4.0, 4.0]]])
+    pos = np.array([[1.0, 1.0], [2.0, 1.0]])
+    tg = np.array([[[3.0, 1.0], [3.0, 2.0]]] * 2)
+    hd, sp, act = np.zeros(2), np.zeros(2), np.zeros(2, np.int64)
+    on = np.ones(2, np.bool_)
+    gd = np.empty(2)
+    goal_distances(pos, tg, gd)
+    f = np.zeros(2, np.bool_)
+    step_kernel(pos, hd, sp, on, act, walls, tg, np.zeros(2, np.int64), np.full(2, 3.5), np.ones(2), gd,
+                np.zeros(2, np.int64),
+                0.2, 0.3, 0.4, 1.8, 0.3, 4, 2, f, f.copy(), np.zeros(2), f.copy(), np.zeros((2, 2)))
+    observe_kernel(pos, hd, sp, np.zeros((2, 2)), on, walls, tg, 0.3, 1.8, 3.0, 5.0, 2, np.zeros((2, 18), np.float32))
+    return time.perf_counter() - t0
