@@ -35,8 +35,11 @@ class Rewards:
     """robomaze's reward choices (the source's values are not public)."""
 
     goal: float = 1.0  # on arrival
-    crash_wall: float = -0.2  # per crash against a wall
-    crash_agent: float = -0.2  # per crash against another agent
+    # Every contact is a crash (sliding along a wall, queueing at the door), so a
+    # contact costs a fraction of a decision's progress: at -0.2 standing still
+    # paid better than queueing and VQQL learned to stand (issue 7, part B).
+    crash_wall: float = -0.01  # per crash against a wall
+    crash_agent: float = -0.01  # per crash against another agent
     step: float = -0.005  # every decision while not arrived
     progress: float = 0.1  # per metre of goal distance gained (potential-style shaping)
 

@@ -37,7 +37,7 @@ class PedestrianGymEnv(gym.Env):
     ## Rewards
 
     The per-agent rewards of the PettingZoo env (robomaze's choices: +1 goal,
-    -0.2 per crash with a wall or an agent, -0.005 per decision, +0.1 per metre
+    -0.01 per crash with a wall or an agent, -0.005 per decision, +0.1 per metre
     gained towards the goal). The reward returned by a step is the *visited
     agent's* reward for its previous decision (decisions resolve together at the
     end of a round, so it arrives one round late); the first visit pays 0.

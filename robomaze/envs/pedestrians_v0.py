@@ -64,11 +64,14 @@ class PedestrianParallelEnv(ParallelEnv):
     ## Rewards
 
     robomaze's choices (the source's values are not public), all in
-    `robomaze.crowd.Rewards`: +1 on reaching the goal; -0.2 per crash with a wall
-    and -0.2 per crash with an agent; -0.005 per decision; +0.1 per metre of goal
-    distance gained. ``infos[agent]`` carries each term (``reward_goal``,
-    ``reward_crash_wall``, ``reward_crash_agent``, ``reward_step``,
-    ``reward_progress``) and the crash flags.
+    `robomaze.crowd.Rewards`: +1 on reaching the goal; -0.01 per crash with a wall
+    and -0.01 per crash with an agent; -0.005 per decision; +0.1 per metre of goal
+    distance gained. Every contact is a crash, so a crash costs less than a
+    decision's progress at walking speed (at -0.2 per crash standing still paid
+    better than queueing for the door, and learners learned to stand).
+    ``infos[agent]`` carries each term (``reward_goal``, ``reward_crash_wall``,
+    ``reward_crash_agent``, ``reward_step``, ``reward_progress``) and the crash
+    flags.
 
     ## Starting State
 
