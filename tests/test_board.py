@@ -42,6 +42,32 @@ def test_merge_rectangles_is_an_exact_disjoint_cover_with_few_boxes():
         assert len(rects) < walls.sum() / 3
 
 
+def test_contact_pairs_give_the_trajectories_of_collision_bits(monkeypatch):
+    import robomaze.maze.physics as physics
+    from robomaze.maze.board import build_board
+
+    maze = generate(16, kind="braided", seed=4)
+    fast = BallMazeWorld(maze)
+    m = fast.model
+    assert m.npair == sum(m.geom(i).name == "floor" or m.geom(i).name.startswith(("wall", "rim"))
+                          for i in range(m.ngeom))
+    assert not m.geom_contype.any() and not m.geom_conaffinity.any()  # the broadphase has nothing to do
+    monkeypatch.setattr(physics, "build_board", lambda parent, geo, spec=None: build_board(parent, geo))
+    bits = BallMazeWorld(maze)
+    assert bits.model.npair == 0 and bits.model.geom_conaffinity.any()
+    rng = np.random.default_rng(0)
+    walls_hit = 0
+    for k in range(3000):
+        if k % 40 == 0:
+            target = rng.uniform(-fast.tilt_limit, fast.tilt_limit, 2)
+            fast.data.ctrl[:] = bits.data.ctrl[:] = target
+        fast.step()
+        bits.step()
+        walls_hit += fast.data.ncon > 1  # floor plus a wall or rim
+    np.testing.assert_allclose(fast.data.qpos, bits.data.qpos, rtol=0, atol=1e-12)
+    assert walls_hit > 100  # the comparison covers wall contacts, not just rolling
+
+
 def test_effective_mass_ball_rolls_at_five_sevenths_g_sin_tilt():
     world = BallMazeWorld(OPEN)
     world.reset(ball_xy=world.geo.cell_center((4, 1)))

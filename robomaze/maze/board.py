@@ -37,6 +37,14 @@ a macro action's wait, as the thesis's board does).
 Collision bits: board geoms have contype 0 / conaffinity 2 and the ball contype
 2 / conaffinity 0, so the ball collides with the board and nothing else in a
 scene collides with either (an iCub hand holding the board does not fight it).
+Given the spec it builds in (``build_board(parent, geo, spec=spec)``, as the tilt
+mount does), the ball's contacts are instead explicit contact pairs (ball-floor,
+ball-wall, ball-rim) and every board geom has contype = conaffinity = 0: MuJoCo's
+broadphase then has nothing to sweep, where with collision bits it bounds all
+~100 board geoms of a 32 x 32 board every step (the pairs make that board's
+step 1.4x faster, measured with perf and ``scripts/bench_ballmaze.py``). The pairs carry the very contact
+parameters MuJoCo mixes from the two geoms in the collision-bit model
+(`pair_contact_params`), so both give the same trajectories.
 """
 
 from __future__ import annotations
@@ -62,6 +70,14 @@ ROLLING_RESISTANCE = 0.00118
 SLIDING_FRICTION = 0.3
 BALL_DRAG = 1.5  # 1/s
 ROLLING_MODEL = "effective_mass"  # or "spin": a ball joint and frictional contacts
+# Contact parameters of the ball geom: MuJoCo's defaults, written out because
+# the explicit contact pairs repeat what MuJoCo mixes from the ball's and the
+# board geom's values (`pair_contact_params`).
+BALL_SOLREF = (0.02, 1.0)
+BALL_SOLIMP = (0.9, 0.95, 0.001, 0.5, 2.0)
+FLOOR_SOLREF = (0.01, 1.0)
+FLOOR_SOLIMP = (0.95, 0.99, 0.001, 0.5, 2.0)
+WALL_SOLIMP = BALL_SOLIMP
 MARKER_NAMES = ("marker_nw", "marker_ne", "marker_se", "marker_sw")
 # geom/site group 3 is hidden by MuJoCo's default visual options.
 HIDDEN_GROUP = 3
@@ -213,20 +229,45 @@ def board_spec(maze: Maze, **kwargs) -> tuple[mujoco.MjSpec, BoardGeometry]:
     return spec, geo
 
 
-def build_board(parent, geo: BoardGeometry):
-    """Add the ``board`` body (and its ball) under ``parent`` (an MjsBody); returns the board body."""
+def wall_solref() -> tuple[float, float]:
+    """The wall and rim geoms' solref: a 4 ms time constant at the damping ratio of `WALL_RESTITUTION`."""
+    return 0.004, damping_ratio_for_restitution(WALL_RESTITUTION)
+
+
+def pair_contact_params(solref, solimp) -> dict:
+    """Contact-pair attributes equal to what MuJoCo uses for a ball-geom contact
+    under collision bits, for a board geom with ``solref`` and ``solimp``.
+
+    MuJoCo mixes two geoms' solref and solimp by their solmix weights (both 1
+    here: the mean), takes the larger condim and the element-wise larger
+    friction (the ball's and the board's are equal).
+    """
+    condim = 3 if ROLLING_MODEL == "spin" else 1
+    return dict(condim=condim,
+                solref=[(a + b) / 2.0 for a, b in zip(BALL_SOLREF, solref)],
+                solimp=[(a + b) / 2.0 for a, b in zip(BALL_SOLIMP, solimp)])
+
+
+def build_board(parent, geo: BoardGeometry, *, spec: mujoco.MjSpec | None = None):
+    """Add the ``board`` body (and its ball) under ``parent`` (an MjsBody); returns the board body.
+
+    ``spec``: the spec that holds ``parent``. Given, the ball's contacts are
+    explicit contact pairs and the board has no collision bits (see the module
+    docstring: the same contacts, a cheaper broadphase); the part is then bound to
+    this spec's names, so attach it elsewhere through `board_spec` instead.
+    """
     maze = geo.maze
     h, w = maze.shape
     o = -np.asarray(geo.origin)
     cell, rim, r = geo.cell, geo.rim, geo.ball_radius
     hx, hy = geo.half_extent
     ft, wh = geo.floor_thickness, geo.wall_height
-    dr = damping_ratio_for_restitution(WALL_RESTITUTION)
     # Frictionless contacts with the effective-mass ball (its rolling is in the
     # slides' inertia); frictional ones with a spinning ball.
-    solid = dict(contype=0, conaffinity=2, condim=3 if ROLLING_MODEL == "spin" else 1,
+    bits = dict(contype=0, conaffinity=2) if spec is None else dict(contype=0, conaffinity=0)
+    solid = dict(bits, condim=3 if ROLLING_MODEL == "spin" else 1,
                  friction=[SLIDING_FRICTION, 0.005, ROLLING_RESISTANCE * r])
-    wall_solref = [0.004, dr]
+    wall_ref = list(wall_solref())
     board = parent.add_body(name="board", pos=list(o * 0))  # frame at the parent's site/frame
     board.add_site(name="board_center", pos=list(o), size=[0.002, 0, 0], group=HIDDEN_GROUP)
 
@@ -244,7 +285,7 @@ def build_board(parent, geo: BoardGeometry):
     zc = -ft / 2.0
     # Stiffer than MuJoCo's default contact (time constant 0.02 s): a ball on a
     # board whipped between tilt extremes sinks under a third of its radius.
-    box("floor", (0.0, 0.0, zc), (ex, ey, ft / 2), PATH_RGB, solref=[0.01, 1.0], solimp=[0.95, 0.99, 0.001, 0.5, 2])
+    box("floor", (0.0, 0.0, zc), (ex, ey, ft / 2), PATH_RGB, solref=list(FLOOR_SOLREF), solimp=list(FLOOR_SOLIMP))
     # Goal pocket: a dark pad; the catch that holds a captured ball is the slides'
     # joint limits, narrowed to the goal cell by `hold_in_pocket`.
     board.add_geom(name="goal_pocket", type=BOX, size=[c2, c2, 0.0002], pos=[gx + o[0], gy + o[1], 0.0002 + o[2]],
@@ -258,11 +299,11 @@ def build_board(parent, geo: BoardGeometry):
         x0, x1 = (k0 - w / 2.0) * cell, (k1 + 1 - w / 2.0) * cell
         y1, y0 = (h / 2.0 - r0) * cell, (h / 2.0 - r1 - 1) * cell
         box(f"wall{i}", ((x0 + x1) / 2, (y0 + y1) / 2, wh / 2), ((x1 - x0) / 2, (y1 - y0) / 2, wh / 2), WALL_RGB,
-            solref=wall_solref)
+            solref=wall_ref, solimp=list(WALL_SOLIMP))
     rims = [((0, hy + rim / 2), (ex, rim / 2)), ((0, -hy - rim / 2), (ex, rim / 2)),
             ((hx + rim / 2, 0), (rim / 2, hy)), ((-hx - rim / 2, 0), (rim / 2, hy))]
     for i, ((x, y), (ax, ay)) in enumerate(rims):
-        box(f"rim{i}", (x, y, wh / 2), (ax, ay, wh / 2), WALL_RGB, solref=wall_solref)
+        box(f"rim{i}", (x, y, wh / 2), (ax, ay, wh / 2), WALL_RGB, solref=wall_ref, solimp=list(WALL_SOLIMP))
     # Corner markers: flat red discs on the rim's corners, visual only.
     for name, p in zip(MARKER_NAMES, geo.marker_positions()):
         board.add_geom(name=name, type=CYLINDER, size=[geo.marker_radius, MARKER_THICKNESS / 2, 0],
@@ -311,8 +352,15 @@ def build_board(parent, geo: BoardGeometry):
     if ROLLING_MODEL == "spin":
         ball.add_joint(name="ball_rot", type=mujoco.mjtJoint.mjJNT_BALL)
     ball.add_geom(name="ball", type=SPHERE, size=[r, 0, 0], rgba=rgba(BALL_RGB), density=BALL_DENSITY,
-                  contype=2, conaffinity=0, condim=3 if ROLLING_MODEL == "spin" else 1,
-                  friction=[SLIDING_FRICTION, 0.005, ROLLING_RESISTANCE * r])
+                  contype=2 if spec is None else 0, conaffinity=0, condim=3 if ROLLING_MODEL == "spin" else 1,
+                  friction=[SLIDING_FRICTION, 0.005, ROLLING_RESISTANCE * r], solref=list(BALL_SOLREF),
+                  solimp=list(BALL_SOLIMP))
+    if spec is not None:
+        friction = [SLIDING_FRICTION, SLIDING_FRICTION, 0.005, ROLLING_RESISTANCE * r, ROLLING_RESISTANCE * r]
+        solids = [g.name for g in board.geoms if g.name == "floor" or g.name.startswith(("wall", "rim"))]
+        for name in solids:
+            ref, imp = (FLOOR_SOLREF, FLOOR_SOLIMP) if name == "floor" else (wall_ref, WALL_SOLIMP)
+            spec.add_pair(geomname1="ball", geomname2=name, friction=friction, **pair_contact_params(ref, imp))
     return board
 
 

@@ -87,6 +87,9 @@ def scene_spec(maze: Maze, *, timestep: float = TIMESTEP, kp: float = TILT_KP, k
     spec.option.cone = mujoco.mjtCone.mjCONE_PYRAMIDAL
     spec.option.iterations = 20
     spec.option.ls_iterations = 10
+    # The mount, board and ball are one kinematic tree, hence one constraint
+    # island: island discovery only costs time (6 % of a step, same trajectories).
+    spec.option.disableflags |= mujoco.mjtDisableBit.mjDSBL_ISLAND
     spec.visual.global_.offwidth, spec.visual.global_.offheight = OFFSCREEN
     spec.visual.quality.shadowsize = 2048
     spec.visual.headlight.ambient = [0.35, 0.35, 0.35]
@@ -110,7 +113,9 @@ def scene_spec(maze: Maze, *, timestep: float = TIMESTEP, kp: float = TILT_KP, k
     holder.add_geom(name="holder_post", type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[0.01, 0, 0], pos=[0, 0, -0.03],
                     rgba=[0.3, 0.3, 0.32, 1], contype=0, conaffinity=0, mass=0.05)
     holder.add_site(name="board_mount", pos=[0, 0, 0], group=HIDDEN_GROUP)
-    board = build_board(holder, geo)  # the same part `board_spec` returns, built in place
+    # The same part `board_spec` returns, built in place; with the spec at hand
+    # its contacts are explicit pairs (same contacts, a 1.4x cheaper step).
+    board = build_board(holder, geo, spec=spec)
     # A counterbalanced mount: gravity on the board (not on the ball) is
     # compensated, so the position servos hold any tilt without offset.
     for body in (gimbal, holder, board):
@@ -280,7 +285,13 @@ class BallMazeWorld(BoardBall):
         self._half_cell = self.geo.cell / 2.0
         self._renderers: dict = {}
         self._scene_option = mujoco.MjvOption()
+        self._bind_views()
         self.reset()
+
+    def _bind_views(self) -> None:
+        # MjData hands out a new array view on every attribute read; the hot
+        # getters keep one (rebuilt after unpickling: a pickled view is a copy).
+        self._q, self._v = self.data.qpos, self.data.qvel
 
     # ------------------------------------------------------------------ state
     def reset(self, ball_xy=None) -> None:
@@ -304,7 +315,7 @@ class BallMazeWorld(BoardBall):
 
     @property
     def ball_cell(self) -> Cell:
-        q, a = self.data.qpos, self._sqb.start
+        q, a = self._q, self._sqb.start
         # BoardGeometry.cell_of, inlined: this runs several times per control step.
         return (math.floor(self._h2 - float(q[a + 1]) * self._inv_cell),
                 math.floor(float(q[a]) * self._inv_cell + self._w2))
@@ -344,14 +355,19 @@ class BallMazeWorld(BoardBall):
         cell on the way (the straight segment between the two positions crosses it,
         which holds for the few millimetres a ball moves in a control step). A ball
         that crossed the cell is put to rest in the pocket."""
-        q, a = self.data.qpos, self._sqb.start
+        q, a = self._q, self._sqb.start
         x0, y0 = float(q[a]), float(q[a + 1])
         mujoco.mj_step(self.model, self.data, nstep=int(n))
-        if self.capture_check():
-            return True
         x1, y1 = float(q[a]), float(q[a + 1])
+        if (math.floor(self._h2 - y1 * self._inv_cell), math.floor(x1 * self._inv_cell + self._w2)) == self._goal:
+            return self.capture_check()
         gx, gy = self._goal_xy
-        if _segment_hits_square(x0 - gx, y0 - gy, x1 - gx, y1 - gy, self._half_cell):
+        hc = self._half_cell
+        # Bounding-box reject first: the segment test is the costlier call.
+        if ((x0 < gx - hc and x1 < gx - hc) or (x0 > gx + hc and x1 > gx + hc)
+                or (y0 < gy - hc and y1 < gy - hc) or (y0 > gy + hc and y1 > gy + hc)):
+            return False
+        if _segment_hits_square(x0 - gx, y0 - gy, x1 - gx, y1 - gy, hc):
             self.set_ball((gx, gy))
             return self.capture_check()
         return False
@@ -508,8 +524,10 @@ class BallMazeWorld(BoardBall):
     def __getstate__(self):
         state = super().__getstate__()
         state["_scene_option"] = None  # MjvOption does not pickle either
+        state["_q"] = state["_v"] = None
         return state
 
     def __setstate__(self, state):
         self.__dict__.update(state)
         self._scene_option = mujoco.MjvOption()
+        self._bind_views()
