@@ -221,6 +221,7 @@ class BallMazeEnv(gym.Env):
             # Per-maze quantities, computed once per layout (not per reset or step).
             self._optimal = optimal_moves(maze, action_set=self.action_set)
             self._dist = maze.bfs_distances(maze.goal)
+            self._dist_rows = self._dist.tolist()  # Python ints: the per-step lookups skip numpy
             self._layout_hash = maze.layout_hash
             self._d0 = max(1, int(self._dist[maze.start]))
             self._goal = np.array(maze.goal, dtype=np.int64)
@@ -228,6 +229,7 @@ class BallMazeEnv(gym.Env):
         self.maze = maze
         self.world.reset()
         self._t0 = self.world.time
+        self._bind_world()
         self.moves = 0
         self._captured = False
         self._frames = []
@@ -242,12 +244,15 @@ class BallMazeEnv(gym.Env):
         else:
             # Box.contains costs more than the rest of the step's Python; same test by hand.
             a = np.asarray(action)
-            if a.shape != (2,) or not (-1.0 <= float(a[0]) <= 1.0 and -1.0 <= float(a[1]) <= 1.0):
+            if a.shape != (2,):
+                raise ValueError(f"invalid action {action!r} for {self.action_space}")
+            a0, a1 = float(a[0]), float(a[1])
+            if not (-1.0 <= a0 <= 1.0 and -1.0 <= a1 <= 1.0):  # NaN fails too
                 raise ValueError(f"invalid action {action!r} for {self.action_space}")
         if self._captured:
             raise RuntimeError("the episode has ended (ball captured): call reset()")
         self.moves += 1
-        return self._step_macro(int(action)) if self.action_mode == "macro" else self._step_continuous(a)
+        return self._step_macro(int(action)) if self.action_mode == "macro" else self._step_continuous(a0, a1)
 
     def _step_macro(self, a: int):
         w = self.world
@@ -270,27 +275,30 @@ class BallMazeEnv(gym.Env):
         trunc = not res.captured and self.moves >= self.max_steps
         return self._obs(), r_goal + r_step, res.captured, trunc, info
 
-    def _step_continuous(self, action):
+    def _step_continuous(self, a0: float, a1: float):
+        # The hot path of the speed benchmark: plain floats and the world's cached
+        # arrays, no per-step numpy temporaries beyond the returned observation.
         w = self.world
         before = w.ball_cell
         # Component 0 lowers the east side (+tilt_y), component 1 the north side (-tilt_x);
         # the integrated targets stop at the mount's end stops (tilt limits).
-        ctrl = w.data.ctrl
-        step = self.max_tilt_rate * self.dt
+        ctrl = self._ctrl
+        step = self._tilt_step
         lim = w.tilt_limit
-        ax, ay = w._act
-        ctrl[ax] = min(lim, max(-lim, ctrl[ax] - float(action[1]) * step))
-        ctrl[ay] = min(lim, max(-lim, ctrl[ay] + float(action[0]) * step))
-        self._captured = w.step_until_captured(self.frame_skip)
+        ctrl[self._ax] = min(lim, max(-lim, float(ctrl[self._ax]) - a1 * step))
+        ctrl[self._ay] = min(lim, max(-lim, float(ctrl[self._ay]) + a0 * step))
+        self._captured = captured = w.step_until_captured(self.frame_skip)
         cell = w.ball_cell
-        d_before, d_after = int(self._dist[before]), int(self._dist[cell])
+        dist = self._dist_rows
+        d_before, d_after = dist[before[0]][before[1]], dist[cell[0]][cell[1]]
         r_prog = (d_before - d_after) / self._d0 if d_before >= 0 and d_after >= 0 else 0.0
-        r_goal = self.goal_reward if self._captured else 0.0
+        r_goal = self.goal_reward if captured else 0.0
         r_step = -self.time_cost
-        info = self._info(cell)
+        obs = self._obs(cell)
+        info = self._info(cell, obs["ball_xy"].copy())
         info["reward_goal"], info["reward_step"], info["reward_progress"] = r_goal, r_step, r_prog
-        trunc = not self._captured and self.moves >= self.max_steps
-        return self._obs(cell), r_goal + r_step + r_prog, self._captured, trunc, info
+        trunc = not captured and self.moves >= self.max_steps
+        return obs, r_goal + r_step + r_prog, captured, trunc, info
 
     def render(self):
         if self.render_mode != "rgb_array" or self.world is None:
@@ -305,6 +313,22 @@ class BallMazeEnv(gym.Env):
             self.world.close()
 
     # ----------------------------------------------------------------- helpers
+    def _bind_world(self) -> None:
+        w = self.world
+        self._ctrl = w.data.ctrl  # one view, not a new one per step
+        self._ax, self._ay = (int(i) for i in w._act)
+        self._tilt_step = self.max_tilt_rate * self.dt
+
+    def __getstate__(self):
+        state = self.__dict__.copy()
+        state.pop("_ctrl", None)  # a pickled view would be a detached copy
+        return state
+
+    def __setstate__(self, state):
+        self.__dict__.update(state)
+        if self.world is not None and self.maze is not None:
+            self._bind_world()
+
     def _grab(self, world) -> None:
         self._frames.append(world.render(self.render_camera, self.render_width, self.render_height))
 
@@ -341,17 +365,19 @@ class BallMazeEnv(gym.Env):
             return w.render(self.camera, self.width, self.height)
         # The rim keeps the ball's centre inside the grid (tested), so the
         # state lies in the observation space without clipping.
+        # One copy of qpos, sliced: views of a private copy, cheaper than a copy each.
+        q = w._q.copy()
         return {
             "ball": np.array(w.ball_cell if cell is None else cell, dtype=np.int64),
-            "ball_xy": w.ball_xy,
-            "ball_vel": w.ball_vel,
-            "tilt": w.tilt,
+            "ball_xy": q[w._sqb],
+            "ball_vel": w._v[w._svb].copy(),
+            "tilt": q[w._sqt],
             "goal": self._goal.copy(),
             "goal_xy": self._goal_xy.copy(),
         }
 
-    def _info(self, cell=None):
+    def _info(self, cell=None, ball_xy=None):
         w = self.world
-        return {"ball_cell": w.ball_cell if cell is None else cell, "ball_xy": w.ball_xy, "moves": self.moves,
-                "solvable": self._optimal is not None, "optimal_moves": self._optimal,
-                "layout_hash": self._layout_hash, "sim_time": self.sim_time}
+        return {"ball_cell": w.ball_cell if cell is None else cell, "ball_xy": w.ball_xy if ball_xy is None else ball_xy,
+                "moves": self.moves, "solvable": self._optimal is not None, "optimal_moves": self._optimal,
+                "layout_hash": self._layout_hash, "sim_time": float(w.data.time) - self._t0}
