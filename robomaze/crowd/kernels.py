@@ -113,9 +113,9 @@ def _wall_clear(px, py, walls, r):
 
 
 @njit(cache=True)
-def _clear_at(i, px, py, pos, nbr, nbr_n, walls, r):
+def _clear_at(i, px, py, pos, nbr, nbr_n, walls, near_wall, r):
     """Exact no-overlap check of agent i placed at p."""
-    if not _wall_clear(px, py, walls, r):
+    if near_wall[i] and not _wall_clear(px, py, walls, r):
         return False
     lim = 4.0 * r * r
     for q in range(nbr_n[i]):
@@ -127,7 +127,8 @@ def _clear_at(i, px, py, pos, nbr, nbr_n, walls, r):
 
 
 @njit(cache=True)
-def _move(i, ux, uy, depth, pos, nbr, nbr_n, walls, r, max_iter, goal_dist, group, done, budget, npush, crash_w, crash_a):
+def _move(i, ux, uy, depth, pos, nbr, nbr_n, walls, near_wall, r, max_iter, goal_dist, done, budget, npush, crash_w,
+          crash_a):
     """Move agent i by (ux, uy) against the walls and the discs where they stand,
     sliding at contacts; a disc in the way that has not moved yet and is farther
     from its goal is pushed along the contact normal (``depth`` levels of pushing
@@ -138,7 +139,10 @@ def _move(i, ux, uy, depth, pos, nbr, nbr_n, walls, r, max_iter, goal_dist, grou
     for _ in range(max_iter):
         if ux == 0.0 and uy == 0.0:
             break
-        t, nx, ny = _wall_toi(px, py, ux, uy, walls, rw)
+        if near_wall[i]:
+            t, nx, ny = _wall_toi(px, py, ux, uy, walls, rw)
+        else:
+            t, nx, ny = 2.0, 0.0, 0.0
         who = -1
         for q in range(nbr_n[i]):
             j = nbr[i, q]
@@ -160,13 +164,13 @@ def _move(i, ux, uy, depth, pos, nbr, nbr_n, walls, r, max_iter, goal_dist, grou
             into = rx * nx + ry * ny
             if into < 0.0 and depth > 0 and not done[who] and budget[who] > 0.0 and npush[who] < _MAX_PUSHES \
                     and goal_dist[who] > goal_dist[i] \
-                    and _clear_at(i, px, py, pos, nbr, nbr_n, walls, r):
+                    and _clear_at(i, px, py, pos, nbr, nbr_n, walls, near_wall, r):
                 pos[i, 0], pos[i, 1] = px, py
                 amt = min(-into, budget[who])
                 npush[who] += 1
                 ox, oy = pos[who, 0], pos[who, 1]
-                _move(who, -amt * nx, -amt * ny, depth - 1, pos, nbr, nbr_n, walls, r, max_iter, goal_dist,
-                      group, done, budget, npush, crash_w, crash_a)
+                _move(who, -amt * nx, -amt * ny, depth - 1, pos, nbr, nbr_n, walls, near_wall, r, max_iter,
+                      goal_dist, done, budget, npush, crash_w, crash_a)
                 sx, sy = pos[who, 0] - ox, pos[who, 1] - oy
                 shift = np.sqrt(sx * sx + sy * sy)
                 if shift > 0.0:
@@ -182,7 +186,7 @@ def _move(i, ux, uy, depth, pos, nbr, nbr_n, walls, r, max_iter, goal_dist, grou
             rx -= into * nx
             ry -= into * ny
         ux, uy = rx, ry
-    if _clear_at(i, px, py, pos, nbr, nbr_n, walls, r):
+    if _clear_at(i, px, py, pos, nbr, nbr_n, walls, near_wall, r):
         pos[i, 0], pos[i, 1] = px, py
     else:  # float rounding let a move through: stay at the last checked place
         crash_w[i] = True
@@ -206,28 +210,87 @@ def goal_distances(pos, target, out):
 
 
 @njit(cache=True)
-def step_kernel(pos, heading, speed, active, actions, walls, target, axis, thr, sign, goal_dist, group,
-                dt, dv, dtheta, v_max, r, max_iter, push_depth,
-                crash_w, crash_a, moved, arrived, vel):
-    """One decision of every active agent, in place on ``pos``, ``heading``,
-    ``speed``, ``goal_dist``; per-agent flags/lengths into ``crash_w``, ``crash_a``,
-    ``moved`` (m covered), ``arrived``, ``vel`` (the velocity actually achieved).
+def _neighbour_lists(pos, idx, reach):
+    """For each listed agent, the other listed agents closer than ``reach``
+    (uniform grid of cells ``reach`` wide, so only 3 x 3 cells are searched)."""
+    n, m = pos.shape[0], idx.shape[0]
+    x0, y0 = _BIG, _BIG
+    x1, y1 = -_BIG, -_BIG
+    for q in range(m):
+        i = idx[q]
+        x0, y0 = min(x0, pos[i, 0]), min(y0, pos[i, 1])
+        x1, y1 = max(x1, pos[i, 0]), max(y1, pos[i, 1])
+    gx = int((x1 - x0) / reach) + 1
+    gy = int((y1 - y0) / reach) + 1
+    cell = np.empty(n, np.int64)
+    head = np.zeros(gx * gy + 1, np.int64)
+    for q in range(m):
+        i = idx[q]
+        c = int((pos[i, 0] - x0) / reach) * gy + int((pos[i, 1] - y0) / reach)
+        cell[i] = c
+        head[c + 1] += 1
+    for c in range(gx * gy):
+        head[c + 1] += head[c]
+    fill = head[:-1].copy()
+    items = np.empty(m, np.int64)
+    for q in range(m):
+        i = idx[q]
+        items[fill[cell[i]]] = i
+        fill[cell[i]] += 1
+    reach2 = reach * reach
+    nbr_n = np.zeros(n, np.int64)
+    for p in range(2):  # count, then fill
+        if p == 1:
+            cap = 1
+            for q in range(m):
+                cap = max(cap, nbr_n[idx[q]])
+                nbr_n[idx[q]] = 0
+            nbr = np.empty((n, cap), np.int64)
+        for q in range(m):
+            i = idx[q]
+            cx, cy = cell[i] // gy, cell[i] % gy
+            for ax in range(max(cx - 1, 0), min(cx + 2, gx)):
+                for ay in range(max(cy - 1, 0), min(cy + 2, gy)):
+                    c = ax * gy + ay
+                    for t in range(head[c], head[c + 1]):
+                        j = items[t]
+                        if j == i:
+                            continue
+                        dx, dy = pos[i, 0] - pos[j, 0], pos[i, 1] - pos[j, 1]
+                        if dx * dx + dy * dy < reach2:
+                            if p == 1:
+                                nbr[i, nbr_n[i]] = j
+                            nbr_n[i] += 1
+    return nbr, nbr_n
+
+
+@njit(cache=True)
+def step_kernel(pos, heading, speed, vel, active, actions, walls, target, axis, thr, sign, goal_dist,
+                path_length, crashes_wall, crashes_agent, arrival_step, steps, par, max_iter, push_depth,
+                terms, flags):
+    """One decision of every active agent, in place on the world's arrays.
+
+    ``par``: dt, dv, dtheta, v_max, r, then the rewards goal, crash_wall,
+    crash_agent, step, progress. Out: ``terms`` (5, N) reward terms in that
+    order, ``flags`` (3, N) crash with a wall, crash with an agent, arrived.
     Speed and heading stay what the action made them (the walker's intent; a
-    crash costs reward, not speed). Returns the number of active agents."""
+    crash costs reward, not speed); ``vel`` becomes the velocity actually
+    achieved. Returns the number of agents that were active, or -1 - i when
+    active agent i's action is not in 0..4 (then nothing has changed)."""
+    dt, dv, dtheta, v_max, r = par[0], par[1], par[2], par[3], par[4]
     n = pos.shape[0]
     idx = np.empty(n, np.int64)
     m = 0
     for i in range(n):
-        crash_w[i] = False
-        crash_a[i] = False
-        moved[i] = 0.0
-        arrived[i] = False
         if active[i]:
+            if actions[i] < 0 or actions[i] > 4:
+                return -1 - i
             idx[m] = i
             m += 1
     if m == 0:
         return 0
     idx = idx[:m]
+    crash_w, crash_a, arrived = flags[0], flags[1], flags[2]
     ux = np.empty(n)
     uy = np.empty(n)
     two_pi = 2.0 * np.pi
@@ -250,62 +313,58 @@ def step_kernel(pos, heading, speed, active, actions, walls, target, axis, thr, 
         heading[i] = h
         ux[i] = sp * dt * np.cos(h)
         uy[i] = sp * dt * np.sin(h)
-    # candidate neighbours: anyone who could touch i this step (each disc covers
-    # at most its own move plus one push, each <= v_max dt)
-    reach = 2.0 * r + 4.0 * v_max * dt + 1e-3
-    reach2 = reach * reach
-    cnt = np.zeros(n, np.int64)
-    for a_ in range(m):
-        i = idx[a_]
-        for b_ in range(a_ + 1, m):
-            j = idx[b_]
-            dx, dy = pos[i, 0] - pos[j, 0], pos[i, 1] - pos[j, 1]
-            if dx * dx + dy * dy < reach2:
-                cnt[i] += 1
-                cnt[j] += 1
-    cap = 1
+    # each disc covers at most its own move plus pushes worth one move (budget),
+    # so only discs within this reach can touch, and only walls within half of it
+    step_max = v_max * dt
+    nbr, nbr_n = _neighbour_lists(pos, idx, 2.0 * r + 4.0 * step_max + 1e-3)
+    near_wall = np.zeros(n, np.bool_)
     for q in range(m):
-        cap = max(cap, cnt[idx[q]])
-    nbr = np.empty((n, cap), np.int64)
-    nbr_n = np.zeros(n, np.int64)
-    for a_ in range(m):
-        i = idx[a_]
-        for b_ in range(a_ + 1, m):
-            j = idx[b_]
-            dx, dy = pos[i, 0] - pos[j, 0], pos[i, 1] - pos[j, 1]
-            if dx * dx + dy * dy < reach2:
-                nbr[i, nbr_n[i]] = j
-                nbr_n[i] += 1
-                nbr[j, nbr_n[j]] = i
-                nbr_n[j] += 1
+        i = idx[q]
+        near_wall[i] = not _wall_clear(pos[i, 0], pos[i, 1], walls, r + 2.0 * step_max + 1e-3)
     order = idx[np.argsort(goal_dist[idx], kind="mergesort")]
     done = np.zeros(n, np.bool_)
-    budget = np.full(n, v_max * dt)
+    budget = np.full(n, step_max)
     npush = np.zeros(n, np.int64)
     start = pos.copy()
     for q in range(m):
         i = order[q]
-        _move(i, ux[i], uy[i], push_depth, pos, nbr, nbr_n, walls, r, max_iter, goal_dist, group, done, budget,
-              npush, crash_w, crash_a)
+        _move(i, ux[i], uy[i], push_depth, pos, nbr, nbr_n, walls, near_wall, r, max_iter, goal_dist, done,
+              budget, npush, crash_w, crash_a)
         done[i] = True
     for q in range(m):
         i = idx[q]
         dx, dy = pos[i, 0] - start[i, 0], pos[i, 1] - start[i, 1]
-        d = np.sqrt(dx * dx + dy * dy)
-        moved[i] = d
+        path_length[i] += np.sqrt(dx * dx + dy * dy)
         vel[i, 0], vel[i, 1] = dx / dt, dy / dt
-        arrived[i] = sign[i] * (pos[i, axis[i]] - thr[i]) >= 0.0
+        gx, gy = _goal_point(pos[i, 0], pos[i, 1], target[i])
+        gd = np.sqrt(gx * gx + gy * gy)
+        arr = sign[i] * (pos[i, axis[i]] - thr[i]) >= 0.0
+        arrived[i] = arr
+        terms[0, i] = par[5] if arr else 0.0
+        terms[1, i] = par[6] if crash_w[i] else 0.0
+        terms[2, i] = par[7] if crash_a[i] else 0.0
+        terms[3, i] = 0.0 if arr else par[8]
+        terms[4, i] = par[9] * (goal_dist[i] - gd)
+        goal_dist[i] = gd
+        crashes_wall[i] += crash_w[i]
+        crashes_agent[i] += crash_a[i]
+        if arr:
+            active[i] = False
+            arrival_step[i] = steps + 1
+            speed[i] = 0.0
+            vel[i, 0], vel[i, 1] = 0.0, 0.0
     return m
 
 
 @njit(cache=True)
-def observe_kernel(pos, heading, speed, vel, active, walls, target, r, v_max, sensing, extent, k, out):
-    """Deictic rows (see `CrowdWorld.observe`) into ``out`` (N, 10 + 4k) float32;
-    rows of inactive agents are zeros. Also returns nothing: ``out`` is filled."""
+def observe_kernel(pos, heading, speed, vel, active, walls, target, r, v_max, sensing, extent, k, lo, hi, out):
+    """Deictic rows (see `CrowdWorld.observe`) into ``out`` (N, 10 + 4k) float32,
+    each feature clipped to [lo, hi] (pass +-inf for none); rows of inactive
+    agents are zeros."""
     n = pos.shape[0]
     out[:] = 0.0
     nw = walls.shape[0]
-    bound = sensing + 2.0 * r
+    bound2 = (sensing + 2.0 * r) ** 2
     kd = np.empty(k)
     kj = np.empty(k, np.int64)
     for i in range(n):
@@ -351,8 +410,8 @@ def observe_kernel(pos, heading, speed, vel, active, walls, target, r, v_max, se
             if j == i or not active[j]:
                 continue
             dx, dy = pos[j, 0] - px, pos[j, 1] - py
-            d = np.sqrt(dx * dx + dy * dy)
-            if d >= bound:
+            d = dx * dx + dy * dy  # squared until chosen
+            if d >= bound2:
                 continue
             if found < k:
                 slot = found
@@ -369,7 +428,7 @@ def observe_kernel(pos, heading, speed, vel, active, walls, target, r, v_max, se
             kj[slot] = j
         vix, viy = speed[i] * c, speed[i] * s
         for q in range(found):
-            j, d = kj[q], kd[q]
+            j, d = kj[q], np.sqrt(kd[q])
             rx, ry = pos[j, 0] - px, pos[j, 1] - py
             vx, vy = (vel[j, 0] - vix) / v_max, (vel[j, 1] - viy) / v_max
             prox = min(max(1.0 - (d - 2.0 * r) / sensing, 0.0), 1.0)
@@ -378,6 +437,8 @@ def observe_kernel(pos, heading, speed, vel, active, walls, target, r, v_max, se
             out[i, o + 1] = (-s * rx + c * ry) * prox / d
             out[i, o + 2] = (c * vx + s * vy) * prox
             out[i, o + 3] = (-s * vx + c * vy) * prox
+        for f in range(out.shape[1]):
+            out[i, f] = min(max(out[i, f], lo[f]), hi[f])
 
 
 def warm_up() -> float:
@@ -388,13 +449,14 @@ def warm_up() -> float:
     walls = np.array([[[0.0, 0.0], [4.0, 0.0]], [[4.0, 0.0], [4.0, 4.0]]])
     pos = np.array([[1.0, 1.0], [2.0, 1.0]])
     tg = np.array([[[3.0, 1.0], [3.0, 2.0]]] * 2)
-    hd, sp, act = np.zeros(2), np.zeros(2), np.zeros(2, np.int64)
+    z, zi = np.zeros(2), np.zeros(2, np.int64)
     on = np.ones(2, np.bool_)
     gd = np.empty(2)
     goal_distances(pos, tg, gd)
-    f = np.zeros(2, np.bool_)
-    step_kernel(pos, hd, sp, on, act, walls, tg, np.zeros(2, np.int64), np.full(2, 3.5), np.ones(2), gd,
-                np.zeros(2, np.int64),
-                0.2, 0.3, 0.4, 1.8, 0.3, 4, 2, f, f.copy(), np.zeros(2), f.copy(), np.zeros((2, 2)))
-    observe_kernel(pos, hd, sp, np.zeros((2, 2)), on, walls, tg, 0.3, 1.8, 3.0, 5.0, 2, np.zeros((2, 18), np.float32))
+    par = np.array([0.2, 0.3, 0.4, 1.8, 0.3, 1.0, -0.2, -0.2, -0.005, 0.1])
+    step_kernel(pos, z.copy(), z.copy(), np.zeros((2, 2)), on, zi, walls, tg, zi, np.full(2, 3.5), np.ones(2), gd,
+                z.copy(), zi.copy(), zi.copy(), zi.copy(), 0, par, 4, 2, np.zeros((5, 2)), np.zeros((3, 2), np.bool_))
+    inf = np.full(18, np.inf)
+    observe_kernel(pos, z, z, np.zeros((2, 2)), on, walls, tg, 0.3, 1.8, 3.0, 5.0, 2, -inf, inf,
+                   np.zeros((2, 18), np.float32))
     return time.perf_counter() - t0

@@ -93,14 +93,14 @@ class CrowdWorld:
         # (0: nobody is pushed, movers only slide)
         self.max_contacts, self.push_depth = int(max_contacts), int(push_depth)
         self.group = scenario.group_of(self.n)
-        self._group = np.ascontiguousarray(self.group, dtype=np.int64)
         goals = [scenario.groups[g].goal for g in self.group]
         self._target = np.array([g.target for g in goals], dtype=np.float64)  # (N, 2, 2)
-        self._axis = np.array([g.axis for g in goals])
-        self._thr = np.array([g.threshold for g in goals])
+        self._axis = np.array([g.axis for g in goals], dtype=np.int64)
+        self._thr = np.array([g.threshold for g in goals], dtype=np.float64)
         self._sign = np.array([g.sign for g in goals], dtype=np.float64)
         self._walls = np.asarray(scenario.walls, dtype=np.float64)
         self.dim = obs_dim(self.k)
+        self._no_bounds = (np.full(self.dim, -np.inf, np.float32), np.full(self.dim, np.inf, np.float32))
         self.pos = np.zeros((self.n, 2))
         self.heading = np.zeros(self.n)
         self._goal_dist = np.zeros(self.n)
@@ -133,7 +133,7 @@ class CrowdWorld:
         self.speed = np.zeros(self.n)
         self.vel = np.zeros((self.n, 2))
         self.active = np.full(self.n, active, dtype=bool)
-        self.arrival_step = np.full(self.n, -1)
+        self.arrival_step = np.full(self.n, -1, dtype=np.int64)
         self.path_length = np.zeros(self.n)
         self.crashes_wall = np.zeros(self.n, dtype=np.int64)
         self.crashes_agent = np.zeros(self.n, dtype=np.int64)
@@ -157,48 +157,25 @@ class CrowdWorld:
         if actions.shape != (self.n,):
             raise ValueError(f"actions must have shape ({self.n},), got {actions.shape}")
         act = actions.astype(np.int64, copy=False)
-        live = act[self.active]
-        if live.size and (live.min() < 0 or live.max() > 4):
-            raise ValueError(f"actions must lie in 0..4 ({ACTIONS}), got {sorted(set(live.tolist()))}")
-        n = self.n
-        was = self.active.copy()
-        cw, ca, arrived = np.zeros(n, dtype=bool), np.zeros(n, dtype=bool), np.zeros(n, dtype=bool)
-        moved = np.zeros(n)
-        gd_old = self._goal_dist.copy()
-        m = step_kernel(self.pos, self.heading, self.speed, self.active, act, self._walls, self._target,
-                        self._axis, self._thr, self._sign, self._goal_dist, self._group, self.dt, self.dv, self.dtheta,
-                        self.v_max, self.r, self.max_contacts, self.push_depth, cw, ca, moved, arrived, self.vel)
-        tv = np.zeros((5, n))
-        terms = dict(zip(("goal", "crash_wall", "crash_agent", "step", "progress"), tv))
-        if m == 0:
-            return StepResult(tv.sum(0), arrived, cw, ca, terms)
-        self.steps += 1
-        self.path_length += moved
-        self.crashes_wall += cw
-        self.crashes_agent += ca
-        goal_distances(self.pos, self._target, self._goal_dist)
         R = self.rewards
-        tv[0] = R.goal * arrived
-        tv[1] = R.crash_wall * cw
-        tv[2] = R.crash_agent * ca
-        tv[3] = R.step * (was & ~arrived)
-        tv[4] = R.progress * np.where(was, gd_old - self._goal_dist, 0.0)
-        if arrived.any():
-            self.active[arrived] = False
-            self.arrival_step[arrived] = self.steps
-            self.speed[arrived] = 0.0
-            self.vel[arrived] = 0.0
-        return StepResult(tv.sum(0), arrived, cw, ca, terms)
+        par = np.array([self.dt, self.dv, self.dtheta, self.v_max, self.r, R.goal, R.crash_wall, R.crash_agent,
+                        R.step, R.progress])
+        tv = np.zeros((5, self.n))
+        flags = np.zeros((3, self.n), dtype=bool)
+        m = step_kernel(self.pos, self.heading, self.speed, self.vel, self.active, act, self._walls, self._target,
+                        self._axis, self._thr, self._sign, self._goal_dist, self.path_length, self.crashes_wall,
+                        self.crashes_agent, self.arrival_step, self.steps, par, self.max_contacts,
+                        self.push_depth, tv, flags)
+        if m < 0:
+            bad = sorted(set(act[self.active].tolist()) - set(range(len(ACTIONS))))
+            raise ValueError(f"actions must lie in 0..4 ({ACTIONS}), got {bad}")
+        if m:
+            self.steps += 1
+        terms = dict(zip(("goal", "crash_wall", "crash_agent", "step", "progress"), tv))
+        return StepResult(tv.sum(0), flags[2], flags[0], flags[1], terms)
 
     # ------------------------------------------------------------ observation
-    def _goal_vectors(self, p: np.ndarray, idx: np.ndarray | None = None):
-        tg = self._target if idx is None else self._target[idx]
-        a, ab = tg[:, 0], tg[:, 1] - tg[:, 0]
-        t = np.clip(((p - a) * ab).sum(1) / np.maximum((ab * ab).sum(1), 1e-18), 0.0, 1.0)
-        g = a + t[:, None] * ab - p
-        return g, np.hypot(g[:, 0], g[:, 1])
-
-    def observe(self, out: np.ndarray | None = None) -> np.ndarray:
+    def observe(self, out: np.ndarray | None = None, *, bounds: tuple | None = None) -> np.ndarray:
         """Deictic observation of every agent, (N, dim) float32, in the agent's own
         frame (x ahead, y to the left). Rows of inactive agents are zeros.
 
@@ -209,14 +186,16 @@ class CrowdWorld:
         free distance between surfaces, so absent or out-of-range ones read 0; each
         neighbour also gives its velocity relative to the agent (ego) / v_max,
         times the same proximity factor. ``out``: an (N, dim) float32 array to
-        fill instead of a new one.
+        fill instead of a new one; ``bounds``: (low, high) arrays of length dim
+        every feature is clipped to (an observation space's bounds).
         """
+        lo, hi = self._no_bounds if bounds is None else bounds
         if out is None:
             out = np.empty((self.n, self.dim), dtype=np.float32)
         elif out.shape != (self.n, self.dim) or out.dtype != np.float32:
             raise ValueError(f"out must be float32 of shape {(self.n, self.dim)}, got {out.dtype} {out.shape}")
         observe_kernel(self.pos, self.heading, self.speed, self.vel, self.active, self._walls, self._target, self.r,
-                       self.v_max, self.sensing, self.scenario.extent, self.k, out)
+                       self.v_max, self.sensing, self.scenario.extent, self.k, lo, hi, out)
         return out
 
     # ---------------------------------------------------------------- helpers

@@ -126,6 +126,7 @@ class PedestrianParallelEnv(ParallelEnv):
         self.obs_names = obs_names(self.scenario.k_neighbours)
         lo, hi = obs_bounds(self.world.dim)
         self._obs_space = spaces.Box(lo, hi, dtype=np.float32)
+        self._bounds = (self._obs_space.low, self._obs_space.high)
         self._act_space = spaces.Discrete(len(ACTIONS))
         self.np_random, _ = seeding.np_random(None)
         self._trail: list[np.ndarray] = []
@@ -154,12 +155,9 @@ class PedestrianParallelEnv(ParallelEnv):
         self.agents = list(self.possible_agents)
         self.cycles = 0
         self._trail = [self.world.pos.copy()]
-        self._last_obs = self._clip(self.world.observe())
+        self._last_obs = self.world.observe(bounds=self._bounds)
         return ({a: self._last_obs[i] for i, a in enumerate(self.possible_agents)},
                 {a: {} for a in self.agents})
-
-    def _clip(self, obs):
-        return np.clip(obs, self._obs_space.low, self._obs_space.high)
 
     def step_array(self, actions: np.ndarray):
         """Array form of `step` for batched learners: ``actions`` (N,) over all
@@ -167,8 +165,8 @@ class PedestrianParallelEnv(ParallelEnv):
         rewards (N,), arrived (N,), truncated (bool), the world's `StepResult`)."""
         res = self.world.step(np.asarray(actions, dtype=np.int64))
         self.cycles += 1
-        self._last_obs = self._clip(self.world.observe())
-        if self.trail:
+        self._last_obs = self.world.observe(bounds=self._bounds)
+        if self.trail and self.render_mode is not None:  # trails are only ever drawn
             self._trail.append(np.where(self.world.active[:, None], self.world.pos, np.nan))
             del self._trail[:-self.trail]
         trunc = self.cycles >= self.max_cycles
