@@ -40,7 +40,7 @@ from robomaze.maze.sampled import agreement  # noqa: E402
 class _Runner:
     """Steps an env with pre-drawn random actions, one chunk at a time."""
 
-    def __init__(self, env, dt: float, check=None, chunk: int = 100):
+    def __init__(self, env, dt: float, check=None, chunk: int = 20):
         self.env, self.dt, self.check, self.chunk = env, dt, check, chunk
         env.action_space.seed(0)
         self.actions = [env.action_space.sample() for _ in range(4096)]
@@ -63,7 +63,11 @@ def _interleave(runners: dict, seconds: float) -> dict:
     """Run the chunks of every runner in turn until ``seconds`` pass; median rate per runner.
 
     The machine is shared: alternating short chunks exposes all runners to the
-    same load, and the median discards load spikes.
+    same load, and the median discards load spikes. Chunks last a millisecond or
+    two, under the scheduler's time slice, so most run without being preempted
+    and a preempted one is an outlier: with chunks of 100 steps (~6 ms) on this
+    2-core machine under a load of 7, the same code measured an env overhead of
+    8 % in one run and 30 % in the next.
     """
     rates = {k: [] for k in runners}
     t_end = time.perf_counter() + seconds * len(runners)
@@ -75,12 +79,12 @@ def _interleave(runners: dict, seconds: float) -> dict:
     return {k: float(np.median(v)) for k, v in rates.items()}
 
 
-def bench_throughput(size: int, seconds: float) -> tuple[dict, dict | None]:
+def bench_throughput(size: int, seconds: float, chunk: int = 20) -> tuple[dict, dict | None]:
     maze = generate(size, kind="perfect", seed=0)
     env = gym.make("robomaze/BallMaze-v0", layout=maze, action_mode="continuous", obs_mode="state",
                    max_steps=10**9)
     inner = env.unwrapped
-    ours = _Runner(env, inner.dt, check=lambda: inner.world.ball_in_wall())
+    ours = _Runner(env, inner.dt, check=lambda: inner.world.ball_in_wall(), chunk=chunk)
     # Raw mj_step on a copy of the same model under the same kind of schedule
     # (random tilt rates integrated into servo targets), the Python loop kept bare.
     world = BallMazeWorld(maze)
@@ -91,14 +95,14 @@ def bench_throughput(size: int, seconds: float) -> tuple[dict, dict | None]:
 
     def raw() -> int:
         i = state["i"]
-        for k in range(100):
+        for k in range(chunk):
             r = rates[(i + k) % 4096]
             ctrl[0] = min(lim, max(-lim, ctrl[0] + r[0]))
             ctrl[1] = min(lim, max(-lim, ctrl[1] + r[1]))
             mujoco.mj_step(model, data, nstep=fs)
             world.ball_in_wall()  # the same instrumentation as the env run, so it cancels out
-        state["i"] = i + 100
-        return 100  # env-step equivalents
+        state["i"] = i + chunk
+        return chunk  # env-step equivalents
 
     runners = {"ballmaze": ours, "raw": raw}
     peer_env = None
@@ -111,7 +115,7 @@ def bench_throughput(size: int, seconds: float) -> tuple[dict, dict | None]:
         peer_env = gym.make("PointMaze_Large-v3", continuing_task=True, max_episode_steps=10**9)
         pe = peer_env.unwrapped.point_env
         peer_dt = float(pe.model.opt.timestep) * int(pe.frame_skip)
-        runners["pointmaze"] = _Runner(peer_env, peer_dt)
+        runners["pointmaze"] = _Runner(peer_env, peer_dt, chunk=chunk)
     r = _interleave(runners, seconds)
     out = {"env_steps_per_s": r["ballmaze"], "sim_s_per_wall_s": r["ballmaze"] * inner.dt, "dt": inner.dt,
            "steps": ours.i, "ball_in_wall_steps": ours.bad, "walls": int(maze.walls.sum()),
@@ -160,13 +164,16 @@ def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--seconds", type=float, default=5.0, help="wall seconds per throughput measurement")
     p.add_argument("--size", type=int, default=32, help="maze size of the BallMaze throughput run")
+    p.add_argument("--chunk", type=int, default=20, help="env steps per timed chunk (each env in turn)")
     p.add_argument("--agreement-mazes", type=int, default=3)
     p.add_argument("--agreement-size", type=int, default=16)
     p.add_argument("--json", metavar="FILE", nargs="?", const="-",
                    help="also write the figures as JSON to FILE, or as the last stdout line without FILE "
                         "(what robomaze perf reads)")
     args = p.parse_args()
-    ours, peer = bench_throughput(args.size, args.seconds)
+    if args.chunk < 1:
+        p.error(f"--chunk must be >= 1, got {args.chunk}")
+    ours, peer = bench_throughput(args.size, args.seconds, args.chunk)
     cams = bench_camera(args.size)
     agr = bench_agreement(args.agreement_mazes, args.agreement_size) if args.agreement_mazes > 0 else None
 
