@@ -127,69 +127,113 @@ def _clear_at(i, px, py, pos, nbr, nbr_n, walls, near_wall, r):
 
 
 @njit(cache=True)
-def _move(i, ux, uy, depth, pos, nbr, nbr_n, walls, near_wall, r, max_iter, goal_dist, done, budget, npush, crash_w,
-          crash_a):
-    """Move agent i by (ux, uy) against the walls and the discs where they stand,
-    sliding at contacts; a disc in the way that has not moved yet and is farther
-    from its goal is pushed along the contact normal (``depth`` levels of pushing
-    left, at most ``budget[j]`` metres in all per disc). Commits the new position
-    to ``pos``; flags crashes."""
-    px, py = pos[i, 0], pos[i, 1]
+def _move(i0, ux0, uy0, push_depth, pos, heading, speed, nbr, nbr_n, walls, near_wall, r, max_iter, keep_right,
+          goal_dist, done, budget, npush, crash_w, crash_a):
+    """Move agent ``i0`` by (ux0, uy0) against the walls and the discs where they
+    stand, sliding at contacts. A disc in the way that has not moved yet and is
+    farther from its goal is pushed along the contact normal by what the mover
+    still wants to gain there (itself sliding, and pushing in turn up to
+    ``push_depth`` levels; at most ``budget[j]`` metres in all and `_MAX_PUSHES`
+    times per disc). With ``keep_right``, the agent's own move (not a push) that
+    meets an oncoming disc (heading more than 90 degrees off) goes on round it
+    on the walker's right with the whole rest of the move and never pushes it.
+    Commits every new position to ``pos`` and flags crashes.
+
+    The push chain is a recursion run on an explicit stack (numba's on-disk
+    cache cannot hold recursive functions)."""
     rw, ra = r + _GAP, 2.0 * r + _GAP
-    for _ in range(max_iter):
-        if ux == 0.0 and uy == 0.0:
-            break
-        if near_wall[i]:
-            t, nx, ny = _wall_toi(px, py, ux, uy, walls, rw)
-        else:
-            t, nx, ny = 2.0, 0.0, 0.0
-        who = -1
-        for q in range(nbr_n[i]):
-            j = nbr[i, q]
-            tj = _disc_toi(px, py, ux, uy, pos[j, 0], pos[j, 1], ra)
-            if tj < t:
-                t, who = tj, j
-        if t > 1.0:
-            px += ux
-            py += uy
-            break
-        px += t * ux
-        py += t * uy
-        rx, ry = (1.0 - t) * ux, (1.0 - t) * uy
-        if who >= 0:
-            crash_a[i] = True
-            dx, dy = px - pos[who, 0], py - pos[who, 1]
-            d = np.sqrt(dx * dx + dy * dy)
-            nx, ny = dx / d, dy / d
-            into = rx * nx + ry * ny
-            if into < 0.0 and depth > 0 and not done[who] and budget[who] > 0.0 and npush[who] < _MAX_PUSHES \
-                    and goal_dist[who] > goal_dist[i] \
-                    and _clear_at(i, px, py, pos, nbr, nbr_n, walls, near_wall, r):
-                pos[i, 0], pos[i, 1] = px, py
-                amt = min(-into, budget[who])
-                npush[who] += 1
-                ox, oy = pos[who, 0], pos[who, 1]
-                _move(who, -amt * nx, -amt * ny, depth - 1, pos, nbr, nbr_n, walls, near_wall, r, max_iter,
-                      goal_dist, done, budget, npush, crash_w, crash_a)
-                sx, sy = pos[who, 0] - ox, pos[who, 1] - oy
-                shift = np.sqrt(sx * sx + sy * sy)
-                if shift > 0.0:
-                    budget[who] -= shift
-                    crash_a[who] = True
-                    ux, uy = rx, ry  # try the rest again now that the way is (partly) clear
+    L = push_depth + 1
+    fi = np.empty(L, np.int64)  # agent of each frame
+    fit = np.empty(L, np.int64)  # contacts handled so far
+    fwho = np.empty(L, np.int64)  # disc being pushed by the frame (while its child runs)
+    fs = np.empty((L, 10))  # px, py, ux, uy, rx, ry, nx, ny, ox, oy
+    top = 0
+    fi[0], fit[0], fwho[0] = i0, 0, -1
+    fs[0, 0], fs[0, 1], fs[0, 2], fs[0, 3] = pos[i0, 0], pos[i0, 1], ux0, uy0
+    while top >= 0:
+        i = fi[top]
+        px, py, ux, uy = fs[top, 0], fs[top, 1], fs[top, 2], fs[top, 3]
+        it = fit[top]
+        if fwho[top] >= 0:  # back from pushing fwho: did it give way?
+            who = fwho[top]
+            fwho[top] = -1
+            rx, ry, nx, ny = fs[top, 4], fs[top, 5], fs[top, 6], fs[top, 7]
+            sx, sy = pos[who, 0] - fs[top, 8], pos[who, 1] - fs[top, 9]
+            shift = np.sqrt(sx * sx + sy * sy)
+            if shift > 0.0:
+                budget[who] -= shift
+                crash_a[who] = True
+                ux, uy = rx, ry  # try the rest again now that the way is (partly) clear
+            else:
+                into = rx * nx + ry * ny
+                ux, uy = rx - into * nx, ry - into * ny
+            it += 1
+        own = top == 0
+        child = False
+        while it < max_iter:
+            if ux == 0.0 and uy == 0.0:
+                break
+            if near_wall[i]:
+                t, nx, ny = _wall_toi(px, py, ux, uy, walls, rw)
+            else:
+                t, nx, ny = 2.0, 0.0, 0.0
+            who = -1
+            for q in range(nbr_n[i]):
+                j = nbr[i, q]
+                tj = _disc_toi(px, py, ux, uy, pos[j, 0], pos[j, 1], ra)
+                if tj < t:
+                    t, who = tj, j
+            if t > 1.0:
+                px += ux
+                py += uy
+                ux = uy = 0.0
+                break
+            px += t * ux
+            py += t * uy
+            rx, ry = (1.0 - t) * ux, (1.0 - t) * uy
+            if who >= 0:
+                crash_a[i] = True
+                dx, dy = px - pos[who, 0], py - pos[who, 1]
+                d = np.sqrt(dx * dx + dy * dy)
+                nx, ny = dx / d, dy / d
+                into = rx * nx + ry * ny
+                if own and keep_right and into < 0.0 and speed[who] > 0.0 and np.cos(heading[i] - heading[who]) < 0.0:
+                    tx, ty = -ny, nx  # the tangent on the mover's right: t . (uy, -ux) > 0
+                    if tx * uy - ty * ux < 0.0:
+                        tx, ty = -tx, -ty
+                    rest = np.sqrt(rx * rx + ry * ry)
+                    ux, uy = rest * tx, rest * ty
+                    it += 1
                     continue
-        else:
+                if into < 0.0 and top < push_depth and not done[who] and budget[who] > 0.0 \
+                        and npush[who] < _MAX_PUSHES and goal_dist[who] > goal_dist[i] \
+                        and _clear_at(i, px, py, pos, nbr, nbr_n, walls, near_wall, r):
+                    pos[i, 0], pos[i, 1] = px, py
+                    amt = min(-into, budget[who])
+                    npush[who] += 1
+                    fs[top, 0], fs[top, 1], fs[top, 4], fs[top, 5] = px, py, rx, ry
+                    fs[top, 6], fs[top, 7], fs[top, 8], fs[top, 9] = nx, ny, pos[who, 0], pos[who, 1]
+                    fit[top], fwho[top] = it, who
+                    top += 1
+                    fi[top], fit[top], fwho[top] = who, 0, -1
+                    fs[top, 0], fs[top, 1], fs[top, 2], fs[top, 3] = pos[who, 0], pos[who, 1], -amt * nx, -amt * ny
+                    child = True
+                    break
+            else:
+                crash_w[i] = True
+            into = rx * nx + ry * ny  # what is left, less its part into the obstacle
+            if into < 0.0:
+                rx -= into * nx
+                ry -= into * ny
+            ux, uy = rx, ry
+            it += 1
+        if child:
+            continue
+        if _clear_at(i, px, py, pos, nbr, nbr_n, walls, near_wall, r):
+            pos[i, 0], pos[i, 1] = px, py
+        else:  # float rounding let a move through: stay at the last checked place
             crash_w[i] = True
-        # what is left, less its part into the obstacle
-        into = rx * nx + ry * ny
-        if into < 0.0:
-            rx -= into * nx
-            ry -= into * ny
-        ux, uy = rx, ry
-    if _clear_at(i, px, py, pos, nbr, nbr_n, walls, near_wall, r):
-        pos[i, 0], pos[i, 1] = px, py
-    else:  # float rounding let a move through: stay at the last checked place
-        crash_w[i] = True
+        top -= 1
 
 
 @njit(cache=True)
@@ -267,7 +311,7 @@ def _neighbour_lists(pos, idx, reach):
 @njit(cache=True)
 def step_kernel(pos, heading, speed, vel, active, actions, walls, target, axis, thr, sign, goal_dist,
                 path_length, crashes_wall, crashes_agent, arrival_step, steps, par, max_iter, push_depth,
-                terms, flags):
+                keep_right, terms, flags):
     """One decision of every active agent, in place on the world's arrays.
 
     ``par``: dt, dv, dtheta, v_max, r, then the rewards goal, crash_wall,
@@ -328,8 +372,8 @@ def step_kernel(pos, heading, speed, vel, active, actions, walls, target, axis, 
     start = pos.copy()
     for q in range(m):
         i = order[q]
-        _move(i, ux[i], uy[i], push_depth, pos, nbr, nbr_n, walls, near_wall, r, max_iter, goal_dist, done,
-              budget, npush, crash_w, crash_a)
+        _move(i, ux[i], uy[i], push_depth, pos, heading, speed, nbr, nbr_n, walls, near_wall, r, max_iter,
+              keep_right, goal_dist, done, budget, npush, crash_w, crash_a)
         done[i] = True
     for q in range(m):
         i = idx[q]
@@ -455,7 +499,7 @@ def warm_up() -> float:
     goal_distances(pos, tg, gd)
     par = np.array([0.2, 0.3, 0.4, 1.8, 0.3, 1.0, -0.2, -0.2, -0.005, 0.1])
     step_kernel(pos, z.copy(), z.copy(), np.zeros((2, 2)), on, zi, walls, tg, zi, np.full(2, 3.5), np.ones(2), gd,
-                z.copy(), zi.copy(), zi.copy(), zi.copy(), 0, par, 4, 2, np.zeros((5, 2)), np.zeros((3, 2), np.bool_))
+                z.copy(), zi.copy(), zi.copy(), zi.copy(), 0, par, 4, 2, True, np.zeros((5, 2)), np.zeros((3, 2), np.bool_))
     inf = np.full(18, np.inf)
     observe_kernel(pos, z, z, np.zeros((2, 2)), on, walls, tg, 0.3, 1.8, 3.0, 5.0, 2, -inf, inf,
                    np.zeros((2, 18), np.float32))

@@ -75,7 +75,8 @@ class CrowdWorld:
 
     def __init__(self, scenario: Scenario, n_agents: int, *, dt: float = 0.2, dv: float = 0.3,
                  dtheta: float = np.pi / 8, sensing: float = 3.0, v_max: float = V_MAX,
-                 rewards: Rewards | None = None, max_contacts: int = 4, push_depth: int = 8):
+                 rewards: Rewards | None = None, max_contacts: int = 4, push_depth: int = 8,
+                 keep_right: bool = True):
         if n_agents < 1:
             raise ValueError(f"n_agents must be >= 1, got {n_agents}")
         for name, val in (("dt", dt), ("dv", dv), ("dtheta", dtheta), ("sensing", sensing), ("v_max", v_max)):
@@ -92,6 +93,8 @@ class CrowdWorld:
         # contacts a move may slide past; how deep a chain of pushes may go
         # (0: nobody is pushed, movers only slide)
         self.max_contacts, self.push_depth = int(max_contacts), int(push_depth)
+        # an oncoming disc is passed on the right (see robomaze.crowd.kernels)
+        self.keep_right = bool(keep_right)
         self.group = scenario.group_of(self.n)
         goals = [scenario.groups[g].goal for g in self.group]
         self._target = np.array([g.target for g in goals], dtype=np.float64)  # (N, 2, 2)
@@ -165,7 +168,7 @@ class CrowdWorld:
         m = step_kernel(self.pos, self.heading, self.speed, self.vel, self.active, act, self._walls, self._target,
                         self._axis, self._thr, self._sign, self._goal_dist, self.path_length, self.crashes_wall,
                         self.crashes_agent, self.arrival_step, self.steps, par, self.max_contacts,
-                        self.push_depth, tv, flags)
+                        self.push_depth, self.keep_right, tv, flags)
         if m < 0:
             bad = sorted(set(act[self.active].tolist()) - set(range(len(ACTIONS))))
             raise ValueError(f"actions must lie in 0..4 ({ACTIONS}), got {bad}")
