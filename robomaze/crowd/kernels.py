@@ -47,10 +47,13 @@ def _disc_toi(px, py, ux, uy, cx, cy, rr):
     new contact would stop the slide."""
     dx, dy = px - cx, py - cy
     b = dx * ux + dy * uy
-    a = ux * ux + uy * uy
-    if b >= -_TANGENT * np.sqrt(a * (dx * dx + dy * dy)):
+    if b >= 0.0:
         return 2.0
-    cc = dx * dx + dy * dy - rr * rr
+    a = ux * ux + uy * uy
+    d2 = dx * dx + dy * dy
+    if b * b <= _TANGENT * _TANGENT * a * d2:
+        return 2.0
+    cc = d2 - rr * rr
     if cc <= 0.0:
         return 0.0
     disc = b * b - a * cc
@@ -254,9 +257,10 @@ def goal_distances(pos, target, out):
 
 
 @njit(cache=True)
-def _neighbour_lists(pos, idx, reach):
-    """For each listed agent, the other listed agents closer than ``reach``
-    (uniform grid of cells ``reach`` wide, so only 3 x 3 cells are searched)."""
+def _grid(pos, idx, size):
+    """Counting sort of the listed agents into square cells ``size`` wide:
+    (x0, y0, gx, gy, head, items, cell) with the agents of cell c in
+    items[head[c]:head[c + 1]] and cell[i] the cell of agent i."""
     n, m = pos.shape[0], idx.shape[0]
     x0, y0 = _BIG, _BIG
     x1, y1 = -_BIG, -_BIG
@@ -264,13 +268,13 @@ def _neighbour_lists(pos, idx, reach):
         i = idx[q]
         x0, y0 = min(x0, pos[i, 0]), min(y0, pos[i, 1])
         x1, y1 = max(x1, pos[i, 0]), max(y1, pos[i, 1])
-    gx = int((x1 - x0) / reach) + 1
-    gy = int((y1 - y0) / reach) + 1
+    gx = int((x1 - x0) / size) + 1
+    gy = int((y1 - y0) / size) + 1
     cell = np.empty(n, np.int64)
     head = np.zeros(gx * gy + 1, np.int64)
     for q in range(m):
         i = idx[q]
-        c = int((pos[i, 0] - x0) / reach) * gy + int((pos[i, 1] - y0) / reach)
+        c = int((pos[i, 0] - x0) / size) * gy + int((pos[i, 1] - y0) / size)
         cell[i] = c
         head[c + 1] += 1
     for c in range(gx * gy):
@@ -281,8 +285,18 @@ def _neighbour_lists(pos, idx, reach):
         i = idx[q]
         items[fill[cell[i]]] = i
         fill[cell[i]] += 1
+    return gx, gy, head, items, cell
+
+
+@njit(cache=True)
+def _neighbour_lists(pos, idx, reach):
+    """For each listed agent, the other listed agents closer than ``reach``
+    (cells ``reach`` wide, so only 3 x 3 cells are searched)."""
+    n, m = pos.shape[0], idx.shape[0]
+    gx, gy, head, items, cell = _grid(pos, idx, reach)
     reach2 = reach * reach
     nbr_n = np.zeros(n, np.int64)
+    nbr = np.empty((n, 1), np.int64)
     for p in range(2):  # count, then fill
         if p == 1:
             cap = 1
@@ -408,12 +422,15 @@ def observe_kernel(pos, heading, speed, vel, active, walls, target, r, v_max, se
     n = pos.shape[0]
     out[:] = 0.0
     nw = walls.shape[0]
-    bound2 = (sensing + 2.0 * r) ** 2
+    bound = sensing + 2.0 * r
+    bound2 = bound * bound
     kd = np.empty(k)
     kj = np.empty(k, np.int64)
-    for i in range(n):
-        if not active[i]:
-            continue
+    idx = np.flatnonzero(active)
+    if idx.shape[0] == 0:
+        return
+    ngx, ngy, head, items, cell = _grid(pos, idx, bound)
+    for i in idx:
         px, py = pos[i, 0], pos[i, 1]
         c, s = np.cos(heading[i]), np.sin(heading[i])
         out[i, 0] = speed[i] / v_max
@@ -450,26 +467,32 @@ def observe_kernel(pos, heading, speed, vel, active, walls, target, r, v_max, se
             out[i, 7 + 2 * slot] = (-s * rx + c * ry) * prox
         # the k nearest neighbours within sensing range (ties: lower index first)
         found = 0
-        for j in range(n):
-            if j == i or not active[j]:
-                continue
-            dx, dy = pos[j, 0] - px, pos[j, 1] - py
-            d = dx * dx + dy * dy  # squared until chosen
-            if d >= bound2:
-                continue
-            if found < k:
-                slot = found
-                found += 1
-            elif d < kd[k - 1]:
-                slot = k - 1
-            else:
-                continue
-            while slot > 0 and kd[slot - 1] > d:
-                kd[slot] = kd[slot - 1]
-                kj[slot] = kj[slot - 1]
-                slot -= 1
-            kd[slot] = d
-            kj[slot] = j
+        cx, cy = cell[i] // ngy, cell[i] % ngy
+        for bx in range(max(cx - 1, 0), min(cx + 2, ngx)):
+            for by in range(max(cy - 1, 0), min(cy + 2, ngy)):
+                g = bx * ngy + by
+                for t in range(head[g], head[g + 1]):
+                    j = items[t]
+                    if j == i:
+                        continue
+                    dx, dy = pos[j, 0] - px, pos[j, 1] - py
+                    d = dx * dx + dy * dy  # squared until chosen
+                    if d >= bound2:
+                        continue
+                    if found < k:
+                        slot = found
+                        found += 1
+                    elif d < kd[k - 1] or (d == kd[k - 1] and j < kj[k - 1]):
+                        slot = k - 1
+                    else:
+                        continue
+                    # insertion; equal distances keep the lower index first
+                    while slot > 0 and (kd[slot - 1] > d or (kd[slot - 1] == d and kj[slot - 1] > j)):
+                        kd[slot] = kd[slot - 1]
+                        kj[slot] = kj[slot - 1]
+                        slot -= 1
+                    kd[slot] = d
+                    kj[slot] = j
         vix, viy = speed[i] * c, speed[i] * s
         for q in range(found):
             j, d = kj[q], np.sqrt(kd[q])
@@ -483,6 +506,24 @@ def observe_kernel(pos, heading, speed, vel, active, walls, target, r, v_max, se
             out[i, o + 3] = (-s * vx + c * vy) * prox
         for f in range(out.shape[1]):
             out[i, f] = min(max(out[i, f], lo[f]), hi[f])
+
+
+@njit(cache=True)
+def greedy_kernel(obs, v_max, cruise, tol, out):
+    """The walk-to-goal rule on observation rows (see `greedy_from_obs`)."""
+    for i in range(obs.shape[0]):
+        ang = np.arctan2(obs[i, 4], obs[i, 3])
+        speed = obs[i, 0] * v_max
+        a = 4
+        if speed < cruise - 0.15:
+            a = 0
+        if speed > cruise + 0.15:
+            a = 1
+        if ang > tol:
+            a = 3
+        if ang < -tol:
+            a = 2
+        out[i] = a
 
 
 def warm_up() -> float:
@@ -503,4 +544,6 @@ def warm_up() -> float:
     inf = np.full(18, np.inf)
     observe_kernel(pos, z, z, np.zeros((2, 2)), on, walls, tg, 0.3, 1.8, 3.0, 5.0, 2, -inf, inf,
                    np.zeros((2, 18), np.float32))
+    greedy_kernel(np.zeros((2, 18), np.float32), 1.8, 1.34, 0.2, np.zeros(2, np.int64))
+    greedy_kernel(np.zeros((2, 18)), 1.8, 1.34, 0.2, np.zeros(2, np.int64))
     return time.perf_counter() - t0

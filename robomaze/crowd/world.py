@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from robomaze.crowd.geometry import V_MAX, Scenario, point_segment, sample_positions
-from robomaze.crowd.kernels import goal_distances, observe_kernel, step_kernel
+from robomaze.crowd.kernels import goal_distances, greedy_kernel, observe_kernel, step_kernel
 
 ACTIONS = ("speed_up", "slow_down", "turn_cw", "turn_ccw", "keep")
 SPEED_UP, SLOW_DOWN, TURN_CW, TURN_CCW, KEEP = range(5)
@@ -235,13 +235,10 @@ def greedy_from_obs(obs: np.ndarray, v_max: float = V_MAX, *, cruise: float = 1.
                     tol: float = np.pi / 16) -> np.ndarray:
     """The greedy walk-to-goal rule on observation rows (only goal and own speed used)."""
     obs = np.atleast_2d(obs)
-    ang = np.arctan2(obs[:, 4], obs[:, 3])
-    speed = obs[:, 0] * v_max
-    act = np.full(len(obs), KEEP)
-    act[speed < cruise - 0.15] = SPEED_UP
-    act[speed > cruise + 0.15] = SLOW_DOWN
-    act[ang > tol] = TURN_CCW
-    act[ang < -tol] = TURN_CW
+    if obs.dtype not in (np.float32, np.float64):
+        obs = obs.astype(np.float64)
+    act = np.empty(len(obs), dtype=np.int64)
+    greedy_kernel(np.ascontiguousarray(obs), float(v_max), float(cruise), float(tol), act)
     return act
 
 
