@@ -29,7 +29,10 @@ vertical slide is limited to the wall height (an invisible lid), so a bouncing
 ball cannot hop a wall. Contact parameters follow the BRIO-like model
 of Lassahn & Hensel (REFERENCES.md): wall restitution 0.11 (MuJoCo's contact
 damping ratio 0.575 gives that coefficient of restitution for a spring-damper
-contact); their edge friction (0.00212) is small enough to leave out, and rolling
+contact; the wall geoms carry it, but the contact MuJoCo builds is the mean of
+the wall's and the ball's default (0.02 s, 1.0) parameters, time constant
+0.012 s, which MuJoCo raises to two time steps, and damping ratio 0.79, as
+`pair_contact_params` spells out); their edge friction (0.00212) is small enough to leave out, and rolling
 resistance is a viscous drag on the slides (``BALL_DRAG``, 1.5 / s; far above
 their 0.00118 coefficient, so that a ball on a level board comes to rest within
 a macro action's wait, as the thesis's board does).
