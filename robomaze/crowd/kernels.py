@@ -130,8 +130,23 @@ def _clear_at(i, px, py, pos, nbr, nbr_n, walls, near_wall, r):
 
 
 @njit(cache=True)
+def _local(i, ux, uy, pos, nbr, nbr_n, budget, ra, out):
+    """Neighbours of i that a move by (ux, uy) could touch, into ``out``; count."""
+    reach = ra + np.sqrt(ux * ux + uy * uy)
+    c = 0
+    for q in range(nbr_n[i]):
+        j = nbr[i, q]
+        lim = reach + budget[j]
+        dx, dy = pos[i, 0] - pos[j, 0], pos[i, 1] - pos[j, 1]
+        if dx * dx + dy * dy < lim * lim:
+            out[c] = j
+            c += 1
+    return c
+
+
+@njit(cache=True)
 def _move(i0, ux0, uy0, push_depth, pos, heading, speed, nbr, nbr_n, walls, near_wall, r, max_iter, keep_right,
-          goal_dist, done, budget, npush, crash_w, crash_a):
+          goal_dist, done, budget, npush, crash_w, crash_a, fi, fit, fwho, fs, loc, loc_n):
     """Move agent ``i0`` by (ux0, uy0) against the walls and the discs where they
     stand, sliding at contacts. A disc in the way that has not moved yet and is
     farther from its goal is pushed along the contact normal by what the mover
@@ -145,14 +160,15 @@ def _move(i0, ux0, uy0, push_depth, pos, heading, speed, nbr, nbr_n, walls, near
     The push chain is a recursion run on an explicit stack (numba's on-disk
     cache cannot hold recursive functions)."""
     rw, ra = r + _GAP, 2.0 * r + _GAP
-    L = push_depth + 1
-    fi = np.empty(L, np.int64)  # agent of each frame
-    fit = np.empty(L, np.int64)  # contacts handled so far
-    fwho = np.empty(L, np.int64)  # disc being pushed by the frame (while its child runs)
-    fs = np.empty((L, 10))  # px, py, ux, uy, rx, ry, nx, ny, ox, oy
+    # frames (push_depth + 1 of them, allocated once per step by the caller):
+    # fi agent, fit contacts handled so far, fwho disc being pushed while the
+    # child frame runs, fs (px, py, ux, uy, rx, ry, nx, ny, ox, oy); each frame
+    # scans only loc, the discs that can meet its move (within reach of the
+    # move now, allowing for what pushes may still shift them: their budget)
     top = 0
     fi[0], fit[0], fwho[0] = i0, 0, -1
     fs[0, 0], fs[0, 1], fs[0, 2], fs[0, 3] = pos[i0, 0], pos[i0, 1], ux0, uy0
+    loc_n[0] = _local(i0, ux0, uy0, pos, nbr, nbr_n, budget, ra, loc[0])
     while top >= 0:
         i = fi[top]
         px, py, ux, uy = fs[top, 0], fs[top, 1], fs[top, 2], fs[top, 3]
@@ -181,8 +197,8 @@ def _move(i0, ux0, uy0, push_depth, pos, heading, speed, nbr, nbr_n, walls, near
             else:
                 t, nx, ny = 2.0, 0.0, 0.0
             who = -1
-            for q in range(nbr_n[i]):
-                j = nbr[i, q]
+            for q in range(loc_n[top]):
+                j = loc[top, q]
                 tj = _disc_toi(px, py, ux, uy, pos[j, 0], pos[j, 1], ra)
                 if tj < t:
                     t, who = tj, j
@@ -220,6 +236,7 @@ def _move(i0, ux0, uy0, push_depth, pos, heading, speed, nbr, nbr_n, walls, near
                     top += 1
                     fi[top], fit[top], fwho[top] = who, 0, -1
                     fs[top, 0], fs[top, 1], fs[top, 2], fs[top, 3] = pos[who, 0], pos[who, 1], -amt * nx, -amt * ny
+                    loc_n[top] = _local(who, -amt * nx, -amt * ny, pos, nbr, nbr_n, budget, ra, loc[top])
                     child = True
                     break
             else:
@@ -329,8 +346,8 @@ def step_kernel(pos, heading, speed, vel, active, actions, walls, target, axis, 
     """One decision of every active agent, in place on the world's arrays.
 
     ``par``: dt, dv, dtheta, v_max, r, then the rewards goal, crash_wall,
-    crash_agent, step, progress. Out: ``terms`` (5, N) reward terms in that
-    order, ``flags`` (3, N) crash with a wall, crash with an agent, arrived.
+    crash_agent, step, progress. Out: ``terms`` (6, N) reward terms in that
+    order and their sum, ``flags`` (3, N) crash with a wall, crash with an agent, arrived.
     Speed and heading stay what the action made them (the walker's intent; a
     crash costs reward, not speed); ``vel`` becomes the velocity actually
     achieved. Returns the number of agents that were active, or -1 - i when
@@ -384,10 +401,14 @@ def step_kernel(pos, heading, speed, vel, active, actions, walls, target, axis, 
     budget = np.full(n, step_max)
     npush = np.zeros(n, np.int64)
     start = pos.copy()
+    L = push_depth + 1
+    fi, fit, fwho = np.empty(L, np.int64), np.empty(L, np.int64), np.empty(L, np.int64)
+    fs = np.empty((L, 10))
+    loc, loc_n = np.empty((L, nbr.shape[1]), np.int64), np.zeros(L, np.int64)
     for q in range(m):
         i = order[q]
         _move(i, ux[i], uy[i], push_depth, pos, heading, speed, nbr, nbr_n, walls, near_wall, r, max_iter,
-              keep_right, goal_dist, done, budget, npush, crash_w, crash_a)
+              keep_right, goal_dist, done, budget, npush, crash_w, crash_a, fi, fit, fwho, fs, loc, loc_n)
         done[i] = True
     for q in range(m):
         i = idx[q]
@@ -403,6 +424,7 @@ def step_kernel(pos, heading, speed, vel, active, actions, walls, target, axis, 
         terms[2, i] = par[7] if crash_a[i] else 0.0
         terms[3, i] = 0.0 if arr else par[8]
         terms[4, i] = par[9] * (goal_dist[i] - gd)
+        terms[5, i] = terms[0, i] + terms[1, i] + terms[2, i] + terms[3, i] + terms[4, i]
         goal_dist[i] = gd
         crashes_wall[i] += crash_w[i]
         crashes_agent[i] += crash_a[i]
@@ -540,7 +562,7 @@ def warm_up() -> float:
     goal_distances(pos, tg, gd)
     par = np.array([0.2, 0.3, 0.4, 1.8, 0.3, 1.0, -0.2, -0.2, -0.005, 0.1])
     step_kernel(pos, z.copy(), z.copy(), np.zeros((2, 2)), on, zi, walls, tg, zi, np.full(2, 3.5), np.ones(2), gd,
-                z.copy(), zi.copy(), zi.copy(), zi.copy(), 0, par, 4, 2, True, np.zeros((5, 2)), np.zeros((3, 2), np.bool_))
+                z.copy(), zi.copy(), zi.copy(), zi.copy(), 0, par, 4, 2, True, np.zeros((6, 2)), np.zeros((3, 2), np.bool_))
     inf = np.full(18, np.inf)
     observe_kernel(pos, z, z, np.zeros((2, 2)), on, walls, tg, 0.3, 1.8, 3.0, 5.0, 2, -inf, inf,
                    np.zeros((2, 18), np.float32))

@@ -28,6 +28,7 @@ from robomaze.crowd.kernels import goal_distances, greedy_kernel, observe_kernel
 
 ACTIONS = ("speed_up", "slow_down", "turn_cw", "turn_ccw", "keep")
 SPEED_UP, SLOW_DOWN, TURN_CW, TURN_CCW, KEEP = range(5)
+_TERMS = ("goal", "crash_wall", "crash_agent", "step", "progress")
 
 
 @dataclass(frozen=True)
@@ -103,6 +104,7 @@ class CrowdWorld:
         self._sign = np.array([g.sign for g in goals], dtype=np.float64)
         self._walls = np.asarray(scenario.walls, dtype=np.float64)
         self.dim = obs_dim(self.k)
+        self._par_of = None  # the (parameters, rewards) self._par was built from
         self._no_bounds = (np.full(self.dim, -np.inf, np.float32), np.full(self.dim, np.inf, np.float32))
         self.pos = np.zeros((self.n, 2))
         self.heading = np.zeros(self.n)
@@ -161,21 +163,24 @@ class CrowdWorld:
             raise ValueError(f"actions must have shape ({self.n},), got {actions.shape}")
         act = actions.astype(np.int64, copy=False)
         R = self.rewards
-        par = np.array([self.dt, self.dv, self.dtheta, self.v_max, self.r, R.goal, R.crash_wall, R.crash_agent,
-                        R.step, R.progress])
-        tv = np.zeros((5, self.n))
+        key = (self.dt, self.dv, self.dtheta, self.v_max, self.r, R)
+        if key != self._par_of:  # parameters or rewards may be changed between steps
+            self._par = np.array([self.dt, self.dv, self.dtheta, self.v_max, self.r, R.goal, R.crash_wall,
+                                  R.crash_agent, R.step, R.progress])
+            self._par_of = key
+        tv = np.zeros((6, self.n))
         flags = np.zeros((3, self.n), dtype=bool)
         m = step_kernel(self.pos, self.heading, self.speed, self.vel, self.active, act, self._walls, self._target,
                         self._axis, self._thr, self._sign, self._goal_dist, self.path_length, self.crashes_wall,
-                        self.crashes_agent, self.arrival_step, self.steps, par, self.max_contacts,
+                        self.crashes_agent, self.arrival_step, self.steps, self._par, self.max_contacts,
                         self.push_depth, self.keep_right, tv, flags)
         if m < 0:
             bad = sorted(set(act[self.active].tolist()) - set(range(len(ACTIONS))))
             raise ValueError(f"actions must lie in 0..4 ({ACTIONS}), got {bad}")
         if m:
             self.steps += 1
-        terms = dict(zip(("goal", "crash_wall", "crash_agent", "step", "progress"), tv))
-        return StepResult(tv.sum(0), flags[2], flags[0], flags[1], terms)
+        terms = dict(zip(_TERMS, tv))
+        return StepResult(tv[5], flags[2], flags[0], flags[1], terms)
 
     # ------------------------------------------------------------ observation
     def observe(self, out: np.ndarray | None = None, *, bounds: tuple | None = None) -> np.ndarray:
