@@ -5,8 +5,10 @@ and JuPedSim's iteration for the same 90 starting positions in the same room.
     pip install pysocialforce jupedsim      # by hand; the tests never need them
     python scripts/bench_crowd.py [--steps 300] [--repeats 3]
 
-Printed: ms per step (best of ``repeats``), simulated seconds per step, and
-simulated seconds per wall-clock second. robomaze's decision is dt = 0.2 s;
+Printed: ms per step (best of ``repeats``, after an untimed warm-up of every
+engine, so neither robomaze's nor pysocialforce's numba compile is counted),
+simulated seconds per step, simulated seconds per wall-clock second, and how
+long robomaze's kernels take to compile (empty cache) and to load (cached). robomaze's decision is dt = 0.2 s;
 pysocialforce's default step is its config's step_width (1.0 s); JuPedSim's
 is the dt given (0.01 s, its usual). Speed goals of issue 7: <= 0.3 ms per env
 step (>= 50x pysocialforce) and more simulated seconds per second than JuPedSim.
@@ -24,6 +26,11 @@ warnings.filterwarnings("ignore", message="ignoring unknown reset option")
 
 
 def _best(fn, steps, repeats):
+    # warm-up, untimed: robomaze's numba kernels and pysocialforce's (numba too)
+    # compile or load on their first calls, which must not count as stepping
+    fn(fn(None))
+    for _ in range(5):
+        fn(True)
     best = np.inf
     for _ in range(repeats):
         reset = fn(None)
@@ -100,13 +107,33 @@ def bench_jupedsim(pos0, steps, repeats, dt=0.01, radius=0.3):
     return _best(fn, steps, repeats), dt
 
 
+def compile_times() -> dict:
+    """Seconds robomaze's kernels take to compile from scratch (empty numba cache,
+    fresh process) and to load from the on-disk cache (second fresh process)."""
+    import os
+    import subprocess
+    import sys
+    import tempfile
+
+    code = "from robomaze.crowd.kernels import warm_up; print(warm_up())"
+    out = {}
+    with tempfile.TemporaryDirectory() as cache:
+        env = dict(os.environ, NUMBA_CACHE_DIR=cache)
+        for key in ("compile_s", "cache_load_s"):
+            res = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
+            out[key] = float(res.stdout.strip().splitlines()[-1])
+    return out
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--steps", type=int, default=300)
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--agents", type=int, default=90)
     ap.add_argument("--json", action="store_true", help="print one JSON object (for robomaze perf)")
+    ap.add_argument("--no-compile-time", action="store_true", help="skip timing the kernels' compile")
     args = ap.parse_args()
+    jit = {} if args.no_compile_time else compile_times()
     from robomaze.envs.pedestrians_v0 import parallel_env
 
     env = parallel_env("room", args.agents)
@@ -127,7 +154,7 @@ def main():
     if args.json:
         import json
 
-        out = {"agents": args.agents, "goal_ms_per_step": 0.3, "engines": {}}
+        out = {"agents": args.agents, "goal_ms_per_step": 0.3, "engines": {}, "robomaze_jit": jit}
         for name, t, dt, note in rows:
             out["engines"][name] = ({"missing": note} if t is None else
                                     {"ms_per_step": t * 1e3, "sim_s_per_step": dt, "sim_s_per_s": dt / t,
@@ -142,6 +169,9 @@ def main():
             continue
         ratio = f"{psf_t / t:.1f}x" if psf_t else "-"
         print(f"{name:44s} {t * 1e3:9.3f} {dt:10.3f} {dt / t:12.0f} {ratio:>17s}")
+    if jit:
+        print(f"robomaze numba kernels (outside the timed loops): compile {jit['compile_s']:.1f} s from scratch, "
+              f"{jit['cache_load_s']:.2f} s to load from the cache")
 
 
 if __name__ == "__main__":

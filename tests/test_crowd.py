@@ -6,6 +6,7 @@ import pytest
 
 from robomaze.crowd import CrowdWorld, Rewards, corridor, greedy_from_obs, make_scenario, obs_names, rimea_test1, room
 from robomaze.crowd.geometry import pair_min_distance, point_segment, swept_segment_distance
+from robomaze.crowd.kernels import warm_up
 from robomaze.crowd.metrics import (TraceRecorder, density_map, exit_flow, fundamental_diagram, run_metrics,
                                     social_force_trace, speed_vs_nearest, weidmann_speed)
 from robomaze.crowd.social_force import HFVParams, SocialForce
@@ -58,6 +59,165 @@ def test_agents_never_overlap_each_other_or_walls(scenario, n, policy):
             assert pair >= 2 * sc.radius and wall >= sc.radius
         assert (w.speed <= w.v_max + 1e-12).all()
     assert w.crashes_agent.sum() + w.crashes_wall.sum() > 0  # contacts did happen and were resolved
+
+
+def _reference_observation(w):
+    """The observation computed the slow way (NumPy broadcasting), against the kernel."""
+    out = np.zeros((w.n, w.dim), dtype=np.float32)
+    idx = np.flatnonzero(w.active)
+    p, hd, sp = w.pos[idx], w.heading[idx], w.speed[idx]
+    c, s = np.cos(hd), np.sin(hd)
+    f = np.zeros((len(idx), w.dim))
+    f[:, 0], f[:, 1], f[:, 2] = sp / w.v_max, c, s
+    tg = w._target[idx]
+    a, ab = tg[:, 0], tg[:, 1] - tg[:, 0]
+    t = np.clip(((p - a) * ab).sum(1) / np.maximum((ab * ab).sum(1), 1e-18), 0, 1)
+    g = a + t[:, None] * ab - p
+    gd = np.hypot(g[:, 0], g[:, 1])
+    gx, gy = g[:, 0] / gd, g[:, 1] / gd
+    f[:, 3], f[:, 4], f[:, 5] = c * gx + s * gy, -s * gx + c * gy, gd / w.scenario.extent
+    wd, wc = point_segment(p, w._walls)
+    order = np.argsort(wd, axis=1, kind="stable")[:, :2]
+    rows = np.arange(len(idx))[:, None]
+    d2, rel = wd[rows, order], wc[rows, order] - p[:, None]
+    prox = np.clip(1 - (d2 - w.r) / w.sensing, 0, 1) / d2
+    f[:, 6:10:2] = (c[:, None] * rel[..., 0] + s[:, None] * rel[..., 1]) * prox
+    f[:, 7:10:2] = (-s[:, None] * rel[..., 0] + c[:, None] * rel[..., 1]) * prox
+    dx = p[None, :, 0] - p[:, None, 0]
+    dy = p[None, :, 1] - p[:, None, 1]
+    sq = dx * dx + dy * dy  # squared, as the kernel ranks them (ties: lower index first)
+    np.fill_diagonal(sq, np.inf)
+    sq[sq >= (w.sensing + 2 * w.r) ** 2] = np.inf
+    nn = np.argsort(sq, axis=1, kind="stable")
+    v = w.vel[idx]
+    for q in range(w.k):
+        ok = np.isfinite(sq[np.arange(len(idx)), nn[:, q]]) if len(idx) > q + 1 else np.zeros(len(idx), bool)
+        j = np.where(ok, nn[:, q], 0)
+        dd = np.where(ok, np.sqrt(sq[np.arange(len(idx)), j]), 1.0)
+        rp, rv = p[j] - p, (v[j] - sp[:, None] * np.stack([c, s], 1)) / w.v_max
+        pr = np.where(ok, np.clip(1 - (dd - 2 * w.r) / w.sensing, 0, 1), 0.0)
+        o = 10 + 4 * q
+        f[:, o] = (c * rp[:, 0] + s * rp[:, 1]) * pr / dd
+        f[:, o + 1] = (-s * rp[:, 0] + c * rp[:, 1]) * pr / dd
+        f[:, o + 2] = (c * rv[:, 0] + s * rv[:, 1]) * pr
+        f[:, o + 3] = (-s * rv[:, 0] + c * rv[:, 1]) * pr
+    out[idx] = f
+    return out
+
+
+@pytest.mark.parametrize("scenario,n", [("room", 90), ("corridor", 12)])
+def test_compiled_observation_matches_a_numpy_reference(scenario, n):
+    w = CrowdWorld(make_scenario(scenario), n)
+    rng = np.random.default_rng(4)
+    w.reset(rng)
+    for _ in range(40):
+        w.step(rng.integers(0, 5, n))
+    assert 0 < w.active.sum()
+    assert np.allclose(w.observe(), _reference_observation(w), atol=1e-5)
+
+
+def test_a_move_into_a_wall_slides_along_it():
+    w = CrowdWorld(room(), 1)
+    w.reset(np.random.default_rng(0), positions=np.array([[5.0, 0.31]]), headings=np.array([-np.pi / 4]))
+    w.speed[:] = 1.2
+    res = w.step(np.array([4]))
+    assert res.crash_wall[0]
+    # the wall-normal half of the move is lost, the tangential half is kept
+    assert np.isclose(w.pos[0, 0], 5.0 + 0.24 * np.cos(np.pi / 4), atol=1e-4)
+    assert w.pos[0, 1] >= 0.3 and np.isclose(w.speed[0], 1.2)
+    assert np.isclose(w.path_length[0], np.hypot(*(w.pos[0] - [5.0, 0.31])))
+
+
+def test_a_move_into_a_standing_agent_slides_round_it():
+    w = CrowdWorld(room(), 2)
+    w.reset(np.random.default_rng(0), positions=np.array([[5.0, 5.0], [5.7, 5.3]]), headings=np.array([0.0, 0.0]))
+    w.speed[0] = 1.8
+    res = w.step(np.array([4, 4]))  # agent 1 stands still
+    assert res.crash_agent[0] and np.allclose(w.pos[1], [5.7, 5.3])
+    assert w.pos[0, 0] > 5.1 and w.pos[0, 1] < 5.0  # went past, deflected away from the other
+    assert np.hypot(*(w.pos[0] - w.pos[1])) >= 0.6
+
+
+@pytest.mark.parametrize("keep_right", [True, False])
+def test_oncoming_agents_pass_on_their_right(keep_right):
+    w = CrowdWorld(corridor(), 2, keep_right=keep_right)
+    w.reset(np.random.default_rng(0), positions=np.array([[6.0, 1.0], [8.0, 1.0]]),
+            headings=np.array([0.0, np.pi]))
+    w.speed[:] = 1.2
+    ys = []
+    for _ in range(15):
+        w.step(np.array([4, 4]))
+        assert np.hypot(*(w.pos[0] - w.pos[1])) >= 0.6
+        ys.append(w.pos[:, 1].copy())
+    if keep_right:  # east-bound agent went south (its right), west-bound north; they passed
+        assert w.pos[0, 0] > w.pos[1, 0] + 1.0
+        assert min(y[0] for y in ys) < 0.9 and max(y[1] for y in ys) > 1.1
+    else:  # exactly head-on, nothing to slide on: they stay stuck
+        assert w.pos[0, 0] < w.pos[1, 0]
+
+
+def test_pushing_breaks_an_arch_at_the_door():
+    # two discs wedged against the jambs, three pressing behind: a stable arch
+    # for sliding alone (push_depth=0); pushes let the crowd through
+    pos = np.array([[14.71, 7.195], [14.71, 7.805], [14.1, 7.5], [13.5, 7.19], [13.5, 7.81]])
+    out = {}
+    for depth in (0, 8):
+        w = CrowdWorld(room(), 5, push_depth=depth)
+        w.reset(np.random.default_rng(0), positions=pos, headings=np.zeros(5))
+        w.speed[:] = 1.2
+        obs = w.observe()
+        for _ in range(30):
+            w.step(greedy_from_obs(obs))
+            obs = w.observe()
+            pair, wall = w.min_clearances()
+            assert pair >= 0.6 and wall >= 0.3
+        out[depth] = int((~w.active).sum())
+    assert out == {0: 0, 8: 5}
+
+
+def test_greedy_crowd_evacuates_the_room_at_a_realistic_door_flow():
+    """Issue 7's target for the collision model: greedy gets >= 95 % of 90 agents
+    out within 700 decisions, at a door flow inside the measured 1.0-1.8 p/s."""
+    sc = room()
+    w = CrowdWorld(sc, 90)
+    w.reset(np.random.default_rng(0))
+    rec = TraceRecorder(w)
+    rec.sample()
+    obs = w.observe()
+    for _ in range(sc.decisions):
+        w.step(greedy_from_obs(obs))
+        obs = w.observe()
+        rec.sample()
+        if not w.active.any():
+            break
+    m = run_metrics(rec.trace())
+    assert m["arrived_fraction"] >= 0.95
+    assert 1.0 <= m["exit_flow_pps"] <= 1.8
+
+
+def test_greedy_groups_cross_the_corridor():
+    sc = corridor()
+    w = CrowdWorld(sc, 8)
+    rng = np.random.default_rng(1)
+    for _ in range(5):
+        w.reset(rng)
+        obs = w.observe()
+        for _ in range(sc.decisions):
+            w.step(greedy_from_obs(obs))
+            obs = w.observe()
+        assert not w.active.any()
+
+
+def test_kernels_warm_up_and_bad_settings_are_refused():
+    assert warm_up() >= 0.0
+    with pytest.raises(ValueError, match="max_contacts"):
+        CrowdWorld(room(), 3, max_contacts=0)
+    with pytest.raises(ValueError, match="push_depth"):
+        CrowdWorld(room(), 3, push_depth=-1)
+    w = CrowdWorld(room(), 3)
+    w.reset(np.random.default_rng(0))
+    with pytest.raises(ValueError, match="out must be float32"):
+        w.observe(np.zeros((3, w.dim)))
 
 
 def test_head_on_agents_stop_instead_of_passing_through():
