@@ -1,31 +1,37 @@
 """numba kernels of the kinematic crowd: one decision step and the deictic observation.
 
 90 agents step every decision and the learners call the world hundreds of
-thousands of times, so the per-agent loops (sequential collision resolution,
-k-nearest-neighbour and nearest-wall queries) are compiled; a NumPy version
-spent most of its time in small-array overhead. ``cache=True`` keeps the
-compiled code under ``__pycache__`` so only the first process on a machine
-pays the compile (see `warm_up`).
+thousands of times, so the per-agent loops (collision resolution, k-nearest
+neighbours, nearest walls) are compiled; a NumPy version spent most of its
+time in small-array overhead. ``cache=True`` keeps the compiled code under
+``__pycache__``, so only the first process on a machine pays the compile
+(`warm_up` compiles or loads everything; scripts/bench_crowd.py times both).
 
-Collision model (`step_kernel`): agents move one after another, nearest to
-their goal first. Each one sweeps its disc along its displacement against the
-walls and every other disc *where it stands now* (already moved this step or
-not yet), stops at the first contact (a gap of ``_GAP`` is kept), and carries
-on with the tangential part of what is left of its displacement (it slides
-along the wall or round the other disc), up to ``max_slides`` contacts. Since
-each move is checked against a configuration that is overlap-free, no two discs
-ever overlap and no disc enters a wall; a final exact check reverts any move
-that floating point would let through. A contact is a crash (wall or agent).
-Moving the front of the queue first lets the crowd behind it follow into the
-space it leaves in the same decision, as in a forward-sweep pedestrian cellular
-automaton.
+Collision model (`step_kernel`, `_move`): agents move one after another,
+nearest to their goal first. Each sweeps its disc along its displacement
+against the walls and every other disc *where it stands now* (already moved
+this step or not yet), stops at the first contact (a gap of ``_GAP`` kept) and
+carries on with the tangential part of the rest of its move, i.e. it slides
+along the wall or round the other disc, for up to ``max_contacts`` contacts.
+Each move is checked against an overlap-free configuration, so no two discs
+ever overlap and no disc enters a wall; an exact final check keeps in place any
+move that floating point would let through. Every contact is a crash. Moving
+the front of the queue first lets the crowd behind follow into the space it
+leaves within the same decision (as a forward-sweep cellular automaton does).
 
-A mover that meets a disc farther from the goal that has not moved yet may
-push it (``push``): the other disc is displaced along the contact normal by
-what the mover would still gain, itself sliding against walls and discs but
-pushing nobody. That is how a pressing crowd breaks the two-disc arches that
-would otherwise clog a door 1.33 diameters wide for good (frictionless rigid
-discs jam there like grains in a silo). Both count an agent crash.
+Pushing: a mover that meets a disc that has not moved yet and is farther from
+its goal pushes it along the contact normal by what it still wants to gain
+there; the pushed disc slides in turn and may push the next one, down to
+``push_depth`` levels (each disc is pushed at most `_MAX_PUSHES` times and by
+at most one full move per step, which also bounds who can meet whom and so the
+neighbour lists). Frictionless rigid discs pressing on a door 1.33 diameters
+wide otherwise form two-disc arches that never break (as grains jam a silo);
+pushes break them the way a pressing crowd does.
+
+Keep right: a walker whose own move meets an oncoming disc (heading more than
+90 degrees off) goes round it on its right with the whole rest of its move and
+does not push it. Without it, two groups meeting head-on in the corridor have
+nothing to slide on and block each other for good.
 """
 
 from __future__ import annotations

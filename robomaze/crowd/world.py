@@ -8,9 +8,12 @@ of contact and slides on with the tangential part of the rest of its move, so
 crowds flow along walls and round each other instead of freezing at the first
 touch. Agents move one after another, nearest to their goal first, each against
 everyone where they stand now, so no two discs ever overlap and no disc ever
-enters a wall; a mover may push one disc behind it out of its way, which breaks
-the arches rigid discs would otherwise form at a narrow door. Details in
-`robomaze.crowd.kernels` (compiled with numba).
+enters a wall. A mover may push discs behind it (farther from their goal, not
+yet moved) out of its way, which breaks the arches rigid discs would otherwise
+form at a narrow door, and passes an oncoming disc on its right. A crash costs
+reward, not speed: ``speed`` and ``heading`` stay what the actions made them,
+``vel`` is the velocity actually achieved. Details in `robomaze.crowd.kernels`
+(compiled with numba).
 
 Numbers the source does not publish are robomaze's choices (documented in
 `robomaze.envs.pedestrians_v0`): ``dt`` = 0.2 s, speed increment 0.3 m/s,

@@ -40,9 +40,9 @@ class PedestrianParallelEnv(ParallelEnv):
     velocity for ``dt``, one after another (nearest to its goal first): a move
     that would touch a wall or another disc stops at the contact and slides on
     with the tangential rest of the move; a mover may push discs behind it
-    (farther from their goal, not yet moved) out of its way. Every contact is a
-    crash; speed and heading stay as the actions set them. Discs never overlap
-    each other or a wall.
+    (farther from their goal, not yet moved) out of its way and passes an
+    oncoming disc on its right. Every contact is a crash; speed and heading stay
+    as the actions set them. Discs never overlap each other or a wall.
 
     ## Action Space
 
