@@ -45,6 +45,7 @@ class _Runner:
         env.action_space.seed(0)
         self.actions = [env.action_space.sample() for _ in range(4096)]
         self.i = self.bad = 0
+        self.resets: set[int] = set()  # indices of the steps that ended an episode
         env.reset(seed=0)
 
     def __call__(self) -> int:
@@ -55,6 +56,7 @@ class _Runner:
             if self.check is not None and self.check():
                 self.bad += 1
             if term or trunc:
+                self.resets.add(self.i - 1)
                 env.reset()
         return self.chunk
 
@@ -85,22 +87,29 @@ def bench_throughput(size: int, seconds: float, chunk: int = 20) -> tuple[dict, 
                    max_steps=10**9)
     inner = env.unwrapped
     ours = _Runner(env, inner.dt, check=lambda: inner.world.ball_in_wall(), chunk=chunk)
-    # Raw mj_step on a copy of the same model under the same kind of schedule
-    # (random tilt rates integrated into servo targets), the Python loop kept bare.
+    # Raw mj_step on a copy of the same model, driven by the env run's own actions
+    # through the env's tilt-rate integration and reset where the env's episodes
+    # ended (the env's chunk runs first), the Python loop kept bare: both runs go
+    # through the same states bit for bit, so the difference is the env's Python,
+    # not where the ball happens to be (a ball pressed into a three-wall dead end
+    # costs more per step).
     world = BallMazeWorld(maze)
-    lim, rate = world.tilt_limit, inner.max_tilt_rate * inner.dt
-    rates = np.random.default_rng(0).uniform(-1.0, 1.0, (4096, 2)) * rate
+    lim, step = world.tilt_limit, inner.max_tilt_rate * inner.dt
+    acts = [(float(a[0]), float(a[1])) for a in ours.actions]
+    ax, ay = (int(i) for i in world._act)
     ctrl, model, data, fs = world.data.ctrl, world.model, world.data, inner.frame_skip
     state = {"i": 0}
 
     def raw() -> int:
         i = state["i"]
         for k in range(chunk):
-            r = rates[(i + k) % 4096]
-            ctrl[0] = min(lim, max(-lim, ctrl[0] + r[0]))
-            ctrl[1] = min(lim, max(-lim, ctrl[1] + r[1]))
+            a0, a1 = acts[(i + k) % 4096]
+            ctrl[ax] = min(lim, max(-lim, float(ctrl[ax]) - a1 * step))
+            ctrl[ay] = min(lim, max(-lim, float(ctrl[ay]) + a0 * step))
             mujoco.mj_step(model, data, nstep=fs)
             world.ball_in_wall()  # the same instrumentation as the env run, so it cancels out
+            if i + k in ours.resets:
+                world.reset()
         state["i"] = i + chunk
         return chunk  # env-step equivalents
 
@@ -122,7 +131,8 @@ def bench_throughput(size: int, seconds: float, chunk: int = 20) -> tuple[dict, 
            "wall_boxes": len(merge_rectangles(maze.walls)), "ngeom": int(world.model.ngeom),
            "timestep": float(world.model.opt.timestep), "frame_skip": fs,
            "raw_mj_steps_per_s": r["raw"] * fs, "raw_sim_s_per_wall_s": r["raw"] * inner.dt,
-           "env_overhead_fraction": 1.0 - r["ballmaze"] / r["raw"]}
+           "env_overhead_fraction": 1.0 - r["ballmaze"] / r["raw"],
+           "raw_replayed_env_states": bool(state["i"] == ours.i and np.array_equal(data.qpos, inner.world.data.qpos))}
     peer = None
     if peer_env is not None:
         pe = peer_env.unwrapped.point_env
@@ -190,7 +200,8 @@ def main() -> None:
         print(f"{'speed ratio (sim s/s)':34}{ours['sim_s_per_wall_s'] / peer['sim_s_per_wall_s']:>21.2f}x")
     print(f"wall boxes after merging: {ours['wall_boxes']} for {ours['walls']} wall cells")
     print(f"raw mj_step: {ours['raw_mj_steps_per_s']:.0f} steps/s ({ours['raw_sim_s_per_wall_s']:.1f} sim s/s); "
-          f"env overhead above it: {100 * ours['env_overhead_fraction']:.1f} %")
+          f"env overhead above it: {100 * ours['env_overhead_fraction']:.1f} %"
+          + ("" if ours["raw_replayed_env_states"] else " (its states drifted from the env's)"))
     print("camera fps: " + ", ".join(f"{k[:-4]} {v:.0f}" for k, v in cams.items()))
     if agr:
         print(f"MDP/physics agreement: {agr['fraction']:.3f} of {agr['macro_tilts']} macro tilts "

@@ -87,6 +87,24 @@ def test_continuous_mode_tilts_the_board_and_pays_progress():
         env.step(np.array([2.0, 0.0]))
 
 
+def test_continuous_step_builds_the_observation_and_info_of_the_slow_path():
+    # The continuous step builds both inline for speed; they must stay what
+    # _obs() and _info() build (and the observation must not alias the state).
+    env = BallMazeEnv(layout=SMALL, action_mode="continuous")
+    env.reset(seed=0)
+    for _ in range(30):
+        obs, _, _, _, info = env.step(np.array([0.6, -0.8], dtype=np.float32))
+    ref_obs, ref_info = env._obs(), env._info()
+    assert obs.keys() == ref_obs.keys() and env.observation_space.contains(obs)
+    for k in obs:
+        assert obs[k].dtype == ref_obs[k].dtype and np.array_equal(obs[k], ref_obs[k]), k
+    assert ref_info.keys() <= info.keys() and all(np.array_equal(info[k], ref_info[k]) for k in ref_info)
+    obs["ball_xy"][:] = 1.0
+    obs["goal"][:] = 0
+    np.testing.assert_array_equal(env._obs()["ball_xy"], ref_obs["ball_xy"])
+    np.testing.assert_array_equal(env._obs()["goal"], ref_obs["goal"])
+
+
 def test_pixels_and_macro_render_frames():
     env = BallMazeEnv(layout=SMALL, obs_mode="pixels", render_mode="rgb_array", width=32, height=24,
                       render_width=64, render_height=48)

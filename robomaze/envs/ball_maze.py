@@ -222,6 +222,8 @@ class BallMazeEnv(gym.Env):
             self._optimal = optimal_moves(maze, action_set=self.action_set)
             self._dist = maze.bfs_distances(maze.goal)
             self._dist_rows = self._dist.tolist()  # Python ints: the per-step lookups skip numpy
+            # Every cell's (row, col) as int64: copying one beats building one from a tuple.
+            self._cell_arrays = np.stack(np.indices(maze.shape), axis=-1).astype(np.int64)
             self._layout_hash = maze.layout_hash
             self._d0 = max(1, int(self._dist[maze.start]))
             self._goal = np.array(maze.goal, dtype=np.int64)
@@ -276,27 +278,32 @@ class BallMazeEnv(gym.Env):
         return self._obs(), r_goal + r_step, res.captured, trunc, info
 
     def _step_continuous(self, a0: float, a1: float):
-        # The hot path of the speed benchmark: plain floats and the world's cached
-        # arrays, no per-step numpy temporaries beyond the returned observation.
+        # The hot path of the speed benchmark: plain floats, the world's cached
+        # arrays and the observation and info built inline (what `_obs` and
+        # `_info` build), no numpy temporaries beyond the returned arrays.
         w = self.world
-        before = w.ball_cell
         # Component 0 lowers the east side (+tilt_y), component 1 the north side (-tilt_x);
         # the integrated targets stop at the mount's end stops (tilt limits).
-        ctrl = self._ctrl
+        ctrl, ax, ay = self._ctrl, self._ax, self._ay
         step = self._tilt_step
         lim = w.tilt_limit
-        ctrl[self._ax] = min(lim, max(-lim, float(ctrl[self._ax]) - a1 * step))
-        ctrl[self._ay] = min(lim, max(-lim, float(ctrl[self._ay]) + a0 * step))
-        self._captured = captured = w.step_until_captured(self.frame_skip)
-        cell = w.ball_cell
+        ctrl[ax] = min(lim, max(-lim, float(ctrl[ax]) - a1 * step))
+        ctrl[ay] = min(lim, max(-lim, float(ctrl[ay]) + a0 * step))
+        captured, before, cell = w.advance(self.frame_skip)
+        self._captured = captured
         dist = self._dist_rows
         d_before, d_after = dist[before[0]][before[1]], dist[cell[0]][cell[1]]
         r_prog = (d_before - d_after) / self._d0 if d_before >= 0 and d_after >= 0 else 0.0
         r_goal = self.goal_reward if captured else 0.0
         r_step = -self.time_cost
-        obs = self._obs(cell)
-        info = self._info(cell, obs["ball_xy"].copy())
-        info["reward_goal"], info["reward_step"], info["reward_progress"] = r_goal, r_step, r_prog
+        q = w._q.copy()  # one copy, sliced: views of a private copy
+        xy = q[self._sqb]
+        obs = {"ball": self._cell_arrays[cell].copy(), "ball_xy": xy, "ball_vel": w._v[self._svb].copy(),
+               "tilt": q[self._sqt], "goal": self._goal.copy(), "goal_xy": self._goal_xy.copy()}
+        info = {"ball_cell": cell, "ball_xy": xy.copy(), "moves": self.moves, "solvable": self._optimal is not None,
+                "optimal_moves": self._optimal, "layout_hash": self._layout_hash,
+                "sim_time": float(w.data.time) - self._t0,
+                "reward_goal": r_goal, "reward_step": r_step, "reward_progress": r_prog}
         trunc = not captured and self.moves >= self.max_steps
         return obs, r_goal + r_step + r_prog, captured, trunc, info
 
@@ -317,6 +324,7 @@ class BallMazeEnv(gym.Env):
         w = self.world
         self._ctrl = w.data.ctrl  # one view, not a new one per step
         self._ax, self._ay = (int(i) for i in w._act)
+        self._sqb, self._svb, self._sqt = w._sqb, w._svb, w._sqt
         self._tilt_step = self.max_tilt_rate * self.dt
 
     def __getstate__(self):

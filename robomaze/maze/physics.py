@@ -355,22 +355,30 @@ class BallMazeWorld(BoardBall):
         cell on the way (the straight segment between the two positions crosses it,
         which holds for the few millimetres a ball moves in a control step). A ball
         that crossed the cell is put to rest in the pocket."""
+        return self.advance(n)[0]
+
+    def advance(self, n: int) -> tuple[bool, Cell, Cell]:
+        """`step_until_captured`, also returning the ball's cell before and after
+        (the goal once captured): one call for the continuous env's hot path."""
         q, a = self._q, self._sqb.start
-        x0, y0 = float(q[a]), float(q[a + 1])
+        inv, h2, w2 = self._inv_cell, self._h2, self._w2
+        x0, y0 = q[a:a + 2].tolist()
+        before = (math.floor(h2 - y0 * inv), math.floor(x0 * inv + w2))
         mujoco.mj_step(self.model, self.data, nstep=int(n))
-        x1, y1 = float(q[a]), float(q[a + 1])
-        if (math.floor(self._h2 - y1 * self._inv_cell), math.floor(x1 * self._inv_cell + self._w2)) == self._goal:
-            return self.capture_check()
+        x1, y1 = q[a:a + 2].tolist()
+        after = (math.floor(h2 - y1 * inv), math.floor(x1 * inv + w2))
+        if after == self._goal:
+            return self.capture_check(), before, after
         gx, gy = self._goal_xy
         hc = self._half_cell
         # Bounding-box reject first: the segment test is the costlier call.
         if ((x0 < gx - hc and x1 < gx - hc) or (x0 > gx + hc and x1 > gx + hc)
                 or (y0 < gy - hc and y1 < gy - hc) or (y0 > gy + hc and y1 > gy + hc)):
-            return False
+            return False, before, after
         if _segment_hits_square(x0 - gx, y0 - gy, x1 - gx, y1 - gy, hc):
             self.set_ball((gx, gy))
-            return self.capture_check()
-        return False
+            return self.capture_check(), before, self.ball_cell
+        return False, before, after
 
     # ------------------------------------------------------------------ macro
     def macro_tilt(self, direction, *, on_frame=None, frame_dt: float = 1 / 15, check_dt: float = 0.01,
