@@ -30,8 +30,10 @@ pushes break them the way a pressing crowd does.
 
 Keep right: a walker whose own move meets an oncoming disc (heading more than
 90 degrees off) goes round it on its right with the whole rest of its move and
-does not push it. Without it, two groups meeting head-on in the corridor have
-nothing to slide on and block each other for good.
+does not push it; once it has so dodged, it may also push a disc walking its
+way that is in front of it (already moved or nearer its goal). Without this,
+two groups meeting head-on in the corridor have nothing to slide on and lock
+into each other for good.
 """
 
 from __future__ import annotations
@@ -172,6 +174,7 @@ def _move(i0, ux0, uy0, push_depth, pos, heading, speed, nbr, nbr_n, walls, near
     # scans only loc, the discs that can meet its move (within reach of the
     # move now, allowing for what pushes may still shift them: their budget)
     top = 0
+    dodged = False  # the own move has gone round an oncoming disc
     fi[0], fit[0], fwho[0] = i0, 0, -1
     fs[0, 0], fs[0, 1], fs[0, 2], fs[0, 3] = pos[i0, 0], pos[i0, 1], ux0, uy0
     loc_n[0] = _local(i0, ux0, uy0, pos, nbr, nbr_n, budget, ra, loc[0])
@@ -228,10 +231,12 @@ def _move(i0, ux0, uy0, push_depth, pos, heading, speed, nbr, nbr_n, walls, near
                         tx, ty = -tx, -ty
                     rest = np.sqrt(rx * rx + ry * ry)
                     ux, uy = rest * tx, rest * ty
+                    dodged = True
                     it += 1
                     continue
-                if into < 0.0 and top < push_depth and not done[who] and budget[who] > 0.0 \
-                        and npush[who] < _MAX_PUSHES and goal_dist[who] > goal_dist[i] \
+                if into < 0.0 and top < push_depth and budget[who] > 0.0 and npush[who] < _MAX_PUSHES \
+                        and ((not done[who] and goal_dist[who] > goal_dist[i])
+                             or (own and dodged and np.cos(heading[i] - heading[who]) > 0.0)) \
                         and _clear_at(i, px, py, pos, nbr, nbr_n, walls, near_wall, r):
                     pos[i, 0], pos[i, 1] = px, py
                     amt = min(-into, budget[who])
