@@ -92,8 +92,9 @@ def test_continuous_step_builds_the_observation_and_info_of_the_slow_path():
     # _obs() and _info() build (and the observation must not alias the state).
     env = BallMazeEnv(layout=SMALL, action_mode="continuous")
     env.reset(seed=0)
-    for _ in range(30):
-        obs, _, _, _, info = env.step(np.array([0.6, -0.8], dtype=np.float32))
+    for _ in range(12):  # rolling south, short of the goal
+        obs, _, term, _, info = env.step(np.array([0.3, -0.8], dtype=np.float32))
+    assert not term and info["ball_cell"] != SMALL.start
     ref_obs, ref_info = env._obs(), env._info()
     assert obs.keys() == ref_obs.keys() and env.observation_space.contains(obs)
     for k in obs:
