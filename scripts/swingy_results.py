@@ -32,7 +32,8 @@ sys.path.insert(0, os.path.dirname(HERE))
 ENV_ID = "robomaze/SwingyMonkey-v0"
 OUT = os.path.join(os.path.dirname(HERE), "envs", "swingy")
 RUNS = os.path.join(OUT, "runs.jsonl")
-DEFAULT_BUDGETS = {"tabular": 1000, "linear": 200, "dqn": 200_000, "ppo": 100_000}
+DEFAULT_BUDGETS = {"tabular": 1000, "linear": 200, "dqn": 200_000, "ppo": 100_000, "planner": 0,
+                   "model-based": 20}
 BOOT = 2000
 
 
@@ -129,7 +130,7 @@ def plot(summary: list[dict]) -> None:
             ax.errorbar(xs, ys, yerr=err, fmt="o", color=colour, capsize=3, label=key.upper() if key == "iqm"
                         else "mean")
         ax.axhline(40 if g == 4 else 7, ls="--", c="k", lw=0.8,
-                   label="write-up level (40)" if g == 4 else "lookahead planner (7)")
+                   label="write-up level (40)" if g == 4 else "goal (7)")
         ax.set_xticks(range(len(agents)), agents)
         ax.set_title(f"gravity {g}")
         ax.set_ylabel("trees per game")
@@ -191,7 +192,8 @@ def main(argv=None) -> int:
                 m = row["metrics"]
                 print(f"{agent} seed {seed}: g1 {m['mean_score_g1']:.2f}  g4 {m['mean_score_g4']:.2f}  "
                       f"({time.perf_counter() - t0:.0f} s)", flush=True)
-            rows = [r for r in rows if (r["agent"], r["budget"]) != (agent, budgets[agent])] + new
+            # re-read: another run of this script (another agent) may have written meanwhile
+            rows = [r for r in load_rows() if (r["agent"], r["budget"]) != (agent, budgets[agent])] + new
             with open(RUNS, "w") as f:
                 for r in rows:
                     f.write(json.dumps(r) + "\n")

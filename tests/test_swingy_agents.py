@@ -66,21 +66,34 @@ def test_tabular_learns_to_beat_random_play():
 
 def test_linear_features_are_the_write_ups():
     f = linear_features(np.stack([_obs(vm=-3, bm=150, dt=100, bt=80, g=4)]))[0]
-    raw = f * np.array([10.0, 100.0, 100.0, 100.0, 1.0, 1e4, 1e3])
-    assert np.allclose(raw, [-3, 150, 100, 80, 4, 70.0 ** 2, -3 * 70.0])
+    assert np.allclose(f, [-3, 150, 100, 80, 70.0 ** 2, -3 * 70.0])
 
 
-def test_linear_q_uses_sgd_partial_fit_and_predict_agrees():
-    lq = LinearQ(seed=0)
+def test_linear_q_standardises_replays_and_uses_sgd_partial_fit():
+    lq = LinearQ(seed=0, warmup=10, replay=64, batch=8)
     s, s2 = _obs(), _obs(bm=60)
-    for _ in range(20):
+    s1, s12 = _obs(g=1), _obs(bm=60, g=1)
+    assert (lq.q_values(s) == 0).all()  # nothing learnt before the scaler is fitted
+    for _ in range(200):
         lq.update(s, 1, 1.0, s2, False)
         lq.update(s2, 0, -10.0, s, True)
-    m0, m1 = lq.models
-    assert m1.t_ > 1 and m0.t_ > 1  # partial_fit was called on each action's regressor
-    f = linear_features(np.stack([s, s2]))
-    assert np.allclose(lq.q_values(np.stack([s, s2])), np.column_stack([m0.predict(f), m1.predict(f)]))
+        lq.update(s1, 1, 0.0, s12, True)
+    assert lq.scaled and lq.t == 600
+    assert lq.scaler.n_samples_seen_ == 10  # fitted once, on the warm-up's observations
+    # one regressor per gravity and action, trained through partial_fit on its own transitions
+    # (no gravity-1 transition took action 0)
+    assert [[hasattr(m, "t_") for m in row] for row in lq.models] == [[False, True], [True, True]]
+    assert lq.models[1][0].t_ > 1 and lq.models[1][1].t_ > 1
+    m0, m1 = lq.models[1]
+    z = lq.scaler.transform(linear_features(np.stack([s, s2])))
+    assert np.allclose(lq.q_values(np.stack([s, s2])), np.column_stack([m0.predict(z), m1.predict(z)]))
     assert lq.q_values(s2)[0, 0] < 0 < lq.q_values(s)[0, 1]
+    # the gravity-1 regressors learnt their own transitions, not the gravity-4 ones
+    assert abs(lq.q_values(s1)[0, 1]) < 0.5 < lq.q_values(s)[0, 1]
+    with pytest.raises(ValueError, match="warmup"):
+        LinearQ(warmup=1)
+    with pytest.raises(ValueError, match="gamma"):
+        LinearQ(gamma=1.0)
 
 
 def test_evaluate_scores_the_scripted_rule_per_gravity():

@@ -9,11 +9,15 @@ game after another; ``budget`` counts games (the write-up trained 200).
   a_t = b / (b + t), exploration with probability p_t = exp(-t / b) by the
   write-up's softmax (jump probability softmax(Q)[jump] / 4), greedy otherwise;
   b = 1000, gamma = 0.6 (the write-up's values); t counts ticks.
-* `LinearQ`: one scikit-learn ``SGDRegressor`` per action (``partial_fit``,
-  constant SGD rate), on the raw quantities plus (Bm - Bt)^2 and Vm (Bm - Bt),
-  with the write-up's regularisation alpha = 1e-3 and b = 1000; exploration
-  with probability p_t = exp(-t / b) jumps "only often enough to offset
-  gravity" (``explore_jump`` = 0.1).
+* `LinearQ`: scikit-learn ``SGDRegressor``s with ``partial_fit`` (constant SGD
+  rate, the write-up's regularisation alpha = 1e-3), one per action and per
+  inferred gravity, on the write-up's features Vm, Bm, Dt, Bt, (Bm - Bt)^2 and
+  Vm (Bm - Bt), standardised by a ``StandardScaler`` fitted on the first ticks
+  (explored as the write-up does, jumping "only often enough to offset gravity"),
+  trained on minibatches replayed from recent transitions with gamma = 0.9; the
+  class docstring lists each departure from the write-up and why.
+* Lookahead planning (the game's ceiling and a model-based learner) is in
+  `robomaze.agents.swingy_plan`.
 
 `evaluate` plays a fixed set of greedy games per gravity on the batched env
 (`SwingyMonkeyVectorEnv`) and is what every Swingy runner reports.
@@ -154,44 +158,95 @@ class TabularQ:
 
 
 # -- linear Q (scikit-learn SGD) -----------------------------------------------------------
-# Positions and velocities are scaled to order one so that a constant SGD step is stable.
-_SCALE = np.array([10.0, 100.0, 100.0, 100.0, 1.0, 1e4, 1e3])
-
-
 def linear_features(obs: np.ndarray) -> np.ndarray:
-    """(Vm, Bm, Dt, Bt, g, (Bm - Bt)^2, Vm (Bm - Bt)), scaled; one row per observation."""
+    """The write-up's features (Vm, Bm, Dt, Bt, (Bm - Bt)^2, Vm (Bm - Bt)), unscaled; one row per
+    observation (gravity is not a feature: it picks the regressor)."""
     obs = np.atleast_2d(np.asarray(obs, float))
     rel = obs[:, 1] - obs[:, 3]
-    f = np.column_stack([obs[:, 0], obs[:, 1], obs[:, 2], obs[:, 3], obs[:, 4], rel * rel, obs[:, 0] * rel])
-    return f / _SCALE
+    return np.column_stack([obs[:, 0], obs[:, 1], obs[:, 2], obs[:, 3], rel * rel, obs[:, 0] * rel])
+
+
+N_LINEAR_FEATURES = 6
 
 
 class LinearQ:
-    """The write-up's linear function approximation learner (see the module docstring)."""
+    """The write-up's linear function approximation learner, made robust across seeds.
 
-    def __init__(self, *, alpha: float = 1e-3, b: float = 1000.0, gamma: float = 0.1, eta0: float = 1e-3,
-                 explore_jump: float = 0.1, seed: int = 0):
+    Q(s, a) = w_{g,a} . z(s) + c_{g,a}: one scikit-learn ``SGDRegressor`` (``partial_fit``,
+    constant step ``eta0``, the write-up's L2 ``alpha`` = 1e-3) per action and per inferred
+    gravity (``per_gravity``; otherwise one per action), on the write-up's six features
+    standardised by a ``StandardScaler`` fitted once on the first ``warmup`` ticks. Those
+    ticks explore as the write-up does (jump with probability ``explore_jump``, "only often
+    enough to offset gravity") and learn nothing; after them the learner explores with
+    probability p_t = exp(-(t - warmup) / b) and otherwise acts greedily. Every
+    ``fit_every`` ticks one minibatch of ``batch`` transitions drawn from the last
+    ``replay`` goes through ``partial_fit`` with the Q-learning target
+    r + gamma max_a' Q(s', a') (r alone at a game's end). With ``average`` = N the regressors
+    are averaged SGD (scikit-learn's ``average``): ``coef_``, which acts and bootstraps, is the
+    mean of the SGD iterates after the first N updates, not the last iterate.
+
+    Departures from the write-up (its settings: ``gamma`` = 0.1, no scaler, no replay,
+    one regressor per action, target blended as (1 - a_t) Q + a_t target with
+    a_t = b / (b + t)): with gamma = 0.1 a crash is felt one tick ahead at most, and
+    raw features (positions in hundreds, (Bm - Bt)^2 in tens of thousands) make a
+    constant SGD step either unstable or too slow for some of them; one transition per
+    update, in order, makes the fit chase the latest game; and the last iterate of a
+    constant SGD step wanders, so which policy a seed ended with was luck (averaging). Before these changes
+    three seeds in five never learned (envs/swingy/study.md, linear 200 games).
+    The blend is dropped because the regressor's constant step already averages the
+    targets, and a blend whose a_t decays with t in ticks stops learning after a
+    few thousand ticks.
+    """
+
+    def __init__(self, *, alpha: float = 1e-3, b: float = 1000.0, gamma: float = 0.9, eta0: float = 1e-2,
+                 explore_jump: float = 0.1, warmup: int = 2000, replay: int = 20_000, batch: int = 32,
+                 fit_every: int = 1, per_gravity: bool = True, average: int = 10_000, seed: int = 0):
         from sklearn.linear_model import SGDRegressor
+        from sklearn.preprocessing import StandardScaler
 
-        if b <= 0 or not 0 <= gamma <= 1 or eta0 <= 0 or not 0 <= explore_jump <= 1:
-            raise ValueError(f"need b > 0, 0 <= gamma <= 1, eta0 > 0, 0 <= explore_jump <= 1; got {b}, "
+        if b <= 0 or not 0 <= gamma < 1 or eta0 <= 0 or not 0 <= explore_jump <= 1:
+            raise ValueError(f"need b > 0, 0 <= gamma < 1, eta0 > 0, 0 <= explore_jump <= 1; got {b}, "
                              f"{gamma}, {eta0}, {explore_jump}")
+        if average < 0:
+            raise ValueError(f"need average >= 0 (0: no averaging), got {average}")
+        if warmup < 2 or replay < batch or batch < 1 or fit_every < 1:
+            raise ValueError(f"need warmup >= 2, replay >= batch >= 1, fit_every >= 1; got {warmup}, {replay}, "
+                             f"{batch}, {fit_every}")
         self.b, self.gamma, self.explore_jump = float(b), float(gamma), float(explore_jump)
-        self.models = [SGDRegressor(alpha=alpha, learning_rate="constant", eta0=eta0, random_state=seed + a)
-                       for a in (0, 1)]
-        self.fitted = [False, False]
+        self.warmup, self.replay, self.batch, self.fit_every = int(warmup), int(replay), int(batch), int(fit_every)
+        self.per_gravity = bool(per_gravity)
+        ng = 2 if self.per_gravity else 1
+        self.models = [[SGDRegressor(alpha=alpha, learning_rate="constant", eta0=eta0,
+                                     average=int(average) if average > 0 else False,
+                                     random_state=seed + 2 * gi + a) for a in (0, 1)] for gi in range(ng)]
+        self.scaler = StandardScaler()
+        self.scaled = False
+        self.coef = np.zeros((ng, 2, N_LINEAR_FEATURES))
+        self.intercept = np.zeros((ng, 2))
+        d = N_LINEAR_FEATURES
+        self._s, self._s2 = np.zeros((self.replay, d)), np.zeros((self.replay, d))
+        self._a = np.zeros(self.replay, np.intp)
+        self._r = np.zeros(self.replay)
+        self._term = np.zeros(self.replay, bool)
+        self._g, self._g2 = np.zeros(self.replay, np.intp), np.zeros(self.replay, np.intp)
         self.t = 0
         self.rng = np.random.default_rng(seed)
 
+    def _gi(self, obs: np.ndarray) -> np.ndarray:
+        obs = np.atleast_2d(obs)
+        return _gravity_index(obs[:, 4]) if self.per_gravity else np.zeros(len(obs), np.intp)
+
+    def _q(self, f: np.ndarray, gi: np.ndarray) -> np.ndarray:
+        """Q(s, .) from raw features ``f`` and regressor rows ``gi``, computed from ``coef_`` and
+        ``intercept_`` (what ``predict`` does, without its per-call validation)."""
+        z = (f - self.scaler.mean_) / self.scaler.scale_
+        return np.einsum("nd,nad->na", z, self.coef[gi]) + self.intercept[gi]
+
     def q_values(self, obs: np.ndarray) -> np.ndarray:
-        """Q(s, .) per row: the regressors' predictions, computed from ``coef_`` and ``intercept_``
-        (what ``predict`` does, without its per-call validation, which would dominate a tick)."""
-        f = linear_features(obs)
-        q = np.zeros((len(f), 2))
-        for a, (m, ok) in enumerate(zip(self.models, self.fitted)):
-            if ok:
-                q[:, a] = f @ m.coef_ + m.intercept_[0]
-        return q
+        obs = np.atleast_2d(np.asarray(obs, float))
+        if not self.scaled:
+            return np.zeros((len(obs), 2))
+        return self._q(linear_features(obs), self._gi(obs))
 
     def greedy(self, obs: np.ndarray) -> np.ndarray:
         q = self.q_values(obs)
@@ -200,19 +255,36 @@ class LinearQ:
     def act(self, obs: np.ndarray, first_tick: bool) -> int:
         if first_tick:
             return 0
-        if self.rng.random() < math.exp(-self.t / self.b):
+        if self.t < self.warmup or self.rng.random() < math.exp(-(self.t - self.warmup) / self.b):
             return int(self.rng.random() < self.explore_jump)
         q = self.q_values(obs)[0]
         return int(q[1] > q[0])
 
     def update(self, obs, action, reward, next_obs, terminal) -> None:
-        a_t = self.b / (self.b + self.t)
-        q_sa = self.q_values(obs)[0, action]
-        target = reward if terminal else reward + self.gamma * self.q_values(next_obs)[0].max()
-        y = (1 - a_t) * q_sa + a_t * target
-        self.models[action].partial_fit(linear_features(obs), [y])
-        self.fitted[action] = True
+        i = self.t % self.replay
+        self._s[i], self._s2[i] = linear_features(obs)[0], linear_features(next_obs)[0]
+        self._a[i], self._r[i], self._term[i] = action, reward, terminal
+        self._g[i], self._g2[i] = self._gi(obs)[0], self._gi(next_obs)[0]
         self.t += 1
+        if self.t < self.warmup:
+            return
+        if not self.scaled:
+            self.scaler.fit(self._s[:self.t])
+            self.scaled = True
+        if self.t % self.fit_every:
+            return
+        idx = self.rng.integers(min(self.t, self.replay), size=self.batch)
+        q2 = self._q(self._s2[idx], self._g2[idx]).max(axis=1)
+        y = self._r[idx] + np.where(self._term[idx], 0.0, self.gamma * q2)
+        z = self.scaler.transform(self._s[idx])
+        g, a = self._g[idx], self._a[idx]
+        for gi in np.unique(g):
+            for act in (0, 1):
+                sel = (g == gi) & (a == act)
+                if sel.any():
+                    m = self.models[gi][act]
+                    m.partial_fit(z[sel], y[sel])
+                    self.coef[gi, act], self.intercept[gi, act] = m.coef_, m.intercept_[0]
 
 
 # -- training loop and runners ---------------------------------------------------------------
