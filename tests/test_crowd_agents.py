@@ -54,6 +54,37 @@ def test_vqql_learns_on_a_tiny_corridor_and_updates_its_table():
     assert a.shape == (3,) and ((0 <= a) & (a < 5)).all()
 
 
+def test_step_size_falls_to_the_running_mean_and_config_is_checked():
+    L = VQQL(VectorQuantizer(2, method="kmeans").fit(np.array([[0.0], [1.0]])))
+    cfg = QConfig(alpha=1.0, alpha_min=0.01)
+    for t in (1.0, 2.0, 3.0, 6.0):
+        L.update(np.array([0]), np.array([2]), np.array([t]), cfg)
+    assert L.q[0, 2] == pytest.approx(3.0) and L.sa_visits[0, 2] == 4 and L.visits[0] == 4
+    # two agents in the same cell in one decision: their errors are averaged
+    L.update(np.array([1, 1]), np.array([0, 0]), np.array([1.0, 3.0]), cfg)
+    assert L.q[1, 0] == pytest.approx(2.0) and L.sa_visits[1, 0] == 2
+    const = QConfig(alpha=0.5)
+    L.update(np.array([1]), np.array([1]), np.array([4.0]), const)
+    L.update(np.array([1]), np.array([1]), np.array([4.0]), const)
+    assert L.q[1, 1] == pytest.approx(3.0)
+    for bad in (dict(alpha=0.0), dict(alpha=0.2, alpha_min=0.5), dict(gamma=1.5), dict(episodes=0)):
+        with pytest.raises(ValueError):
+            QConfig(**bad)
+
+
+def test_unvisited_prototypes_act_on_the_nearest_visited_values():
+    X = np.array([[0.0, 0.0], [1.0, 0.0], [10.0, 10.0]])
+    L = VQQL(VectorQuantizer(3, method="kmeans").fit(X))
+    far = L.vq.encode(X[2:])[0]
+    near = L.vq.encode(X[:1])[0]
+    L.q[near] = [0, 0, 1, 0, 0]
+    L.q[far] = [0, 0, 0, 5, 0]  # never visited: its values must not be used
+    L.visits[near] = 3
+    assert L.act(X[2:])[0] == 2 and L.alias()[far] == near
+    L.update(np.array([far]), np.array([3]), np.array([5.0]), QConfig())
+    assert L.act(X[2:])[0] == 3  # once visited it acts on its own values
+
+
 def test_value_transfer_copies_the_nearest_old_prototype():
     X = np.array([[0.0, 0.0], [10.0, 10.0]])
     old = VQQL(VectorQuantizer(2, method="kmeans").fit(X))
@@ -101,6 +132,20 @@ def test_baseline_rows_carry_the_metrics(agent, hp):
         assert k in m
     assert 0.0 <= m["arrived_fraction"] <= 1.0 and m["n_agents"] == 4
     assert m["crossing_success"] in (0.0, 1.0)
+
+
+def test_vq_runner_defaults_give_every_scheme_the_same_episodes():
+    from robomaze.agents.crowd import VQ_DEFAULTS, _vq_setup
+
+    for env_id, scen in ((ROOM, "room"), (CORR, "corridor")):
+        total = VQ_DEFAULTS[scen]["episodes"]
+        *_, cfg1, k, walks = _vq_setup(env_id, {}, None)
+        *_, cfg3, _, _ = _vq_setup(env_id, {}, None, 3)
+        assert cfg1.episodes == total and cfg3.episodes == total // 3 and cfg1.alpha_min == 0.02
+        assert k == {"room": 4096, "corridor": 8192}[scen] and walks == VQ_DEFAULTS[scen]["walks"]
+    hp = {"alpha_min": None, "walk_episodes": 0}
+    with pytest.raises(ValueError, match="walk_episodes"):
+        _vq_setup(ROOM, hp, 5)
 
 
 def test_vqql_row_through_run_one():

@@ -138,20 +138,34 @@ def run_social_force(env_id: str, *, seed: int, budget: int | None = None, **hp)
 
 
 # ------------------------------------------------------------------ VQ learners
-def _vq_setup(env_id: str, hp: dict, budget: int | None):
+# Learning episodes of a whole training run (all iterations together: the
+# iterative schemes split it evenly, so every scheme sees the same experience),
+# random-walk episodes gathered for the first GLA, and policy reuse of the
+# greedy pi_0 (seeds/000 slide 49 uses it in the corridor only).
+VQ_DEFAULTS = {"room": dict(episodes=600, walks=15, reuse=0.0, train_agents=36),
+               "corridor": dict(episodes=1500, walks=100, reuse=0.5, train_agents=8)}
+
+
+def _vq_setup(env_id: str, hp: dict, budget: int | None, iterations: int = 1):
     from robomaze.agents.vq import QConfig
 
     scen = gym.spec(env_id).kwargs["scenario"]
-    train_agents = int(hp.pop("train_agents", 36 if scen == "room" else 8))
-    cfg = QConfig(episodes=int(budget) if budget is not None else int(hp.pop("train_episodes", 150)),
+    d = VQ_DEFAULTS[scen]
+    train_agents = int(hp.pop("train_agents", d["train_agents"]))
+    per_iter = max(1, d["episodes"] // iterations)
+    amin = hp.pop("alpha_min", 0.02)
+    cfg = QConfig(episodes=int(budget) if budget is not None else int(hp.pop("train_episodes", per_iter)),
                   max_cycles=int(hp.pop("learn_cycles", 150 if scen == "room" else 80)),
                   alpha=float(hp.pop("alpha", 0.2)), gamma=float(hp.pop("gamma", 0.99)),
                   eps_start=float(hp.pop("eps_start", 0.3)), eps_end=float(hp.pop("eps_end", 0.02)),
-                  reuse=float(hp.pop("reuse", 0.5)))
+                  reuse=float(hp.pop("reuse", d["reuse"])), alpha_min=None if amin is None else float(amin))
     if cfg.episodes < 1:
         raise ValueError(f"budget must be >= 1 training episode, got {cfg.episodes}")
     k = int(hp.pop("n_prototypes", _DEFAULT_PROTOTYPES[scen]))
-    return scen, train_agents, cfg, k
+    walks = int(hp.pop("walk_episodes", d["walks"]))
+    if walks < 1:
+        raise ValueError(f"walk_episodes must be >= 1, got {walks}")
+    return scen, train_agents, cfg, k, walks
 
 
 def _finish(env_id, learner, sch, *, seed, episodes, n_eval, train_s, cfg) -> dict:
@@ -170,8 +184,7 @@ def run_vqql(env_id: str, *, seed: int, budget: int | None = None, **hp) -> dict
     from robomaze.agents.vq import vqql
 
     episodes, n_eval = _episodes(hp), hp.pop("n_agents", None)
-    scen, n_train, cfg, k = _vq_setup(env_id, hp, budget)
-    walks = int(hp.pop("walk_episodes", 6))
+    scen, n_train, cfg, k, walks = _vq_setup(env_id, hp, budget)
     _no_extra(hp, "vqql")
     t0 = time.perf_counter()
     sch = vqql(lambda: make_crowd(env_id, n_train, max_cycles=cfg.max_cycles), n_prototypes=k, cfg=cfg,
@@ -181,13 +194,16 @@ def run_vqql(env_id: str, *, seed: int, budget: int | None = None, **hp) -> dict
 
 
 def run_itvqql(env_id: str, *, seed: int, budget: int | None = None, **hp) -> dict:
-    """``budget`` = training episodes per iteration; ``iterations`` (3), ``transfer`` (True)."""
+    """``budget`` = training episodes per iteration (default: the scheme's total,
+    600 room / 1500 corridor, split over the iterations); ``iterations`` (3),
+    ``transfer`` (True)."""
     from robomaze.agents.vq import itvqql
 
     episodes, n_eval = _episodes(hp), hp.pop("n_agents", None)
-    scen, n_train, cfg, k = _vq_setup(env_id, hp, budget)
     iters, transfer = int(hp.pop("iterations", 3)), bool(hp.pop("transfer", True))
-    walks = int(hp.pop("walk_episodes", 6))
+    if iters < 1:
+        raise ValueError(f"iterations must be >= 1, got {iters}")
+    scen, n_train, cfg, k, walks = _vq_setup(env_id, hp, budget, iters)
     _no_extra(hp, "itvqql")
     t0 = time.perf_counter()
     sch = itvqql(lambda: make_crowd(env_id, n_train, max_cycles=cfg.max_cycles), n_prototypes=k, cfg=cfg,
@@ -197,16 +213,19 @@ def run_itvqql(env_id: str, *, seed: int, budget: int | None = None, **hp) -> di
 
 
 def run_invqql(env_id: str, *, seed: int, budget: int | None = None, **hp) -> dict:
-    """``budget`` = training episodes per iteration; agents added per iteration
+    """``budget`` = training episodes per iteration (default: 600 room / 1500
+    corridor split over the iterations); agents added per iteration
     (``agents``, default room [9, 18, 36], corridor [2, 4, 8]), neighbours observed
     growing 1, 2, ... up to the scenario's k; ``transfer`` (True)."""
     from robomaze.agents.vq import invqql
 
     episodes, n_eval = _episodes(hp), hp.pop("n_agents", None)
-    scen, n_train, cfg, k = _vq_setup(env_id, hp, budget)
+    scen = gym.spec(env_id).kwargs["scenario"]
     agents = [int(a) for a in hp.pop("agents", [9, 18, 36] if scen == "room" else [2, 4, 8])]
+    if not agents or min(agents) < 1:
+        raise ValueError(f"agents must be a non-empty list of crowd sizes >= 1, got {agents}")
     transfer = bool(hp.pop("transfer", True))
-    walks = int(hp.pop("walk_episodes", 6))
+    scen, n_train, cfg, k, walks = _vq_setup(env_id, hp, budget, len(agents))
     _no_extra(hp, "invqql")
     k_max = make_crowd(env_id, 2).scenario.k_neighbours
     t0 = time.perf_counter()

@@ -6,6 +6,9 @@
   nearest-prototype lookup with a SciPy KD-tree.
 * `VQQL`: tabular Q-learning over the prototypes, one table shared by all agents
   (every agent's transition updates it), trained on the PettingZoo env in batch.
+  The step size falls from ``alpha`` to the running mean of each pair's targets
+  (``QConfig.alpha_min``); a state in a prototype never visited in training acts
+  on the nearest visited prototype's values (`VQQL.alias`).
 * `itvqql`: iterations of VQQL; the previous iteration's policy gathers the next
   data set (policy transfer); with ``transfer=True`` each new prototype starts
   from the Q-values of its nearest previous prototype (value-function transfer).
@@ -16,7 +19,13 @@
 * `learning_metrics`: jumpstart, asymptotic performance, time to threshold.
 
 Learning rates, exploration and iteration sizes are robomaze's choices (the
-source does not publish its own).
+source does not publish its own). Why the learners once failed to leave the room
+(issue 7, measured with 18 training agents): the crash penalty (-0.2 per contact,
+now -0.01 in `robomaze.crowd.Rewards`) made standing still pay better than
+queueing; with a constant step size 0.2 the shared table's action values kept
+jittering by more than the gaps between them (corridor, world of commit
+02a3dd5: 50-70 % of episodes crossed, 100 % with the decaying step); the goal direction itself was resolved
+(median quantisation error of its angle 2 degrees with the weights below).
 """
 
 from __future__ import annotations
@@ -135,6 +144,22 @@ class QConfig:
     # the corridor learners): with probability ``reuse`` (decaying linearly to 0)
     # an agent follows the greedy walk-to-goal rule instead of its Q-table.
     reuse: float = 0.0
+    # Step size: ``alpha`` while a (prototype, action) pair is new, then the
+    # running mean of its targets (1 / visits) down to ``alpha_min``. Many agents
+    # share one table and a crowd's transitions are noisy, so a constant 0.2
+    # kept the action values of a cell jittering by more than the gaps between
+    # them. ``alpha_min=None``: constant ``alpha``.
+    alpha_min: float | None = None
+
+    def __post_init__(self):
+        if not 0 < self.alpha <= 1:
+            raise ValueError(f"alpha must lie in (0, 1], got {self.alpha}")
+        if self.alpha_min is not None and not 0 < self.alpha_min <= self.alpha:
+            raise ValueError(f"alpha_min must lie in (0, alpha={self.alpha}], got {self.alpha_min}")
+        if not 0 <= self.gamma <= 1:
+            raise ValueError(f"gamma must lie in [0, 1], got {self.gamma}")
+        if self.episodes < 1 or self.max_cycles < 1:
+            raise ValueError(f"episodes and max_cycles must be >= 1, got {self.episodes}, {self.max_cycles}")
 
 
 class VQQL:
@@ -145,12 +170,52 @@ class VQQL:
         self.dim = dim  # how many observation features this table uses (INVQQL)
         self.q = np.zeros((vq.size, N_ACTIONS)) if q is None else np.asarray(q, dtype=np.float64).copy()
         self.visits = np.zeros(vq.size, dtype=np.int64)
+        self.sa_visits = np.zeros(self.q.shape, dtype=np.int64)
+        self._alias: np.ndarray | None = None
 
     def _cut(self, obs):
         return obs if self.dim is None else obs[:, :self.dim]
 
+    def alias(self) -> np.ndarray:
+        """Prototype -> the prototype whose values it acts on: itself once it was
+        visited in training, else the nearest visited one. A state that lands in
+        a never-visited cell would otherwise act on all-zero values (argmax 0:
+        speed up, never turn); with a dense crowd at test time that happens."""
+        if self._alias is None:
+            seen = np.flatnonzero(self.visits > 0)
+            al = np.arange(self.vq.size)
+            if 0 < len(seen) < self.vq.size:
+                P = self.vq.prototypes * self.vq._w
+                from scipy.spatial import cKDTree
+
+                un = np.flatnonzero(self.visits == 0)
+                al[un] = seen[cKDTree(P[seen]).query(P[un], k=1)[1]]
+            self._alias = al
+        return self._alias
+
     def act(self, obs: np.ndarray) -> np.ndarray:
-        return np.argmax(self.q[self.vq.encode(self._cut(obs))], axis=1)
+        return np.argmax(self.q[self.alias()[self.vq.encode(self._cut(obs))]], axis=1)
+
+    def update(self, s: np.ndarray, a: np.ndarray, target: np.ndarray, cfg: QConfig) -> None:
+        """One Q-learning step for a batch of transitions (prototype ``s``, action
+        ``a``, ``target`` = r + gamma max Q(s')). Agents sharing a (prototype,
+        action) in one decision average their errors; the step size is ``alpha``,
+        or with ``alpha_min`` the running-mean weight of the batch clipped to
+        [alpha_min, alpha]."""
+        flat = s * N_ACTIONS + a
+        delta = target - self.q.ravel()[flat]
+        cnt = np.bincount(flat, minlength=self.q.size)
+        upd = np.bincount(flat, weights=delta, minlength=self.q.size)
+        nz = np.flatnonzero(cnt)
+        sav = self.sa_visits.ravel()
+        sav[nz] += cnt[nz]
+        if cfg.alpha_min is None:
+            lr = cfg.alpha
+        else:
+            lr = np.clip(cnt[nz] / sav[nz], cfg.alpha_min, cfg.alpha)
+        self.q.ravel()[nz] += lr * upd[nz] / cnt[nz]
+        np.add.at(self.visits, s, 1)
+        self._alias = None
 
     def train(self, env, cfg: QConfig, *, seed: int) -> list[dict]:
         """Train on the PettingZoo env; returns one record per episode (mean
@@ -182,14 +247,7 @@ class VQQL:
                 done = arrived[live]
                 s2 = self.vq.encode(self._cut(obs[live]))
                 target = r + cfg.gamma * np.where(done, 0.0, self.q[s2].max(1))
-                flat = s * N_ACTIONS + a
-                delta = target - self.q.ravel()[flat]
-                # agents sharing a (prototype, action) this decision average their updates
-                cnt = np.bincount(flat, minlength=self.q.size)
-                upd = np.bincount(flat, weights=delta, minlength=self.q.size)
-                nz = cnt > 0
-                self.q.ravel()[nz] += cfg.alpha * upd[nz] / cnt[nz]
-                np.add.at(self.visits, s, 1)
+                self.update(s, a, target, cfg)
                 keep = ~done
                 live, s = live[keep], s2[keep]
                 if not len(live):
