@@ -36,9 +36,10 @@ class BallMazeEnv(gym.Env):
     on a mount that tilts the board about two axes with position servos
     (`robomaze.maze.physics`). The goal cell is a pocket; the episode ends when
     the ball's centre enters it. Walls are merged boxes, a rim and an invisible
-    lid keep the ball on the board, and the time step keeps the ball's travel
-    per step under a third of its radius, so the ball never passes a wall
-    (tested over 10^5 steps of random tilts).
+    lid keep the ball on the board, and the 6.25 ms time step keeps the ball's
+    centre out of every wall cell even at the fastest rolls that extreme random
+    tilts produce, so it never passes a wall (tested over 10^5 steps of random
+    tilts).
 
     ## Action Space
 
