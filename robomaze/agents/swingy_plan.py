@@ -17,7 +17,8 @@ unknown until it appears. That makes the game, seen through this observation, a
 small finite MDP over (k, Bm, Vm) per gap, which `plan_gravity` solves by
 backward induction over one cycle, the value at the end of a cycle being the
 gap-averaged value of the start of the next (value iteration over cycles, one
-discount ``gamma`` per tree). The value is the expected discounted number of trees
+discount ``gamma`` = 0.97 per tree, 25 sweeps from zero: in effect a lookahead of
+about 25 trees). The value is the expected discounted number of trees
 passed; penalties do not enter (dying ends the count).
 
 * `planner` (`run_planner`): this DP with the game's true model (gravity, Poisson(15)
