@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from robomaze.maze import generate, roll
-from robomaze.maze.tilt import DIAGONAL_DIRECTIONS
+from robomaze.maze.tilt import AXIS_DIRECTIONS, DIAGONAL_DIRECTIONS
 from robomaze.robot import scene as sc
 from robomaze.robot.tilt import BOARD_FRAME, TiltController, min_jerk
 from robomaze.vision.colour import red_mask
@@ -34,7 +34,8 @@ def test_level_pose_holds_the_board_level_at_its_centre(world):
     assert world.kin.within_limits(world.q_level, margin=0.05)
 
 
-@pytest.mark.parametrize("direction", DIAGONAL_DIRECTIONS)
+# The diagonals and the random tilt's four axis tilts.
+@pytest.mark.parametrize("direction", DIAGONAL_DIRECTIONS + AXIS_DIRECTIONS)
 def test_tilt_trajectory_smooth_inside_limits_centre_still(world, direction):
     ctl = world.controller
     traj = ctl.tilt_trajectory(direction)
@@ -52,7 +53,7 @@ def test_tilt_trajectory_smooth_inside_limits_centre_still(world, direction):
     # The final pose is the commanded tilt: the corner towards `direction` goes down.
     end = kin.fk(qs[-1], BOARD_FRAME)
     tilt = math.degrees(math.acos(end.rotation[2, 2]))
-    assert tilt == pytest.approx(6.0 * math.sqrt(2), abs=0.05)
+    assert tilt == pytest.approx(6.0 * math.hypot(*direction), abs=0.05)
     dr, dc = direction
     corner_board = np.array([dc, -dr, 0.0]) * 0.1
     assert (end.rotation @ corner_board)[2] < -0.01
@@ -82,7 +83,7 @@ def test_macro_tilts_roll_the_ball_like_the_tilt_mdp(world):
 def test_eye_camera_sees_the_whole_board_through_every_tilt(world):
     world.reset()
     ctl = world.controller
-    for direction in (None,) + DIAGONAL_DIRECTIONS:
+    for direction in (None,) + DIAGONAL_DIRECTIONS + AXIS_DIRECTIONS:
         q = world.q_level if direction is None else ctl.tilt_trajectory(direction).waypoints[-1]
         world.data.qpos[world._qa] = q
         mujoco.mj_kinematics(world.model, world.data)

@@ -98,3 +98,29 @@ def test_cells_without_a_route_get_the_random_tilt():
     # ... while on a solvable maze the start cell has a real tilt.
     ok = generate(16, seed=3)
     assert value_iteration(tilt_model(ok))(ok.start) != 0
+
+
+def test_replanning_folds_a_random_tilt_as_one_draw():
+    # A diagonal seen once outweighs the model (prior 0.2); the random tilt seen
+    # once is one draw of four directions (random_prior 4), not its outcome.
+    from robomaze.agents.maze import ReplanningPolicy
+
+    m = generate(16, seed=4)
+    model = tilt_model(m)
+    pol = ReplanningPolicy(model)
+    s = model.state(m.start)
+    far = next(tuple(int(v) for v in c) for c in model.cells if tuple(c) not in (m.start, m.goal))
+    s_far = model.state(far)
+
+    def p(mdl, a, s2):
+        return float(mdl.prob[s, a][mdl.succ[s, a] == s2].sum())
+
+    base0 = p(model, 0, s_far)
+    for a in (0, 1):
+        pol._prev = (s, a)
+        pol({"ball": np.array(far)}, {})
+    folded = pol.model()
+    assert p(folded, 1, s_far) == pytest.approx(p(model, 1, s_far) * 0.2 / 1.2 + 1 / 1.2)
+    assert p(folded, 0, s_far) == pytest.approx(base0 * 4 / 5 + 1 / 5)
+    with pytest.raises(ValueError, match="random_prior"):
+        ReplanningPolicy(model, random_prior=0.0)

@@ -104,12 +104,21 @@ class ReplanningPolicy:
     model -- a tilt that leaves the ball where it was, a corner the MDP resolves
     the other way -- the planner stops repeating it. In a world that matches its
     model exactly it behaves as plain value iteration.
+
+    Action 0, the random tilt, is random by design: one look shows one draw,
+    not what the action does, so its observations are folded in with the
+    larger prior ``random_prior`` (4: the model counts as one draw of each of
+    four directions).
     """
 
-    def __init__(self, model, *, gamma: float = 0.99, prior: float = 0.2, smooth: bool = True):
+    def __init__(self, model, *, gamma: float = 0.99, prior: float = 0.2, random_prior: float = 4.0,
+                 smooth: bool = True):
         if prior <= 0:
             raise ValueError(f"prior must be > 0, got {prior}")
+        if random_prior <= 0:
+            raise ValueError(f"random_prior must be > 0, got {random_prior}")
         self.base, self.gamma, self.prior, self.smooth = model, gamma, float(prior), smooth
+        self.random_prior = float(random_prior)
         self.counts: dict[tuple[int, int], dict[int, int]] = {}
         self._prev: tuple[int, int] | None = None
         self.replans = 0
@@ -134,10 +143,11 @@ class ReplanningPolicy:
         reward = np.concatenate([base.reward, np.repeat(base.reward[:, :, :1], extra, axis=2)], axis=2)
         for (s, a), seen in self.counts.items():
             n = sum(seen.values())
-            prob[s, a, : k - extra] *= self.prior / (self.prior + n)
+            w = self.random_prior if a == 0 else self.prior
+            prob[s, a, : k - extra] *= w / (w + n)
             for j, (s2, c) in enumerate(sorted(seen.items())):
                 succ[s, a, k - extra + j] = s2
-                prob[s, a, k - extra + j] = c / (self.prior + n)
+                prob[s, a, k - extra + j] = c / (w + n)
                 reward[s, a, k - extra + j] = self._r_goal if base.terminal[s2] else self._r_step
         return type(base)(succ=succ, prob=prob, reward=reward, terminal=base.terminal, cells=base.cells,
                           index=base.index)

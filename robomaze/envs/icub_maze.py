@@ -11,6 +11,7 @@ import numpy as np
 from gymnasium import spaces
 
 from robomaze.envs.maze_episodes import apply_reset_options, episode_maze
+from robomaze.maze.tilt import AXIS_DIRECTIONS
 from robomaze.maze import (
     ACTION_NAMES,
     KINDS,
@@ -52,8 +53,11 @@ class IcubMazeEnv(gym.Env):
     ## Action Space
 
     ``Discrete(5)``: 0 a random tilt, 1 NE, 2 NW, 3 SW, 4 SE (the thesis's
-    control space). Each board axis tilts by ``tilt_deg``; an arm motion takes
-    ``move_time`` seconds each way; the wait ends when the ball rests (speed
+    control space). The random tilt lowers one side of the board, N, E, S or W
+    drawn from the env's RNG (``info["executed"]`` names it): a tilt about one
+    board axis, a move the four diagonals cannot make (a ball rolling straight
+    along a corridor, or stopping in an open room). Each board axis tilts by
+    ``tilt_deg``; an arm motion takes ``move_time`` seconds each way; the wait ends when the ball rests (speed
     under 1 cm/s for 0.1 s) or after ``max_wait`` seconds.
 
     ## Observation Space
@@ -166,7 +170,7 @@ class IcubMazeEnv(gym.Env):
         # A probe world validates the physical arguments (IK of every tilt included).
         probe = IcubBoardWorld(self.fixed_layout or generate(self.shape[0], kind=kind, seed=0, min_moves=min_moves),
                                **self._world_kwargs)
-        for d in self._dirs:
+        for d in self._dirs + AXIS_DIRECTIONS:
             probe.controller.tilt_trajectory(d)
         n = self.shape[0]
         self.action_space = spaces.Discrete(len(self._dirs) + 1)
@@ -221,12 +225,16 @@ class IcubMazeEnv(gym.Env):
         if self._captured:
             raise RuntimeError("the episode has ended (ball captured): call reset()")
         a = int(action)
-        k = a - 1 if a > 0 else int(self.np_random.integers(len(self._dirs)))
+        if a > 0:
+            d, name = self._dirs[a - 1], ACTION_NAMES[a]
+        else:
+            k = int(self.np_random.integers(len(AXIS_DIRECTIONS)))
+            d, name = AXIS_DIRECTIONS[k], ACTION_NAMES[len(self._dirs) + 1 + k]
         w = self.world
-        expected, _, _ = roll(self.maze, w.ball_cell, self._dirs[k])
+        expected, _, _ = roll(self.maze, w.ball_cell, d)
         self._frames = []
         on_frame = self._grab if self.render_mode == "rgb_array" else None
-        res = w.macro_tilt(self._dirs[k], on_frame=on_frame, frame_dt=self.render_dt)
+        res = w.macro_tilt(d, on_frame=on_frame, frame_dt=self.render_dt)
         self.moves += 1
         self.arm_motions += 1
         self._captured = res.captured
@@ -236,7 +244,7 @@ class IcubMazeEnv(gym.Env):
         r_goal = self.goal_reward if res.captured else 0.0
         r_step = 0.0 if res.captured else -self.step_cost
         info = self._info()
-        info.update(executed=ACTION_NAMES[k + 1], path=res.path, settled=res.settled, tilt_time=res.duration,
+        info.update(executed=name, path=res.path, settled=res.settled, tilt_time=res.duration,
                     mdp_rest_cell=expected, mdp_agrees=res.rest_cell == expected, reward_goal=r_goal,
                     reward_step=r_step)
         trunc = not res.captured and self.moves >= self.max_steps
@@ -269,34 +277,45 @@ class IcubMazeEnv(gym.Env):
 
     def tabular_model(self):
         """The model the robot plans on, for the maze it knows: the one its eye read
-        ("vision" mode) or the true one ("pixels").
+        ("vision" mode) or the true one ("pixels"). Action 0, the random tilt, is
+        the uniform mixture of the four axis tilts (N, E, S, W).
 
         ``model="mdp"``: the tilt MDP. ``model="reachable"``: the thesis's
         sample-based model where it matters: on a simulated twin of that maze (the
         same arm and board), macro tilts are run from the start and, breadth first,
         from the state each new rest cell was first reached in (the simulation
         continues from there: arm, ball and time as they were); one sample per
-        cell and tilt, about 0.1 s each; cells never reached keep the MDP's
-        transitions. In simulation the twin of a correctly read maze is exact, so
-        this model is optimistic about how well it transfers (a real board would
-        not repeat itself).
+        cell and tilt, about 0.1 s each. If no sampled diagonal route reaches the
+        goal, the random tilt is sampled too: its four outcomes (N, E, S, W) from
+        every state explored so far, and all eight tilts from the cells that
+        reveals, so the planner sees what the random tilt can do where the
+        diagonals cannot (~0.1 s per extra sample, only on those mazes;
+        ``model_random_sampled`` says whether it ran, ``model_samples`` counts all).
+        Where the random tilt was not sampled from a sampled cell, the model keeps
+        the ball where it is (the planner does not count on an untried move). Cells
+        never reached keep the MDP's transitions. In simulation the twin of a
+        correctly read maze is exact, so this model is optimistic about how well it
+        transfers (a real board would not repeat itself).
         ``model="sampled"``: `robomaze.maze.sampled.sample_model` on the twin,
-        ``samples`` tilts from every free cell (slow: ~500 tilts per 16x16 maze).
+        ``samples`` runs of all eight tilts from every free cell (slow: ~1000
+        tilts per 16x16 maze).
         """
         maze = self.vision_maze if self.obs_mode == "vision" else self.maze
         if maze is None:
             raise RuntimeError("the offline vision could not read this board: there is nothing to plan on")
-        exact = tilt_model(maze, action_set="diagonal", goal_reward=self.goal_reward, step_cost=self.step_cost)
+        # Actions 1..4 are the diagonals, 5..8 the axis tilts of which action 0 draws one.
+        exact = tilt_model(maze, action_set="all", goal_reward=self.goal_reward, step_cost=self.step_cost)
         if self.model_kind == "mdp":
-            return exact
+            return _random_axis_model(exact, self.goal_reward, self.step_cost)
         if self._model_cache is None or self._model_cache[0] is not maze:
             twin = IcubBoardWorld(maze, **self._world_kwargs)  # the episode's world stays untouched
             try:
                 if self.model_kind == "sampled":
                     from robomaze.maze.sampled import sample_model
 
-                    model = sample_model(twin, action_set="diagonal", samples=self.samples,
-                                         goal_reward=self.goal_reward, step_cost=self.step_cost)
+                    model = _random_axis_model(sample_model(twin, action_set="all", samples=self.samples,
+                                                            goal_reward=self.goal_reward, step_cost=self.step_cost),
+                                               self.goal_reward, self.step_cost)
                 else:
                     model = self._reachable_model(twin, exact)
             finally:
@@ -306,67 +325,70 @@ class IcubMazeEnv(gym.Env):
 
     def _reachable_model(self, twin: IcubBoardWorld, exact):
         maze = twin.maze
-        nd = len(self._dirs)
-        observed: dict = {}  # (cell, k) -> {rest cell: count}
+        goal = tuple(maze.goal)
+        all_dirs = tuple(self._dirs) + AXIS_DIRECTIONS
+        observed: dict = {}  # (cell, direction) -> {rest cell: count}
+        explored: list = []  # (cell, state) of every arrival state tilted from
         twin.reset()
-        queue = deque([(tuple(maze.start), twin.get_state())])
         arrivals = {tuple(maze.start): 1}
         samples = 0
-        while queue:
-            cell, state = queue.popleft()
-            if cell == tuple(maze.goal):
-                continue
-            for k, d in enumerate(self._dirs):
-                twin.set_state(state)
-                res = twin.macro_tilt(d)
-                samples += 1
-                rest = tuple(int(v) for v in res.rest_cell)
-                if exact.index[rest] < 0:
-                    raise RuntimeError(f"physics left the ball in wall or off-board cell {rest}")
-                counts = observed.setdefault((cell, k), {})
-                counts[rest] = counts.get(rest, 0) + 1
-                # Where a ball rests within its cell changes what the next tilt does:
-                # each cell is explored from up to `reach_states` arrival states.
-                if arrivals.get(rest, 0) < self.reach_states:
-                    arrivals[rest] = arrivals.get(rest, 0) + 1
-                    queue.append((rest, twin.get_state()))
+
+        def sample(cell, state, d, queue):
+            nonlocal samples
+            twin.set_state(state)
+            res = twin.macro_tilt(d)
+            samples += 1
+            rest = tuple(int(v) for v in res.rest_cell)
+            if exact.index[rest] < 0:
+                raise RuntimeError(f"physics left the ball in wall or off-board cell {rest}")
+            counts = observed.setdefault((cell, d), {})
+            counts[rest] = counts.get(rest, 0) + 1
+            # Where a ball rests within its cell changes what the next tilt does:
+            # each cell is explored from up to `reach_states` arrival states.
+            if arrivals.get(rest, 0) < self.reach_states:
+                arrivals[rest] = arrivals.get(rest, 0) + 1
+                queue.append((rest, twin.get_state()))
+
+        def expand(queue, dirs):
+            while queue:
+                cell, state = queue.popleft()
+                if cell == goal:
+                    continue
+                explored.append((cell, state))
+                for d in dirs:
+                    sample(cell, state, d, queue)
+
+        expand(deque([(tuple(maze.start), twin.get_state())]), self._dirs)
+        self.model_random_sampled = goal not in arrivals
+        if self.model_random_sampled:
+            # No diagonal route in the samples: what can the random tilt reach?
+            queue: deque = deque()
+            for cell, state in list(explored):
+                for d in AXIS_DIRECTIONS:
+                    sample(cell, state, d, queue)
+            expand(queue, all_dirs)
         self.model_samples = samples
         n = exact.n_states
+        det = exact.succ[:, 1, :]  # (S, 8): with slip 0 each action lists direction k's successor at k
+        tried = {cell for cell, _ in explored}
         per_sa = []
         for s in range(n):
             cell = tuple(int(v) for v in exact.cells[s])
             dirs = []
-            for k in range(nd):
-                if (cell, k) in observed:
-                    counts = observed[(cell, k)]
+            for k, d in enumerate(all_dirs):
+                counts = observed.get((cell, d))
+                if counts:
                     total = float(sum(counts.values()))
                     dirs.append({int(exact.index[c2]): n2 / total for c2, n2 in counts.items()})
+                elif cell in tried:
+                    # A cell whose diagonals were sampled but not the random tilt: the
+                    # planner does not count on an untried move (the MDP's axis rolls would
+                    # lead it into cells whose optimistic MDP routes physics never checked).
+                    dirs.append({s: 1.0})
                 else:
-                    dist: dict = {}
-                    for s2, p in zip(exact.succ[s, k + 1], exact.prob[s, k + 1]):
-                        if p > 0:
-                            dist[int(s2)] = dist.get(int(s2), 0.0) + float(p)
-                    dirs.append(dist)
-            mix: dict = {}
-            for dist in dirs:  # action 0, the random tilt: the four directions alike
-                for s2, p in dist.items():
-                    mix[s2] = mix.get(s2, 0.0) + p / nd
-            per_sa.append([mix] + dirs)
-        width = max(len(d) for row in per_sa for d in row)
-        succ = np.zeros((n, nd + 1, width), dtype=np.int64)
-        prob = np.zeros((n, nd + 1, width))
-        for s in range(n):
-            for a in range(nd + 1):
-                succ[s, a, :] = s  # padding entries carry zero probability
-                for j, (s2, p) in enumerate(sorted(per_sa[s][a].items())):
-                    succ[s, a, j], prob[s, a, j] = s2, p
-        terminal = exact.terminal.copy()
-        reward = np.where(terminal[succ], self.goal_reward, -self.step_cost)
-        g = np.flatnonzero(terminal)
-        succ[g] = g[:, None, None]
-        reward[g] = 0.0
-        return TabularModel(succ=succ, prob=prob, reward=reward, terminal=terminal, cells=exact.cells,
-                            index=exact.index)
+                    dirs.append({int(det[s, k]): 1.0})
+            per_sa.append([_mix(dirs[len(self._dirs):])] + dirs[:len(self._dirs)])
+        return _tabular(per_sa, exact, self.goal_reward, self.step_cost)
 
     def show_policy(self, actions) -> None:
         """Draw these per-cell actions (``actions[row, col]``, -1 = none) as arrows on rendered eye views."""
@@ -489,3 +511,48 @@ class IcubMazeEnv(gym.Env):
                 "vision_error": self._vision_error, "vision_failures": self.vision_failures,
                 "vision_maze_ok": maze_ok}
 
+
+
+def _mix(dists: list[dict]) -> dict:
+    """The uniform mixture of successor distributions (the random tilt's draw)."""
+    out: dict = {}
+    for dist in dists:
+        for s2, p in dist.items():
+            out[s2] = out.get(s2, 0.0) + p / len(dists)
+    return out
+
+
+def _tabular(per_sa: list[list[dict]], like: TabularModel, goal_reward: float, step_cost: float) -> TabularModel:
+    """A `TabularModel` from per-(state, action) successor distributions, on ``like``'s states."""
+    n, na = len(per_sa), len(per_sa[0])
+    width = max(len(d) for row in per_sa for d in row)
+    succ = np.zeros((n, na, width), dtype=np.int64)
+    prob = np.zeros((n, na, width))
+    for s in range(n):
+        for a in range(na):
+            succ[s, a, :] = s  # padding entries carry zero probability
+            for j, (s2, p) in enumerate(sorted(per_sa[s][a].items())):
+                succ[s, a, j], prob[s, a, j] = s2, p
+    terminal = like.terminal.copy()
+    reward = np.where(terminal[succ], goal_reward, -step_cost)
+    g = np.flatnonzero(terminal)
+    succ[g] = g[:, None, None]
+    reward[g] = 0.0
+    return TabularModel(succ=succ, prob=prob, reward=reward, terminal=terminal, cells=like.cells, index=like.index)
+
+
+def _random_axis_model(model9: TabularModel, goal_reward: float, step_cost: float) -> TabularModel:
+    """The env's five actions from a model of all eight tilts (actions 1..8: NE, NW, SW, SE, N, E, S, W):
+    1..4 as they are, 0 the uniform mixture of the four axis tilts (the env's random tilt)."""
+    n = model9.n_states
+    per_sa = []
+    for s in range(n):
+        dists = []
+        for a in range(1, 9):
+            dist: dict = {}
+            for s2, p in zip(model9.succ[s, a], model9.prob[s, a]):
+                if p > 0:
+                    dist[int(s2)] = dist.get(int(s2), 0.0) + float(p)
+            dists.append(dist)
+        per_sa.append([_mix(dists[4:])] + dists[:4])
+    return _tabular(per_sa, model9, goal_reward, step_cost)
