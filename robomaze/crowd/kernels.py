@@ -23,7 +23,7 @@ Pushing: a mover that meets a disc that has not moved yet and is farther from
 its goal pushes it along the contact normal by what it still wants to gain
 there; the pushed disc slides in turn and may push the next one, down to
 ``push_depth`` levels (each disc is pushed at most `_MAX_PUSHES` times and by
-at most one full move per step, which also bounds who can meet whom and so the
+at most one move at full speed per step, which also bounds who can meet whom and the
 neighbour lists). Frictionless rigid discs pressing on a door 1.33 diameters
 wide otherwise form two-disc arches that never break (as grains jam a silo);
 pushes break them the way a pressing crowd does.
@@ -124,13 +124,14 @@ def _wall_clear(px, py, walls, r):
 
 
 @njit(cache=True)
-def _clear_at(i, px, py, pos, nbr, nbr_n, walls, near_wall, r):
-    """Exact no-overlap check of agent i placed at p."""
+def _clear_at(i, px, py, pos, cand, n_cand, walls, near_wall, r):
+    """Exact no-overlap check of agent i placed at p against the walls (if any
+    is near) and the discs ``cand[:n_cand]``."""
     if near_wall[i] and not _wall_clear(px, py, walls, r):
         return False
     lim = 4.0 * r * r
-    for q in range(nbr_n[i]):
-        j = nbr[i, q]
+    for q in range(n_cand):
+        j = cand[q]
         dx, dy = px - pos[j, 0], py - pos[j, 1]
         if dx * dx + dy * dy < lim:
             return False
@@ -237,7 +238,7 @@ def _move(i0, ux0, uy0, push_depth, pos, heading, speed, nbr, nbr_n, walls, near
                 if into < 0.0 and top < push_depth and budget[who] > 0.0 and npush[who] < _MAX_PUSHES \
                         and ((not done[who] and goal_dist[who] > goal_dist[i])
                              or (own and dodged and np.cos(heading[i] - heading[who]) > 0.0)) \
-                        and _clear_at(i, px, py, pos, nbr, nbr_n, walls, near_wall, r):
+                        and _clear_at(i, px, py, pos, loc[top], loc_n[top], walls, near_wall, r):
                     pos[i, 0], pos[i, 1] = px, py
                     amt = min(-into, budget[who])
                     npush[who] += 1
@@ -260,7 +261,7 @@ def _move(i0, ux0, uy0, push_depth, pos, heading, speed, nbr, nbr_n, walls, near
             it += 1
         if child:
             continue
-        if _clear_at(i, px, py, pos, nbr, nbr_n, walls, near_wall, r):
+        if _clear_at(i, px, py, pos, loc[top], loc_n[top], walls, near_wall, r):
             pos[i, 0], pos[i, 1] = px, py
         else:  # float rounding let a move through: stay at the last checked place
             crash_w[i] = True
@@ -399,14 +400,19 @@ def step_kernel(pos, heading, speed, vel, active, actions, walls, target, axis, 
         heading[i] = h
         ux[i] = sp * dt * np.cos(h)
         uy[i] = sp * dt * np.sin(h)
-    # each disc covers at most its own move plus pushes worth one move (budget),
-    # so only discs within this reach can touch, and only walls within half of it
+    # each disc covers at most its own move plus pushes worth one move at full
+    # speed (its budget), so only discs within this reach can touch, and only
+    # walls within half of it
+    move_max = 0.0
+    for q in range(m):
+        move_max = max(move_max, speed[idx[q]] * dt)
     step_max = v_max * dt
-    nbr, nbr_n = _neighbour_lists(pos, idx, 2.0 * r + 4.0 * step_max + 1e-3)
+    span = move_max + step_max
+    nbr, nbr_n = _neighbour_lists(pos, idx, 2.0 * r + 2.0 * span + 1e-3)
     near_wall = np.zeros(n, np.bool_)
     for q in range(m):
         i = idx[q]
-        near_wall[i] = not _wall_clear(pos[i, 0], pos[i, 1], walls, r + 2.0 * step_max + 1e-3)
+        near_wall[i] = not _wall_clear(pos[i, 0], pos[i, 1], walls, r + span + 1e-3)
     order = idx[np.argsort(goal_dist[idx], kind="mergesort")]
     done = np.zeros(n, np.bool_)
     budget = np.full(n, step_max)
