@@ -7,14 +7,15 @@ Prints, in one run:
   gymnasium-robotics ``PointMaze_Large-v3`` (needs ``pip install gymnasium-robotics``;
   skipped with a note when missing), with the number of steps whose ball centre
   lay in a wall cell or off the board;
-* the raw ``mj_step`` rate of the same maze model and the env's overhead above it;
+* the raw ``mj_step`` rate of the same maze model, replaying the env run's
+  actions and resets (the same states), and the env's overhead above it;
 * camera frames per second at 128 x 128 and 640 x 480 (both cameras, shadows off);
 * the MDP/physics agreement: over ``--agreement-mazes`` generated mazes, the
   fraction of macro tilts (every free cell x every diagonal tilt, ball at rest on
   the cell centre, no actuation noise) whose physical rest cell is the one the
   tilt MDP (`robomaze.maze.tilt`) predicts.
 
-    MUJOCO_GL=egl python scripts/bench_ballmaze.py [--seconds 5] [--size 32] [--json out.json]
+    MUJOCO_GL=egl python scripts/bench_ballmaze.py [--seconds 5] [--size 32] [--chunk 20] [--json out.json]
 """
 
 from __future__ import annotations
