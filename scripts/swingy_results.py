@@ -113,7 +113,8 @@ def plot(summary: list[dict]) -> None:
 
     for s in summary:
         n, unit = s["budget"].split()
-        s["label"] = f"{s['agent']}\n{n} games" if unit == "games" else f"{s['agent']}\n{int(n) // 1000}k steps"
+        s["label"] = (f"{s['agent']}\nno training" if n == "0" else f"{s['agent']}\n{n} games" if unit == "games"
+                      else f"{s['agent']}\n{int(n) // 1000}k steps")
     agents = list(dict.fromkeys(s["label"] for s in summary))
     fig, axes = plt.subplots(1, 2, figsize=(14, 4.5))
     for ax, g in zip(axes, (1, 4)):
@@ -136,7 +137,8 @@ def plot(summary: list[dict]) -> None:
         ax.set_ylabel("trees per game")
         if g == 4:  # scores span 1 to several hundred
             ax.set_yscale("symlog", linthresh=10)
-        ax.set_ylim(bottom=0)
+        top = max(max(x["mean_ci"][1], x["iqm_ci"][1], *x["seed_means"]) for x in summary if x["gravity"] == g)
+        ax.set_ylim(bottom=0, top=top * (2.0 if g == 4 else 1.1))  # room above points at the tick cap
         ax.legend(fontsize=7)
     fig.suptitle("Swingy Monkey: score per learner, 95 % bootstrap intervals")
     fig.tight_layout()
