@@ -94,3 +94,13 @@ def test_runners_through_the_catalog():
         run_planner("robomaze/SwingyMonkey-v0", seed=0, horizon=3)
     with pytest.raises(ValueError, match="eval_games"):
         run_model_based("robomaze/SwingyMonkey-v0", seed=0, budget=1, eval_games=10)
+
+
+def test_bit_packed_decisions_are_the_sweeps(short_plans):
+    plan = short_plans[1]
+    full = plan._sweep(np.array([77]), keep_policy=True)[1][:, 0]
+    assert (plan.policy_for(77) == full).all() and 0 < full.mean() < 1
+    rng = np.random.default_rng(0)
+    for k, b, v in zip(rng.integers(CYCLE, size=500), rng.integers(BM_MAX + 1, size=500),
+                       rng.integers(full.shape[2], size=500)):
+        assert plan.jump(77, k, b, v) == int(full[k, b, v])

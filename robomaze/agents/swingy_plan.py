@@ -164,12 +164,20 @@ class CyclePlan:
 
     def policy_for(self, bt: int) -> np.ndarray:
         """(CYCLE, NB, NV) bool: jump or not, for gap bottom ``bt``."""
+        return np.unpackbits(self._packed(bt), axis=-1, count=NV).astype(bool)
+
+    def _packed(self, bt: int) -> np.ndarray:
+        # bit-packed along Vm: 130 gaps x 2 gravities would otherwise hold ~260 MB of decisions
         bt = int(bt)
         p = self._cache.get(bt)
         if p is None:
-            p = self._sweep(np.array([bt]), keep_policy=True)[1][:, 0]
+            p = np.packbits(self._sweep(np.array([bt]), keep_policy=True)[1][:, 0], axis=-1)
             self._cache[bt] = p
         return p
+
+    def jump(self, bt: int, k: int, bm: int, vi: int) -> int:
+        """The decision for gap bottom ``bt`` at cycle tick ``k``, bottom ``bm``, velocity index ``vi``."""
+        return int(self._packed(bt)[k, bm, vi >> 3] >> (7 - (vi & 7)) & 1)
 
 
 def cycle_tick(dt: np.ndarray) -> np.ndarray:
@@ -198,7 +206,7 @@ class LookaheadPolicy:
         for i in range(len(obs)):
             plan = self.plans.get(int(g[i]))
             if plan is not None:
-                out[i] = plan.policy_for(bt[i])[k[i], bm[i], vm[i]]
+                out[i] = plan.jump(bt[i], k[i], bm[i], vm[i])
         return out
 
 
