@@ -320,34 +320,34 @@ def _grid(pos, idx, size):
 @njit(cache=True)
 def _neighbour_lists(pos, idx, reach):
     """For each listed agent, the other listed agents closer than ``reach``
-    (cells ``reach`` wide, so only 3 x 3 cells are searched)."""
+    (cells ``reach`` wide: each pair is tested once, within a cell or against
+    the four cells ahead of it)."""
     n, m = pos.shape[0], idx.shape[0]
     gx, gy, head, items, cell = _grid(pos, idx, reach)
     reach2 = reach * reach
     nbr_n = np.zeros(n, np.int64)
-    nbr = np.empty((n, 1), np.int64)
-    for p in range(2):  # count, then fill
-        if p == 1:
-            cap = 1
-            for q in range(m):
-                cap = max(cap, nbr_n[idx[q]])
-                nbr_n[idx[q]] = 0
-            nbr = np.empty((n, cap), np.int64)
-        for q in range(m):
-            i = idx[q]
-            cx, cy = cell[i] // gy, cell[i] % gy
-            for ax in range(max(cx - 1, 0), min(cx + 2, gx)):
-                for ay in range(max(cy - 1, 0), min(cy + 2, gy)):
-                    c = ax * gy + ay
-                    for t in range(head[c], head[c + 1]):
-                        j = items[t]
-                        if j == i:
+    nbr = np.empty((n, max(m - 1, 1)), np.int64)
+    for cx in range(gx):
+        for cy in range(gy):
+            c = cx * gy + cy
+            for t in range(head[c], head[c + 1]):
+                i = items[t]
+                for k in range(5):  # this cell (later items only), then E, NE, N, SE
+                    if k == 0:
+                        bx, by, t0 = cx, cy, t + 1
+                    else:
+                        bx, by = cx + (1, 1, 0, 1)[k - 1], cy + (0, 1, 1, -1)[k - 1]
+                        if bx >= gx or by < 0 or by >= gy:
                             continue
+                        t0 = head[bx * gy + by]
+                    for u in range(t0, head[bx * gy + by + 1]):
+                        j = items[u]
                         dx, dy = pos[i, 0] - pos[j, 0], pos[i, 1] - pos[j, 1]
                         if dx * dx + dy * dy < reach2:
-                            if p == 1:
-                                nbr[i, nbr_n[i]] = j
+                            nbr[i, nbr_n[i]] = j
                             nbr_n[i] += 1
+                            nbr[j, nbr_n[j]] = i
+                            nbr_n[j] += 1
     return nbr, nbr_n
 
 
