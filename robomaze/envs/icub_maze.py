@@ -56,7 +56,10 @@ class IcubMazeEnv(gym.Env):
     control space). The random tilt lowers one side of the board, N, E, S or W
     drawn from the env's RNG (``info["executed"]`` names it): a tilt about one
     board axis, a move the four diagonals cannot make (a ball rolling straight
-    along a corridor, or stopping in an open room). Each board axis tilts by
+    along a corridor, or stopping in an open room). This differs from
+    TiltMaze-v0 and BallMaze-v0, whose random tilt is still one of the four
+    diagonals: there an axis tilt would let value iteration bet on luck and
+    beat the deterministic optimum those envs are scored against. Each board axis tilts by
     ``tilt_deg``; an arm motion takes ``move_time`` seconds each way; the wait ends when the ball rests (speed
     under 1 cm/s for 0.1 s) or after ``max_wait`` seconds.
 
