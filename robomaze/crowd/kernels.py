@@ -458,7 +458,6 @@ def observe_kernel(pos, heading, speed, vel, active, walls, target, r, v_max, se
     """Deictic rows (see `CrowdWorld.observe`) into ``out`` (N, 10 + 4k) float32,
     each feature clipped to [lo, hi] (pass +-inf for none); rows of inactive
     agents are zeros."""
-    n = pos.shape[0]
     out[:] = 0.0
     nw = walls.shape[0]
     bound = sensing + 2.0 * r
