@@ -55,11 +55,14 @@ def bootstrap(per_seed: list[np.ndarray], stat, rng: np.random.Generator, reps: 
 
 
 def summarise(rows: list[dict], seed: int = 0) -> list[dict]:
-    rng = np.random.default_rng(seed)
+    import zlib
+
     out = []
     for agent, budget in dict.fromkeys((r["agent"], r["budget"]) for r in rows):
         mine = sorted((r for r in rows if r["agent"] == agent and r["budget"] == budget), key=lambda r: r["seed"])
         for g in (1, 4):
+            # one bootstrap stream per row, so that a row's intervals do not move when others are added
+            rng = np.random.default_rng([seed, zlib.crc32(f"{agent}/{budget}/{g}".encode())])
             per_seed = [np.asarray(r["metrics"]["per_game"][f"g{g}"], float) for r in mine]
             mean_stat = lambda ps: float(np.mean([p.mean() for p in ps]))  # noqa: E731
             iqm_stat = lambda ps: iqm([p.mean() for p in ps])  # noqa: E731
