@@ -2,7 +2,7 @@
 
     python scripts/crowd_figures.py
 
-Writes room.png and corridor.png (top views with trails after 60 greedy
+Writes room.png and corridor.png (top views with trails after 60 / 25 greedy
 decisions) and social_force.md: RiMEA test 1 and the exit flow through the
 0.8 m door of the HFV baseline for a few radius / desired-speed settings, with
 the measured range of REFERENCES.md (1.0-1.8 persons/s).
@@ -26,11 +26,12 @@ OUT = os.path.join(os.path.dirname(__file__), "..", "envs", "pedestrians")
 
 
 def pictures():
-    for scen, n, px in (("room", 90, 30.0), ("corridor", 8, 50.0)):
+    # the corridor's greedy crowd has crossed by decision ~55: picture it mid-way
+    for scen, n, steps in (("room", 90, 60), ("corridor", 8, 25)):
         env = parallel_env(scen, n, render_mode="rgb_array", trail=30)
         env.reset(seed=0)
         obs = env._last_obs
-        for _ in range(60):
+        for _ in range(steps):
             obs, *_ = env.step_array(greedy_from_obs(obs))
         frame = env.render()
         cv2.imwrite(os.path.join(OUT, f"{scen}.png"), frame[..., ::-1])
