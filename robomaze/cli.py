@@ -78,6 +78,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--pages", default="envs", metavar="DIR",
                    help="write <family>/results.md and plots here (default: envs); 'none' to skip")
     p.add_argument("--no-videos", action="store_true", help="do not film the best agent of each env")
+    p.add_argument("--fresh", action="store_true",
+                   help="move DIR/results.jsonl aside and run every task again (needed after a code change)")
     p.add_argument("--no-progress", action="store_true")
 
     p = sub.add_parser("video", help="film one episode of an agent on an env (off-screen)")

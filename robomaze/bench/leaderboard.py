@@ -5,7 +5,10 @@ Each (env, agent, seed) run is one `robomaze.bench.run.run_one` row, appended to
 ``O_APPEND`` descriptor and fsynced, by the parent process only: a killed run
 loses at most the runs in flight. A rerun skips every run whose key (env,
 agent, seed, preset and a hash of its budget and hyperparameters) is already
-in the file.
+in the file. Every row also carries a fingerprint of the code that made it
+(`code_fingerprint`): rows of other code are never silently reused; a rerun
+over them stops and says so, and ``fresh=True`` (``--fresh``) moves the old
+file aside and starts again.
 """
 
 from __future__ import annotations
@@ -146,6 +149,21 @@ def _missing_extra(extra: str | None) -> str | None:
 
 
 # ------------------------------------------------------------------ results
+def code_fingerprint() -> str:
+    """A hash of the package's Python sources and preset files: which code made a row."""
+    from pathlib import Path
+
+    import robomaze
+
+    root = Path(robomaze.__file__).parent
+    h = hashlib.sha1()
+    for p in sorted(root.rglob("*")):
+        if p.suffix in (".py", ".toml") and "__pycache__" not in p.parts:
+            h.update(p.relative_to(root).as_posix().encode())
+            h.update(p.read_bytes())
+    return h.hexdigest()[:12]
+
+
 def read_results(path: str) -> tuple[list[dict], list[str]]:
     """Rows of a results file, and a note for every line that could not be read."""
     rows, problems = [], []
@@ -183,14 +201,34 @@ def execute(task: Task) -> dict:
 
 
 # ------------------------------------------------------------------ running
+class StaleResultsError(ValueError):
+    """The results file holds rows of these tasks made by other code."""
+
+
 def run_matrix(tasks: list[Task], out_dir: str, *, backend: str = "local", workers: int | None = None,
-               ray_address: str | None = None, progress: bool = True) -> dict:
-    """Run every task not yet in ``out_dir/results.jsonl``; returns counts."""
+               ray_address: str | None = None, progress: bool = True, fresh: bool = False) -> dict:
+    """Run every task not yet in ``out_dir/results.jsonl``; returns counts.
+
+    Raises `StaleResultsError` when rows of these tasks were made by other code
+    (see the module docstring) unless ``fresh``, which first renames the file to
+    ``results.<time>.stale.jsonl``."""
     os.makedirs(out_dir, exist_ok=True)
     path = os.path.join(out_dir, "results.jsonl")
+    code = code_fingerprint()
+    if fresh and os.path.exists(path):
+        aside = os.path.join(out_dir, f"results.{time.strftime('%Y%m%d-%H%M%S')}.stale.jsonl")
+        os.replace(path, aside)
+        print(f"moved the old results to {aside}", file=sys.stderr)
     rows, problems = read_results(path)
     for p in problems:
         print(f"warning: {p}", file=sys.stderr)
+    keys = {t.key for t in tasks}
+    stale = [r for r in rows if r.get("key") in keys and r.get("code") != code]
+    if stale:
+        made = sorted({str(r.get("code")) for r in stale})
+        raise StaleResultsError(
+            f"{path} holds {len(stale)} rows of these runs made by other code (code {', '.join(made)}; "
+            f"this code is {code}): rerun with --fresh to move that file aside and run everything again")
     done = {r.get("key") for r in rows}
     todo = [t for t in tasks if t.key not in done]
     counts = {"total": len(tasks), "skipped_done": len(tasks) - len(todo), "ran": 0, "failed": 0}
@@ -208,6 +246,7 @@ def run_matrix(tasks: list[Task], out_dir: str, *, backend: str = "local", worke
                 counts["failed"] += 1
                 bar.log(f"[red]FAILED[/red] {task.env} {task.agent} seed {task.seed}: {error}")
                 continue
+            row["code"] = code
             append_row(path, row)
             counts["ran"] += 1
             bar.advance()

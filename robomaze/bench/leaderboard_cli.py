@@ -13,7 +13,7 @@ def leaderboard(args) -> int:
     tasks, skipped = build_matrix(args.preset, envs=args.envs, agents=args.agents, seeds=args.seeds)
     print(f"{len(tasks)} runs in preset '{args.preset}' -> {args.out}/results.jsonl", file=sys.stderr)
     counts = run_matrix(tasks, args.out, backend=args.backend, workers=args.workers,
-                        ray_address=args.ray_address, progress=not args.no_progress)
+                        ray_address=args.ray_address, progress=not args.no_progress, fresh=args.fresh)
     print(f"ran {counts['ran']}, already done {counts['skipped_done']}", file=sys.stderr)
     keys = {t.key for t in tasks}
     rows = [r for r in read_results(os.path.join(args.out, "results.jsonl"))[0] if r.get("key") in keys]
