@@ -25,3 +25,18 @@ def test_swingy_hook_infers_gravity_like_the_env():
             break
     # the hook's gravity equals the env's inferred one before every action, and becomes 4
     assert all(g == e for g, e in seen) and seen[-1][0] == 4.0
+
+
+def test_planner_hook_plays_a_hidden_gravity_game_like_its_run():
+    # The hook acts on the 4-entry hidden-gravity observation the filmed env shows;
+    # at g = 4 the planner clears trees where a never-jumping monkey dies at tick 11.
+    from robomaze.agents.swingy_plan import make_policy
+
+    env = gym.make("robomaze/SwingyMonkey-v0", gravity=4)
+    policy = make_policy(env, "planner", seed=0, iterations=5)
+    obs, info = env.reset(seed=0)
+    for _ in range(600):
+        obs, _, term, trunc, info = env.step(policy(obs, info))
+        if term or trunc:
+            break
+    assert not term and info["score"] >= 10

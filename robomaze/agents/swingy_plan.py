@@ -347,3 +347,30 @@ def run_model_based(env_id: str, *, seed: int, budget: int | None = None, **hype
                    learned_impulse_mean=float((np.arange(KMAX + 1) * imp).sum()),
                    impulse_samples=int(learner.impulse_counts.sum()))
     return {"metrics": metrics, "budget": games, "budget_unit": "games"}
+
+
+def make_policy(env, agent: str, *, seed: int, budget: int | None = None, **hyperparameters):
+    """The catalog's video hook for ``planner`` and ``model-based``: plan (or train and
+    plan) as `run_planner` / `run_model_based` do, then act greedily in one
+    hidden-gravity game through `robomaze.agents.swingy.InferredGravityPolicy`."""
+    from robomaze.agents.swingy import InferredGravityPolicy
+
+    hp = dict(hyperparameters)
+    for k in ("eval_games", "per_game", "eval_max_ticks"):
+        hp.pop(k, None)
+    if agent == "planner":
+        if budget not in (None, 0):
+            raise ValueError(f"the planner does not train: budget must be None or 0, got {budget!r}")
+        gamma, iterations = float(hp.pop("gamma", 0.97)), int(hp.pop("iterations", 25))
+        if hp:
+            raise ValueError(f"unknown planner hyperparameters {sorted(hp)}: known are gamma, iterations")
+        greedy = LookaheadPolicy({g: CyclePlan(g, poisson_pmf(), uniform_gaps(), gamma, iterations=iterations)
+                                  for g in C.gravities})
+    elif agent == "model-based":
+        learner = ModelBasedPlanner(seed=seed, **hp)
+        train_model_based(learner, env.spec.id if env.spec is not None else "robomaze/SwingyMonkey-v0",
+                          games=20 if budget is None else int(budget), seed=seed)
+        greedy = learner.policy
+    else:
+        raise ValueError(f"no video policy for Swingy agent {agent!r}")
+    return InferredGravityPolicy(greedy)

@@ -17,7 +17,7 @@ def leaderboard(args) -> int:
     print(f"ran {counts['ran']}, already done {counts['skipped_done']}", file=sys.stderr)
     keys = {t.key for t in tasks}
     rows = [r for r in read_results(os.path.join(args.out, "results.jsonl"))[0] if r.get("key") in keys]
-    videos = {} if args.no_videos else film_best(rows, tasks, args.out)
+    videos = {} if args.no_videos else film_best(rows, tasks, args.out, refilm=args.fresh)
     from robomaze.bench.pages import write_pages
     from robomaze.bench.run import git_revision, versions
 
@@ -29,8 +29,8 @@ def leaderboard(args) -> int:
     return 0
 
 
-def film_best(rows: list[dict], tasks, out_dir: str) -> dict:
-    """One video per env, of its best agent (seed 0); existing videos are kept."""
+def film_best(rows: list[dict], tasks, out_dir: str, *, refilm: bool = False) -> dict:
+    """One video per env, of its best agent (seed 0); existing videos are kept unless ``refilm``."""
     from robomaze.bench.leaderboard import load_presets
     from robomaze.bench.pages import best_agents, summarise
     from robomaze.bench.video import record_agent_video
@@ -40,6 +40,12 @@ def film_best(rows: list[dict], tasks, out_dir: str) -> dict:
     scores = load_presets().get("scores", {})
     summary = summarise(rows, scores)
     videos: dict = {}
+    vdir = os.path.join(out_dir, "videos")
+    if refilm and os.path.isdir(vdir):
+        # A fresh board films again: old videos show old code (or agents no longer best).
+        for name in os.listdir(vdir):
+            if name.endswith(".mp4"):
+                os.remove(os.path.join(vdir, name))
     for env_id, agent in sorted(best_agents(summary, scores, filmable=True).items()):
         if agent is None:
             print(f"no video for {env_id}: none of its agents has a policy hook", file=sys.stderr)
