@@ -40,3 +40,32 @@ def test_planner_hook_plays_a_hidden_gravity_game_like_its_run():
         if term or trunc:
             break
     assert not term and info["score"] >= 10
+
+
+def test_crowd_video_films_one_frame_per_round(tmp_path):
+    # The shared-policy env takes one agent per step; the video shows the crowd
+    # once per decision round, and greedy walkers all cross the corridor.
+    from robomaze.bench.video import record_agent_video
+
+    info = record_agent_video("robomaze/PedestrianCorridor-v0", "greedy", 0, str(tmp_path / "c.mp4"))
+    assert info["terminated"] and not info["truncated"]
+    # render_fps 5 under the recorder's 8 fps: every frame is held twice
+    assert info["frames"] % 2 == 0
+    rounds = info["frames"] // 2 - 1
+    assert 10 <= rounds <= 80 and info["steps"] >= 8 * rounds // 2
+    assert (tmp_path / "c.mp4").stat().st_size > 1000
+
+
+def test_crowd_hook_acts_on_the_shared_view():
+    from robomaze.agents.crowd import make_policy
+    from robomaze.crowd import greedy_from_obs
+
+    env = gym.make("robomaze/PedestrianRoom-v0", n_agents=6)
+    obs, info = env.reset(seed=1)
+    policy = make_policy(env, "greedy", seed=0)
+    a = policy(obs, info)
+    assert a == int(greedy_from_obs(obs[None, :])[0]) and env.action_space.contains(a)
+    import pytest
+
+    with pytest.raises(ValueError, match="no video policy"):
+        make_policy(env, "social-force", seed=0)

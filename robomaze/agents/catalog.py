@@ -46,6 +46,7 @@ def _resolve(ref: str) -> Callable:
 # Every world of the ball-maze family speaks the same env protocol (robomaze.agents.maze).
 _MAZE_GRID = ("robomaze/TiltMaze-v0", "robomaze/BallMaze-v0", "robomaze/IcubMaze-v0")
 _MAZE_POLICY = "robomaze.agents.maze:make_policy"
+_CROWD_POLICY = "robomaze.agents.crowd:make_policy"
 
 _PEDESTRIANS = ("robomaze/PedestrianRoom-v0", "robomaze/PedestrianCorridor-v0")
 
@@ -77,15 +78,18 @@ AGENTS: tuple[AgentEntry, ...] = (
     AgentEntry("social-force", "robomaze.agents.crowd:run_social_force", _PEDESTRIANS,
                summary="Helbing-Farkas-Vicsek 2000 social force at 0.01 s on the same starts (no learning)"),
     AgentEntry("random", "robomaze.agents.crowd:run_random", _PEDESTRIANS,
-               summary="uniformly random actions for every pedestrian (a floor)"),
+               summary="uniformly random actions for every pedestrian (a floor)", policy=_CROWD_POLICY),
     AgentEntry("greedy", "robomaze.agents.crowd:run_greedy", _PEDESTRIANS,
-               summary="walk to the goal: turn towards it, hold 1.34 m/s, ignore everyone"),
+               summary="walk to the goal: turn towards it, hold 1.34 m/s, ignore everyone", policy=_CROWD_POLICY),
     AgentEntry("vqql", "robomaze.agents.crowd:run_vqql", _PEDESTRIANS,
-               summary="GLA vector quantization + shared Q-learning (budget: training episodes)"),
+               summary="GLA vector quantization + shared Q-learning (budget: training episodes)",
+               policy=_CROWD_POLICY),
     AgentEntry("itvqql", "robomaze.agents.crowd:run_itvqql", _PEDESTRIANS,
-               summary="iterated VQQL with policy and value-function transfer (budget: episodes per iteration)"),
+               summary="iterated VQQL with policy and value-function transfer (budget: episodes per iteration)",
+               policy=_CROWD_POLICY),
     AgentEntry("invqql", "robomaze.agents.crowd:run_invqql", _PEDESTRIANS,
-               summary="incremental VQQL: agents and neighbours added per iteration, prototypes carried over"),
+               summary="incremental VQQL: agents and neighbours added per iteration, prototypes carried over",
+               policy=_CROWD_POLICY),
     AgentEntry("ppo", "robomaze.agents.crowd:run_ppo", _PEDESTRIANS, extra="deep",
                summary="stable-baselines3 PPO shared policy, CPU torch (budget: agent decisions)"),
 )

@@ -258,3 +258,41 @@ def run_ppo(env_id: str, *, seed: int, budget: int | None = None, **hp) -> dict:
                   evaluate_fn=ev, env_kwargs={"n_agents": n_train, "max_cycles": learn_cycles})
     out.pop("model", None)
     return out
+
+
+# ------------------------------------------------------------------ video hook
+class SharedPolicy:
+    """Feeds a batch policy ``policy(obs (m, D)) -> actions (m,)`` the one agent's
+    view the shared-policy Gymnasium env shows per step (the catalog's
+    ``policy_fn(obs, info)`` signature)."""
+
+    def __init__(self, policy):
+        self.policy = policy
+
+    def __call__(self, obs, info) -> int:
+        return int(np.asarray(self.policy(np.asarray(obs, np.float32)[None, :]))[0])
+
+
+def make_policy(env, agent: str, *, seed: int, budget: int | None = None, **hyperparameters):
+    """The catalog's video hook for ``greedy``, ``random`` and the VQ learners: the
+    baselines act at once; a learner trains as its runner does (its own
+    evaluation included), then acts greedily on its Q table."""
+    env_id = env.spec.id if env.spec is not None else None
+    hp = dict(hyperparameters)
+    hp.pop("episodes", None)
+    hp.pop("n_agents", None)
+    if agent == "greedy":
+        cruise = float(hp.pop("cruise", 1.34))
+        _no_extra(hp, "greedy")
+        return SharedPolicy(lambda o: greedy_from_obs(o, cruise=cruise))
+    if agent == "random":
+        _no_extra(hp, "random")
+        rng = np.random.default_rng(seed + 17)
+        return SharedPolicy(lambda o: rng.integers(0, 5, len(o)))
+    runners = {"vqql": run_vqql, "itvqql": run_itvqql, "invqql": run_invqql}
+    if agent not in runners:
+        raise ValueError(f"no video policy for pedestrian agent {agent!r}")
+    if env_id is None:
+        raise ValueError("the env has no spec: make it with gym.make(<pedestrian id>)")
+    learner = runners[agent](env_id, seed=seed, budget=budget, episodes=1, **hp)["learner"]
+    return SharedPolicy(learner.act)

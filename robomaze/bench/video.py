@@ -73,13 +73,20 @@ def record_agent_video(env_id: str, agent: str, seed: int, out: str, *, budget: 
         VideoRecorder(out, fps=fps, hold=-(-fps // env_fps))
     obs, info = env.reset(seed=seed)
     rec(env)
-    steps, ret, term, trunc = 0, 0.0, False, False
+    # A shared-policy crowd env takes one agent's action per step and moves the
+    # crowd once per round (info["cycle"]): film rounds, not visits, and count
+    # ``max_steps`` in rounds there.
+    cycle = info.get("cycle")
+    steps, frames, ret, term, trunc = 0, 0, 0.0, False, False
     if policy_fn is not None:  # None: the agent refuses to act (e.g. unsolvable maze)
-        while not (term or trunc) and steps < max_steps:
+        while not (term or trunc) and frames < max_steps:
             obs, r, term, trunc, info = env.step(policy_fn(obs, info))
             ret += float(r)
             steps += 1
-            rec(env)
+            if cycle is None or info.get("cycle") != cycle or term or trunc:
+                cycle = info.get("cycle")
+                frames += 1
+                rec(env)
     env.close()
     rec.close()
     return {"video": out, "env": env_id, "agent": agent, "seed": seed, "steps": steps, "return": ret,
