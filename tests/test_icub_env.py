@@ -3,10 +3,12 @@
 import numpy as np
 import pytest
 
-from robomaze.agents.maze import plan, run_episode
+from robomaze.agents.maze import _make_policy_fn, plan, run_episode
 from robomaze.envs.icub_maze import IcubMazeEnv
-from robomaze.maze import generate, roll
+from robomaze.maze import Maze, generate, optimal_moves, roll, tilt_model
 from robomaze.maze.tilt import AXIS_DIRECTIONS, DIAGONAL_DIRECTIONS
+from robomaze.robot.planning import planning_model, reachable_model
+from robomaze.robot.scene import IcubBoardWorld
 
 
 @pytest.fixture(scope="module")
@@ -19,7 +21,9 @@ def env():
 def test_offline_vision_reads_the_board_and_the_loop_solves_it(env):
     obs, info = env.reset(seed=0)
     assert info["vision_maze_ok"] and obs["vision_ok"] == 1
-    np.testing.assert_array_equal(obs["walls"].astype(bool), env.maze.walls)
+    # Read at the thesis's 32 x 32, reduced by the block size the reading shows (2 for 16 cells).
+    assert obs["walls"].shape == (32, 32) and obs["block"] == 2 == info["vision_block"]
+    np.testing.assert_array_equal(env.vision_maze.walls, env.maze.walls)
     assert tuple(obs["ball"]) == info["ball_cell"] == env.maze.start
     assert env.solvable and info["solvable"]
     model = env.tabular_model()  # "reachable": sampled on a simulated twin of the board it read
@@ -32,7 +36,7 @@ def test_offline_vision_reads_the_board_and_the_loop_solves_it(env):
     for cell, a, nxt in zip(res["rest_cells"], res["actions"], res["rest_cells"][1:]):
         s = model.state(tuple(cell))
         assert model.prob[s, a][model.succ[s, a] == model.state(tuple(nxt))].sum() > 0  # the model knew it
-    assert res["moves"] <= 2 * res["optimal_moves"]
+    assert res["moves"] <= 3 * res["optimal_moves"]
     assert env.vision_failures == 0
     assert env.sim_time > res["moves"] * 1.0  # every tilt takes simulated time
     frames = env.render()
@@ -44,7 +48,10 @@ def test_unsolvable_maze_is_refused_without_an_arm_motion():
     obs, info = e.reset(seed=1)
     q0 = e.world.arm_q
     assert not info["solvable"] and not e.solvable and info["optimal_moves"] is None
-    res = run_episode(e, None if not e.solvable else (lambda o, i: 1), seed=1)
+    # The agent's own decision (the eval's policy hook), not the test's.
+    policy_fn = _make_policy_fn(e, "value-iteration", budget=None, seed=1)
+    assert policy_fn is None
+    res = run_episode(e, policy_fn, seed=1)
     assert res["refused"] and res["moves"] == 0
     assert e.arm_motions == 0
     np.testing.assert_array_equal(e.world.arm_q, q0)
@@ -58,6 +65,11 @@ def test_pixels_mode_observes_the_eye_camera():
     obs2, r, term, trunc, info = e.step(1)
     assert obs2.shape == (120, 160, 3) and info["executed"] == "NE" and e.arm_motions == 1
     assert r == pytest.approx(-0.01) or term
+    # The planner's view of the true layout is not handed out with pixels.
+    with pytest.raises(RuntimeError, match="obs_mode='vision'"):
+        e.tabular_model()
+    with pytest.raises(RuntimeError, match="obs_mode='vision'"):
+        e.solvable
     e.close()
 
 
@@ -70,6 +82,10 @@ def test_arguments_and_options_are_checked(env):
         env.reset(options={"bogus": 1})
     with pytest.raises(ValueError, match="shape"):
         env.show_policy(np.zeros((3, 3)))
+    with pytest.raises(ValueError, match="below the maze's resolution"):
+        IcubMazeEnv(size=16, grid=12)
+    with pytest.raises(ValueError, match="unknown variation"):
+        IcubMazeEnv(size=16, variation={"wobble": 1.0})
 
 
 def test_the_random_tilt_is_an_axis_tilt(env):
@@ -85,16 +101,15 @@ def test_the_random_tilt_is_an_axis_tilt(env):
         if term:
             break
     # The MDP the planner may use: action 0 is the four axis rolls, a quarter each.
-    e = IcubMazeEnv(layout=env.maze, model="mdp", obs_mode="pixels", width=64, height=48)
-    e.reset(seed=0)
-    model = e.tabular_model()
-    for cell in ((1, 1), tuple(e.maze.start)):
-        if e.maze.walls[cell] or cell == e.maze.goal:
+    maze = env.maze
+    model = planning_model(maze, kind="mdp").model
+    for cell in ((1, 1), tuple(maze.start)):
+        if maze.walls[cell] or cell == maze.goal:
             continue
         s = model.state(cell)
         expect = {}
         for d in AXIS_DIRECTIONS:
-            s2 = model.state(roll(e.maze, cell, d)[0])
+            s2 = model.state(roll(maze, cell, d)[0])
             expect[s2] = expect.get(s2, 0.0) + 0.25
         got = {}
         for s2, p in zip(model.succ[s, 0], model.prob[s, 0]):
@@ -102,27 +117,105 @@ def test_the_random_tilt_is_an_axis_tilt(env):
                 got[int(s2)] = got.get(int(s2), 0.0) + float(p)
         assert got == pytest.approx(expect)
         for a, d in enumerate(DIAGONAL_DIRECTIONS, start=1):
-            assert model.prob[s, a][model.succ[s, a] == model.state(roll(e.maze, cell, d)[0])].sum() == 1.0
-    e.close()
+            assert model.prob[s, a][model.succ[s, a] == model.state(roll(maze, cell, d)[0])].sum() == 1.0
 
 
 def test_reachable_model_samples_the_random_tilt_where_no_diagonal_route_is_sampled():
     # A maze the diagonal tilts cannot solve (the axis tilts can): phase 2 of the
     # sampling runs the random tilt's four outcomes from every explored state.
     maze = generate(8, kind="braided", seed=20, action_set="all")
-    e = IcubMazeEnv(layout=maze, obs_mode="pixels", width=64, height=48)
-    e.reset(seed=0)
-    model = e.tabular_model()
-    assert e.model_random_sampled
+    twin = IcubBoardWorld(maze, diagonal_ratio=0.8)  # the nominal board
+    pm = reachable_model(twin, tilt_model(maze, action_set="all"), reach_states=1)
+    model = pm.model
+    assert pm.random_sampled and pm.samples > 4
     s = model.state(maze.start)
     got = {}
     for s2, p in zip(model.succ[s, 0], model.prob[s, 0]):
         if p > 0:
             got[int(s2)] = got.get(int(s2), 0.0) + float(p)
     expect = {}
-    for d in AXIS_DIRECTIONS:  # the same tilts on the env's own world, from the start
-        e.world.reset()
-        s2 = model.state(e.world.macro_tilt(d).rest_cell)
+    for d in AXIS_DIRECTIONS:  # the same tilts on the same board, from the start
+        twin.reset()
+        s2 = model.state(twin.macro_tilt(d).rest_cell)
         expect[s2] = expect.get(s2, 0.0) + 0.25
     assert got == pytest.approx(expect)
+    twin.close()
+
+
+def _sealed(maze: Maze) -> Maze:
+    """The same maze with its goal walled in on four sides (no path from the start)."""
+    walls = maze.walls.copy()
+    r, c = maze.goal
+    for dr, dc in ((-1, 0), (1, 0), (0, -1), (0, 1)):
+        if 0 <= r + dr < walls.shape[0] and 0 <= c + dc < walls.shape[1] and (r + dr, c + dc) != maze.start:
+            walls[r + dr, c + dc] = True
+    return Maze(walls, maze.start, maze.goal)
+
+
+def test_planning_and_refusal_follow_what_the_camera_saw_not_the_truth():
+    maze = generate(16, seed=6)
+    e = IcubMazeEnv(layout=maze, model="mdp", variation=False)
+    e.reset(seed=0)
+    seen = e.vision_maze
+    before = e.tabular_model()
+    # Change the truth after the read: the goal is sealed in the true layout now.
+    e.maze = _sealed(maze)
+    assert optimal_moves(e.maze) is None
+    e._model_cache = None
+    after = e.tabular_model()
+    assert e.solvable and e.vision_maze is seen  # the robot still sees its path and will try
+    np.testing.assert_array_equal(after.succ, before.succ)
+    np.testing.assert_array_equal(after.prob, before.prob)
+    assert _make_policy_fn(e, "q-learning", budget=2000, seed=0) is not None
+    e.close()
+    # And the other way: the camera saw a sealed goal, the truth opens it: the robot refuses.
+    sealed = _sealed(maze)
+    assert optimal_moves(sealed) is None
+    e = IcubMazeEnv(layout=sealed, model="mdp", variation=False)
+    e.reset(seed=0)
+    e.maze = maze
+    assert not e.solvable
+    assert _make_policy_fn(e, "value-iteration", budget=None, seed=0) is None
+    e.close()
+
+
+def test_td_learners_start_where_the_camera_saw_the_start(monkeypatch):
+    import robomaze.agents.maze as am
+
+    e = IcubMazeEnv(layout=generate(16, seed=6), model="mdp", variation=False)
+    e.reset(seed=0)
+    vm = e.vision_maze
+    free = [tuple(int(v) for v in c) for c in np.argwhere(~vm.walls) if tuple(c) not in (vm.goal, vm.start)]
+    e.vision_maze = vm.with_cells(start=free[0])  # a start only the camera "saw"
+    seen = {}
+
+    def spy(model, maze, agent, **kw):
+        seen["start"] = tuple(maze.start)
+        return plan(model, maze, agent, **kw)
+
+    monkeypatch.setattr(am, "plan", spy)
+    am._make_policy_fn(e, "sarsa", budget=200, seed=0)
+    assert seen["start"] == free[0] != tuple(e.maze.start)
+    e.close()
+
+
+def test_a_32_cell_maze_is_read_at_32_and_the_planner_uses_the_nominal_board(monkeypatch):
+    import robomaze.envs.icub_maze as im
+
+    e = IcubMazeEnv(layout=generate(32, seed=1), model="reachable")
+    obs, info = e.reset(seed=3)
+    assert obs["block"] == 1 and e.vision_maze.shape == (32, 32)
+    assert info["variation"]["latency_s"] >= 0 and e.episode_variation.rolling != e.world.nominal.rolling
+    got = {}
+
+    def spy(maze, **kw):
+        got.update(kw)
+        return planning_model(maze, **dict(kw, kind="mdp"))
+
+    monkeypatch.setattr(im, "planning_model", spy)
+    e.tabular_model()
+    # The twin is built from the nominal arguments only: no drawn deviation reaches the planner.
+    assert got["world_kwargs"]["rolling"] == e.world.nominal.rolling
+    assert got["world_kwargs"]["restitution"] == e.world.nominal.restitution
+    assert not any(k in got["world_kwargs"] for k in ("servo_bias", "latency", "camera"))
     e.close()

@@ -75,7 +75,7 @@ def test_macro_tilts_roll_the_ball_like_the_tilt_mdp(world):
         assert res.settled and st["centre_drift_m"] < 3e-3  # the servo lags the IK path by ~1 mm
         assert st["max_tilt_deg"] == pytest.approx(6.0 * math.sqrt(2), abs=0.3)
         assert 1.0 < res.duration < 0.5 + 3.0 + 0.5 + 0.3 + 1e-6
-        assert world.board_tilt_deg() < 0.2  # levelled again
+        assert world.board_tilt_deg() < 0.25  # levelled again (the integrator settles within ~0.3 s)
     assert agree >= 3
     assert int(world.data.warning.number.sum()) == 0
 
@@ -123,3 +123,56 @@ def test_bad_arguments_are_refused(world):
         world.render("nope")
     with pytest.raises(ValueError, match="origin"):
         sc.icub_board_spec(world.maze, origin="center")
+
+
+def test_the_arm_carries_the_board_with_torque_limited_integral_servos(world):
+    from robomaze.robot import model as rm
+
+    m = world.model
+    assert not np.any(m.body_gravcomp)  # nothing compensates gravity: the joints carry arm and board
+    for a in world._act:
+        assert m.actuator_forcelimited[a] and tuple(m.actuator_forcerange[a]) == (-rm.ARM_TORQUE_LIMIT,
+                                                                                   rm.ARM_TORQUE_LIMIT)
+    world.reset()
+    q0 = world.arm_q
+    for _ in range(100):  # 1 s holding the level pose
+        world.servo()
+        world.step(5)
+    assert np.abs(world.arm_q - q0).max() < 1e-4 and world.board_tilt_deg() < 0.05
+    # Without the integral term the same servos sag under the board's weight.
+    sag = sc.IcubBoardWorld(world.maze, integral_gain=0.0)
+    for _ in range(100):
+        sag.servo()
+        sag.step(5)
+    assert sag.board_tilt_deg() > 0.5
+    sag.close()
+    world.reset()
+    world.macro_tilt((-1, 1))
+    assert 0.5 < world.last_stats["max_torque_nm"] <= rm.ARM_TORQUE_LIMIT + 1e-9
+
+
+def test_an_episode_variation_changes_the_world_and_nominal_restores_it(world):
+    from robomaze.robot.variation import DEFAULT_SPEC, EpisodeVariation, variation_spec
+
+    m = world.model
+    nominal = (m.cam_pos[world._eye].copy(), m.dof_frictionloss[world._vb[:2]].copy(),
+               m.geom_solref[world._walls, 1].copy())
+    a = EpisodeVariation.draw(np.random.default_rng(1), variation_spec(True))
+    b = EpisodeVariation.draw(np.random.default_rng(1), variation_spec(True))
+    assert a.as_info() == b.as_info()  # drawn from the given RNG only
+    assert abs(a.rolling / DEFAULT_SPEC["rolling"] - 1) <= DEFAULT_SPEC["rolling_spread"]
+    world.apply_variation(a)
+    assert not np.allclose(m.cam_pos[world._eye], nominal[0])
+    assert not np.allclose(m.dof_frictionloss[world._vb[:2]], nominal[1])
+    assert m.dof_damping[world._vb[0]] == 0.0  # rolling resistance, no viscous drag
+    np.testing.assert_allclose(world.arm_q, world.q_level - a.servo_bias)  # the servo's zero is off
+    world.apply_variation(world.nominal)
+    np.testing.assert_allclose(m.cam_pos[world._eye], nominal[0])
+    np.testing.assert_allclose(m.dof_frictionloss[world._vb[:2]], nominal[1])
+    np.testing.assert_allclose(m.geom_solref[world._walls, 1], nominal[2])
+    off = variation_spec({"latency_s": 0, "sensor_noise": 0})
+    assert EpisodeVariation.draw(np.random.default_rng(2), off).latency_steps == 0
+    with pytest.raises(ValueError, match="unknown variation"):
+        variation_spec({"wobble": 1})
+    with pytest.raises(ValueError, match=">= 0"):
+        variation_spec({"latency_s": -1})

@@ -25,6 +25,7 @@ class AgentEntry:
     # fn(env, agent_name, *, seed, budget, **hyperparameters) -> policy_fn(obs, info) -> action,
     # called on an env already reset with ``seed``.
     policy: str | None = None
+    oracle: bool = False  # given the true model or an exact copy of the world: shown apart, never ranked
 
     def supports(self, env_id: str) -> bool:
         return any(fnmatch.fnmatchcase(env_id, pat) for pat in self.envs)

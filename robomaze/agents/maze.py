@@ -68,6 +68,9 @@ def run_episode(env, policy_fn, *, seed: int | None = None, options: dict | None
         result["solved"] = bool(term)
         if "mdp_agrees" in info:  # physical worlds report whether the tilt MDP predicted the rest cell
             result["mdp_agree_n"] = result.get("mdp_agree_n", 0) + int(bool(info["mdp_agrees"]))
+            if info.get("mdp_from_rest"):  # the ball was placed at rest on a cell's centre
+                result["mdp_rest_n"] = result.get("mdp_rest_n", 0) + 1
+                result["mdp_rest_agree_n"] = result.get("mdp_rest_agree_n", 0) + int(bool(info["mdp_agrees"]))
         if on_step is not None:
             on_step(env)
     if hasattr(env.unwrapped, "sim_time"):
@@ -86,8 +89,14 @@ def _make_policy_fn(env, agent: str, *, budget: int | None, seed: int):
         return None  # refusal happens in run_episode
     if agent == "value-iteration":
         return ReplanningPolicy(inner.tabular_model())
-    policy = plan(inner.tabular_model(), inner.maze, agent, budget=budget, seed=seed)
+    policy = plan(inner.tabular_model(), known_maze(inner), agent, budget=budget, seed=seed)
     return lambda obs, info: policy.act(obs)
+
+
+def known_maze(inner):
+    """The maze the agent knows: what a camera world's eye read (``vision_maze``, its start
+    included), else the env's maze."""
+    return inner.vision_maze if hasattr(inner, "vision_maze") else inner.maze
 
 
 class ReplanningPolicy:
@@ -242,6 +251,9 @@ def _physics_summary(rows: list[dict]) -> dict:
     moved = [r for r in rows if "mdp_agree_n" in r]  # the key appears with the first physical step
     if moved:
         out["mdp_agreement"] = sum(r["mdp_agree_n"] for r in moved) / sum(r["moves"] for r in moved)
+    rest = [r for r in rows if r.get("mdp_rest_n")]
+    if rest:  # first tilts only: the ball at rest on the start's centre, as in robomaze.maze.sampled.agreement
+        out["mdp_agreement_rest"] = sum(r["mdp_rest_agree_n"] for r in rest) / sum(r["mdp_rest_n"] for r in rest)
     return out
 
 

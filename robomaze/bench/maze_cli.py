@@ -8,7 +8,7 @@ import time
 
 import gymnasium as gym
 
-from robomaze.agents.maze import ReplanningPolicy, evaluate, plan, run_episode
+from robomaze.agents.maze import ReplanningPolicy, evaluate, known_maze, plan, run_episode
 from robomaze.maze import ACTION_NAMES, Maze, generate, load_layouts
 
 # --world NAME -> the env id that world is. Later worlds (physics, icub) add rows.
@@ -52,7 +52,7 @@ def solve(args) -> int:
             policy_fn = ReplanningPolicy(inner.tabular_model())
             policy = policy_fn.policy
         else:
-            policy = plan(inner.tabular_model(), maze, args.agent, budget=args.budget, seed=args.seed)
+            policy = plan(inner.tabular_model(), known_maze(inner), args.agent, budget=args.budget, seed=args.seed)
             policy_fn = lambda obs, info: policy.act(obs)  # noqa: E731
         if hasattr(inner, "show_policy"):  # the iCub's video overlays the policy's arrows
             inner.show_policy(policy.actions)
@@ -68,7 +68,7 @@ def solve(args) -> int:
     if args.video:
         result["video"] = args.video
     if args.figures and policy is not None:
-        result["figures"] = _figures(maze, policy, args.figures, args)
+        result["figures"] = _figures(known_maze(inner), policy, args.figures, args)
     env.close()
     if getattr(args, "report", None):
         os.makedirs(os.path.dirname(os.path.abspath(args.report)), exist_ok=True)
@@ -90,6 +90,8 @@ def _world_kwargs(args) -> dict:
     kw = {}
     if getattr(args, "video", None):
         kw["render_mode"] = "rgb_array"
+    if getattr(args, "world", None) == "icub" and getattr(args, "grid", None) is not None:
+        kw["grid"] = args.grid  # the eye's vision grid (default 32, whatever the maze)
     return kw
 
 

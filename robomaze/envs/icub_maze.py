@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-from collections import deque
 from typing import Any
 
 import cv2
@@ -16,21 +15,21 @@ from robomaze.maze import (
     ACTION_NAMES,
     KINDS,
     Maze,
-    TabularModel,
     as_maze,
     directions,
     generate,
     optimal_moves,
     roll,
-    tilt_model,
 )
+from robomaze.robot.planning import MODELS, planning_model
 from robomaze.robot.scene import BOARD_SIZE, EYE_FOVY, IcubBoardWorld
+from robomaze.robot.variation import EpisodeVariation, add_sensor_noise, variation_spec
+from robomaze.vision.blocks import block_cell, planning_maze
 from robomaze.vision.errors import VisionError
 from robomaze.vision.geometry import BoardLayout, CameraModel
-from robomaze.vision.pipeline import VisionPipeline
+from robomaze.vision.pipeline import DEFAULT_GRID, VisionPipeline
 
 OBS_MODES = ("vision", "pixels")
-MODELS = ("mdp", "sampled", "reachable")
 # Arrow per diagonal action (d_row, d_col) for the policy overlay.
 _DIRS = directions("diagonal")
 
@@ -50,6 +49,23 @@ class IcubMazeEnv(gym.Env):
     episode offline (the empty board: grid, start, goal), then online after
     every tilt (the ball's cell).
 
+    The thesis's reading: the pipeline reads every board on a ``grid`` x ``grid``
+    grid (32 by default, the thesis's choice), whatever the maze; it is never told
+    the maze's cell count. The planning grid is that reading reduced to the maze's
+    own cells by the block size the reading itself shows (`robomaze.vision.blocks`:
+    a 16-cell maze read at 32 shows 2 x 2 blocks; a 32-cell maze keeps its 32).
+    Every planner, the refusal and the TD learners' start work on that planning
+    grid (``vision_maze``), never on the true layout.
+
+    The world is not exact (`robomaze.robot.variation`, ``variation``): the arm
+    carries the board's weight through its joints, torque-limited to the iCub's
+    12 N m (`robomaze.robot.model`), with integral-action servos and no gravity
+    compensation; each episode draws from the env's RNG a servo bias per joint,
+    a tracking error per macro action, a command latency, the ball's rolling
+    resistance and the walls' restitution (around the BRIO-like 0.0012 and 0.11,
+    no viscous drag) and the eye camera's pose; every eye frame carries sensor
+    noise. The planners' twins are the nominal board (`robomaze.robot.planning`).
+
     ## Action Space
 
     ``Discrete(5)``: 0 a random tilt, 1 NE, 2 NW, 3 SW, 4 SE (the thesis's
@@ -66,10 +82,13 @@ class IcubMazeEnv(gym.Env):
     ## Observation Space
 
     ``obs_mode="vision"``: what the vision pipeline read, a ``Dict`` with
-    ``ball`` (row, col) and ``goal`` (row, col) as ``MultiDiscrete([n, n])``,
-    ``walls`` as ``MultiBinary([n, n])`` (the grid read offline) and
-    ``vision_ok`` (``Discrete(2)``: 0 when this frame could not be read; the
-    ball then keeps its last reading). ``obs_mode="pixels"``: the eye camera's
+    ``ball`` (row, col) and ``goal`` (row, col), cells of the planning grid, as
+    ``MultiDiscrete([grid, grid])``; ``walls``, the raw ``grid`` x ``grid``
+    reading of the empty board, as ``MultiBinary([grid, grid])``; ``block``
+    (``Discrete(grid + 1)``), the block size inferred from it (the planning grid
+    is ``walls`` reduced by ``block``, by majority); and ``vision_ok``
+    (``Discrete(2)``: 0 when this frame could not be read; the ball then keeps
+    its last reading). ``obs_mode="pixels"``: the eye camera's
     image, ``Box(0, 255, (height, width, 3), uint8)``.
 
     ## Rewards
@@ -106,19 +125,26 @@ class IcubMazeEnv(gym.Env):
     ``render_dt`` (0.25 s: ``render()`` after a step returns the frames taken
     every ``render_dt`` simulated seconds during that tilt); ``goal_reward``,
     ``step_cost``; ``min_moves`` (4); ``board_size`` (0.24 m); ``max_steps``
-    (100).
+    (100); ``grid`` (32): the vision's grid, at least the maze's cell count (a
+    smaller one is refused with a ValueError); ``variation`` (True): the
+    per-episode deviations of `robomaze.robot.variation` at their documented
+    ranges; False for the nominal, exact world; or a dict replacing some of
+    them (0 switches one off: ``{"latency_s": 0, "sensor_noise": 0}``).
 
     ``reset(options=...)`` accepts ``layout`` (same shape), ``kind`` and
     ``unsolvable``. ``info`` carries the ground truth for evaluation only:
     ``ball_cell``, ``ball_xy`` (board frame, m), ``moves``, ``solvable``,
     ``optimal_moves``, ``layout_hash``, ``sim_time``; and what the robot saw:
     ``vision_cell``, ``vision_ok``, ``vision_error``, ``vision_failures`` (this
-    episode), ``vision_maze_ok`` (offline grid equals the true walls, pads
-    included). A step adds ``executed``, ``path``, ``settled``, ``tilt_time``
-    (simulated seconds of the macro action), ``mdp_rest_cell`` and
-    ``mdp_agrees``. ``env.unwrapped.vision_maze`` is the offline reading;
-    ``tabular_model()`` and ``solvable`` are the planner's view, built on it in
-    "vision" mode (on the true maze in "pixels" mode). ``arm_motions`` counts
+    episode), ``vision_maze_ok`` (the planning grid equals the true walls, pads
+    included), ``vision_block``; and ``variation``, the episode's draw. A step
+    adds ``executed``, ``path``, ``settled``, ``tilt_time`` (simulated seconds of
+    the macro action), ``mdp_rest_cell``, ``mdp_agrees`` and ``mdp_from_rest``
+    (True on an episode's first tilt: the ball placed at rest on the start's
+    centre). ``env.unwrapped.vision_maze`` is the planning grid the eye read
+    (``vision_reading`` the raw reading); ``tabular_model()`` and ``solvable``
+    are the planner's view, built on it; they exist in "vision" mode only (in
+    "pixels" mode they raise: the agent reads the board itself). ``arm_motions`` counts
     macro actions since reset. ``show_policy(actions)`` adds arrows to the
     rendered eye view (kept until the maze changes).
 
@@ -135,7 +161,8 @@ class IcubMazeEnv(gym.Env):
                  tilt_deg: float = 6.0, diagonal_ratio: float = 0.8, move_time: float = 0.5, max_wait: float = 3.0, width: int = 480, height: int = 360,
                  render_width: int = 320, render_height: int = 240, render_dt: float = 0.25,
                  goal_reward: float = 1.0, step_cost: float = 0.01, min_moves: int = 4,
-                 board_size: float = BOARD_SIZE, max_steps: int = 100):
+                 board_size: float = BOARD_SIZE, max_steps: int = 100, grid: int = DEFAULT_GRID,
+                 variation: Any = True):
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"unknown render_mode {render_mode!r}: expected one of {self.metadata['render_modes']}")
         for label, value, allowed in (("obs_mode", obs_mode, OBS_MODES), ("kind", kind, KINDS),
@@ -145,8 +172,9 @@ class IcubMazeEnv(gym.Env):
         if samples < 1:
             raise ValueError(f"samples must be >= 1, got {samples}")
         self.model_kind, self.samples = model, int(samples)
-        self.reach_states = int(samples)
         self._model_cache = None
+        self.model_samples, self.model_random_sampled = 0, False
+        self.variation_spec = variation_spec(variation)
         if render_dt <= 0:
             raise ValueError(f"render_dt must be > 0 s, got {render_dt}")
         if max_steps < 1:
@@ -162,26 +190,37 @@ class IcubMazeEnv(gym.Env):
         self.shape = self.fixed_layout.shape if self.fixed_layout is not None else (int(size), int(size))
         if self.shape[0] != self.shape[1]:
             raise ValueError(f"the eye's vision pipeline reads square grids; layout has shape {self.shape}")
+        if int(grid) != grid or grid < self.shape[0]:
+            raise ValueError(f"grid {grid!r} is below the maze's resolution ({self.shape[0]} cells a side): the "
+                             f"vision pipeline needs grid >= {self.shape[0]} to see every cell")
+        if grid > 128:
+            raise ValueError(f"grid must be at most 128 cells a side, got {grid}")
+        self.grid = int(grid)
         self.obs_mode, self.kind, self.unsolvable = obs_mode, kind, bool(unsolvable)
         self.goal_reward, self.step_cost, self.min_moves = float(goal_reward), float(step_cost), int(min_moves)
         self.render_mode = render_mode
         self.width, self.height = int(width), int(height)
         self.render_width, self.render_height, self.render_dt = int(render_width), int(render_height), float(render_dt)
         self.max_steps = int(max_steps)
+        # The nominal board and arm: the episode's world draws its deviations from it,
+        # the planners' twins are built from it and nothing else.
+        spec = self.variation_spec
         self._world_kwargs = dict(tilt_deg=float(tilt_deg), diagonal_ratio=float(diagonal_ratio),
-                                  move_time=float(move_time), max_wait=float(max_wait), board_size=float(board_size))
+                                  move_time=float(move_time), max_wait=float(max_wait), board_size=float(board_size),
+                                  rolling=spec["rolling"], restitution=spec["restitution"])
         # A probe world validates the physical arguments (IK of every tilt included).
         probe = IcubBoardWorld(self.fixed_layout or generate(self.shape[0], kind=kind, seed=0, min_moves=min_moves),
                                **self._world_kwargs)
         for d in self._dirs + AXIS_DIRECTIONS:
             probe.controller.tilt_trajectory(d)
-        n = self.shape[0]
+        g = self.grid
         self.action_space = spaces.Discrete(len(self._dirs) + 1)
         if obs_mode == "vision":
             self.observation_space = spaces.Dict({
-                "ball": spaces.MultiDiscrete([n, n]),
-                "goal": spaces.MultiDiscrete([n, n]),
-                "walls": spaces.MultiBinary([n, n]),
+                "ball": spaces.MultiDiscrete([g, g]),
+                "goal": spaces.MultiDiscrete([g, g]),
+                "walls": spaces.MultiBinary([g, g]),
+                "block": spaces.Discrete(g + 1),
                 "vision_ok": spaces.Discrete(2),
             })
         else:
@@ -191,6 +230,9 @@ class IcubMazeEnv(gym.Env):
             probe.close()
         self.maze: Maze | None = None
         self.vision_maze: Maze | None = None
+        self.vision_reading = None
+        self.vision_block = 1
+        self.episode_variation: EpisodeVariation | None = None
         self.moves = 0
         self.arm_motions = 0
         self._t0 = 0.0
@@ -208,7 +250,9 @@ class IcubMazeEnv(gym.Env):
             self.world = IcubBoardWorld(maze, **self._world_kwargs)
             self._policy_overlay = None  # a policy drawn for another maze
         self.maze = maze
-        self.world.reset()
+        self.episode_variation = EpisodeVariation.draw(self.np_random, self.variation_spec,
+                                                       control_dt=self.world.control_dt)
+        self.world.apply_variation(self.episode_variation)  # resets the world
         self._t0 = self.world.time
         self._optimal = optimal_moves(maze, action_set="diagonal")
         self.moves = 0
@@ -237,7 +281,9 @@ class IcubMazeEnv(gym.Env):
         expected, _, _ = roll(self.maze, w.ball_cell, d)
         self._frames = []
         on_frame = self._grab if self.render_mode == "rgb_array" else None
-        res = w.macro_tilt(d, on_frame=on_frame, frame_dt=self.render_dt)
+        sigma = self.episode_variation.servo_noise
+        err = self.np_random.normal(0.0, sigma, 7) if sigma > 0 else None
+        res = w.macro_tilt(d, on_frame=on_frame, frame_dt=self.render_dt, joint_error=err)
         self.moves += 1
         self.arm_motions += 1
         self._captured = res.captured
@@ -248,8 +294,8 @@ class IcubMazeEnv(gym.Env):
         r_step = 0.0 if res.captured else -self.step_cost
         info = self._info()
         info.update(executed=name, path=res.path, settled=res.settled, tilt_time=res.duration,
-                    mdp_rest_cell=expected, mdp_agrees=res.rest_cell == expected, reward_goal=r_goal,
-                    reward_step=r_step)
+                    mdp_rest_cell=expected, mdp_agrees=res.rest_cell == expected,
+                    mdp_from_rest=self.moves == 1, reward_goal=r_goal, reward_step=r_step)
         trunc = not res.captured and self.moves >= self.max_steps
         return self._obs(), r_goal + r_step, res.captured, trunc, info
 
@@ -273,143 +319,58 @@ class IcubMazeEnv(gym.Env):
 
     @property
     def solvable(self) -> bool:
-        """Whether the planner sees a path: on the vision's grid in "vision" mode."""
-        if self.obs_mode == "vision":
-            return self.vision_maze is not None and optimal_moves(self.vision_maze, action_set="diagonal") is not None
-        return self._optimal is not None
+        """Whether the planner sees a path, on the grid the eye read ("vision" mode only)."""
+        self._require_vision_mode("solvable")
+        return self.vision_maze is not None and optimal_moves(self.vision_maze, action_set="diagonal") is not None
+
+    def _require_vision_mode(self, what: str) -> None:
+        if self.obs_mode != "vision":
+            raise RuntimeError(f"{what} is the planner's view of the maze the eye read, offered only with "
+                               "obs_mode='vision'; with obs_mode='pixels' the agent reads the board itself "
+                               "(robomaze.vision) and builds its model from that reading "
+                               "(robomaze.robot.planning.planning_model)")
 
     def tabular_model(self):
-        """The model the robot plans on, for the maze it knows: the one its eye read
-        ("vision" mode) or the true one ("pixels"). Action 0, the random tilt, is
-        the uniform mixture of the four axis tilts (N, E, S, W).
-
-        ``model="mdp"``: the tilt MDP. ``model="reachable"``: the thesis's
-        sample-based model where it matters: on a simulated twin of that maze (the
-        same arm and board), macro tilts are run from the start and, breadth first,
-        from the state each new rest cell was first reached in (the simulation
-        continues from there: arm, ball and time as they were); one sample per
-        cell and tilt, about 0.1 s each. If no sampled diagonal route reaches the
-        goal, the random tilt is sampled too: its four outcomes (N, E, S, W) from
-        every state explored so far, and all eight tilts from the cells that
-        reveals, so the planner sees what the random tilt can do where the
-        diagonals cannot (~0.1 s per extra sample, only on those mazes;
-        ``model_random_sampled`` says whether it ran, ``model_samples`` counts all).
-        Where the random tilt was not sampled from a sampled cell, the model keeps
-        the ball where it is (the planner does not count on an untried move). Cells
-        never reached keep the MDP's transitions. In simulation the twin of a
-        correctly read maze is exact, so this model is optimistic about how well it
-        transfers (a real board would not repeat itself).
-        ``model="sampled"``: `robomaze.maze.sampled.sample_model` on the twin,
-        ``samples`` runs of all eight tilts from every free cell (slow: ~1000
-        tilts per 16x16 maze).
+        """The model the robot plans on, for the maze its eye read (``vision_maze``, on the
+        planning grid): `robomaze.robot.planning.planning_model` of ``model`` ("mdp",
+        "reachable" or "sampled") on a twin of the *nominal* board, never the episode's
+        drawn deviations. Action 0, the random tilt, is the uniform mixture of the four
+        axis tilts (N, E, S, W). ``model_samples`` counts the macro tilts sampled,
+        ``model_random_sampled`` whether the random tilt was. "vision" mode only.
         """
-        maze = self.vision_maze if self.obs_mode == "vision" else self.maze
+        self._require_vision_mode("tabular_model()")
+        maze = self.vision_maze
         if maze is None:
             raise RuntimeError("the offline vision could not read this board: there is nothing to plan on")
-        # Actions 1..4 are the diagonals, 5..8 the axis tilts of which action 0 draws one.
-        exact = tilt_model(maze, action_set="all", goal_reward=self.goal_reward, step_cost=self.step_cost)
-        if self.model_kind == "mdp":
-            return _random_axis_model(exact, self.goal_reward, self.step_cost)
         if self._model_cache is None or self._model_cache[0] is not maze:
-            twin = IcubBoardWorld(maze, **self._world_kwargs)  # the episode's world stays untouched
-            try:
-                if self.model_kind == "sampled":
-                    from robomaze.maze.sampled import sample_model
-
-                    model = _random_axis_model(sample_model(twin, action_set="all", samples=self.samples,
-                                                            goal_reward=self.goal_reward, step_cost=self.step_cost),
-                                               self.goal_reward, self.step_cost)
-                else:
-                    model = self._reachable_model(twin, exact)
-            finally:
-                twin.close()
-            self._model_cache = (maze, model)
+            pm = planning_model(maze, kind=self.model_kind, world_kwargs=self._world_kwargs, samples=self.samples,
+                                goal_reward=self.goal_reward, step_cost=self.step_cost)
+            self.model_samples, self.model_random_sampled = pm.samples, pm.random_sampled
+            self._model_cache = (maze, pm.model)
         return self._model_cache[1]
-
-    def _reachable_model(self, twin: IcubBoardWorld, exact):
-        maze = twin.maze
-        goal = tuple(maze.goal)
-        all_dirs = tuple(self._dirs) + AXIS_DIRECTIONS
-        observed: dict = {}  # (cell, direction) -> {rest cell: count}
-        explored: list = []  # (cell, state) of every arrival state tilted from
-        twin.reset()
-        arrivals = {tuple(maze.start): 1}
-        samples = 0
-
-        def sample(cell, state, d, queue):
-            nonlocal samples
-            twin.set_state(state)
-            res = twin.macro_tilt(d)
-            samples += 1
-            rest = tuple(int(v) for v in res.rest_cell)
-            if exact.index[rest] < 0:
-                raise RuntimeError(f"physics left the ball in wall or off-board cell {rest}")
-            counts = observed.setdefault((cell, d), {})
-            counts[rest] = counts.get(rest, 0) + 1
-            # Where a ball rests within its cell changes what the next tilt does:
-            # each cell is explored from up to `reach_states` arrival states.
-            if arrivals.get(rest, 0) < self.reach_states:
-                arrivals[rest] = arrivals.get(rest, 0) + 1
-                queue.append((rest, twin.get_state()))
-
-        def expand(queue, dirs):
-            while queue:
-                cell, state = queue.popleft()
-                if cell == goal:
-                    continue
-                explored.append((cell, state))
-                for d in dirs:
-                    sample(cell, state, d, queue)
-
-        expand(deque([(tuple(maze.start), twin.get_state())]), self._dirs)
-        self.model_random_sampled = goal not in arrivals
-        if self.model_random_sampled:
-            # No diagonal route in the samples: what can the random tilt reach?
-            queue: deque = deque()
-            for cell, state in list(explored):
-                for d in AXIS_DIRECTIONS:
-                    sample(cell, state, d, queue)
-            expand(queue, all_dirs)
-        self.model_samples = samples
-        n = exact.n_states
-        det = exact.succ[:, 1, :]  # (S, 8): with slip 0 each action lists direction k's successor at k
-        tried = {cell for cell, _ in explored}
-        per_sa = []
-        for s in range(n):
-            cell = tuple(int(v) for v in exact.cells[s])
-            dirs = []
-            for k, d in enumerate(all_dirs):
-                counts = observed.get((cell, d))
-                if counts:
-                    total = float(sum(counts.values()))
-                    dirs.append({int(exact.index[c2]): n2 / total for c2, n2 in counts.items()})
-                elif cell in tried:
-                    # A cell whose diagonals were sampled but not the random tilt: the
-                    # planner does not count on an untried move (the MDP's axis rolls would
-                    # lead it into cells whose optimistic MDP routes physics never checked).
-                    dirs.append({s: 1.0})
-                else:
-                    dirs.append({int(det[s, k]): 1.0})
-            per_sa.append([_mix(dirs[len(self._dirs):])] + dirs[:len(self._dirs)])
-        return _tabular(per_sa, exact, self.goal_reward, self.step_cost)
 
     def show_policy(self, actions) -> None:
         """Draw these per-cell actions (``actions[row, col]``, -1 = none) as arrows on rendered eye views."""
         a = np.asarray(actions)
-        if a.shape != self.shape:
-            raise ValueError(f"policy actions have shape {a.shape}, the maze {self.shape}")
+        shape = self.vision_maze.shape if self.vision_maze is not None else self.shape
+        if a.shape != shape:
+            raise ValueError(f"policy actions have shape {a.shape}, the planning grid {shape}")
         self._policy_overlay = a.astype(np.int64)
 
     # ----------------------------------------------------------------- vision
     def _eye(self) -> np.ndarray:
-        return self.world.render("eye", self.width, self.height)
+        frame = self.world.render("eye", self.width, self.height)
+        var = self.episode_variation
+        return add_sensor_noise(frame, var.sensor_noise, self.np_random) if var is not None else frame
 
     def _offline_vision(self) -> None:
         w = self.world
         lay = BoardLayout.from_board_geometry(w.geo)
         cam = CameraModel.from_fovy(EYE_FOVY, self.width, self.height)
-        self.pipeline = VisionPipeline(self.shape[0], layout=lay, camera=cam)
-        self.vision_maze, self._vision_offline_error = None, None
+        # The thesis's grid, whatever the maze: the pipeline is not told the cell count.
+        self.pipeline = VisionPipeline(self.grid, layout=lay, camera=cam)
+        self.vision_maze, self.vision_reading, self._vision_offline_error = None, None, None
+        self.vision_block = 1
         ball = w.model.geom("ball").id
         alpha = float(w.model.geom_rgba[ball, 3])
         w.model.geom_rgba[ball, 3] = 0.0  # the thesis reads the empty board before the ball is placed
@@ -418,8 +379,11 @@ class IcubMazeEnv(gym.Env):
         finally:
             w.model.geom_rgba[ball, 3] = alpha
         try:
-            self.vision_maze = self.pipeline.analyse_offline(frame).maze
+            self.vision_reading = self.pipeline.analyse_offline(frame)
+            self.vision_maze, self.vision_block = planning_maze(self.vision_reading.grid, self.vision_reading.start,
+                                                                self.vision_reading.goal)
         except VisionError as exc:
+            self.vision_maze, self.vision_reading = None, None
             self._vision_offline_error = f"{type(exc).__name__}: {exc}"
             self.vision_failures += 1
         self._vision_cell = tuple(self.vision_maze.start) if self.vision_maze is not None else (0, 0)
@@ -437,7 +401,7 @@ class IcubMazeEnv(gym.Env):
             self._vision_ok, self._vision_error = False, f"{type(exc).__name__}: {exc}"
             self.vision_failures += 1
             return
-        cell = tuple(int(v) for v in reading.ball_cell)
+        cell = block_cell(reading.ball_position, self.vision_block, self.vision_maze.shape[0])
         if self.vision_maze.walls[cell]:
             # A reading on a wall cell cannot be right: keep the last good one.
             self._vision_ok, self._vision_error = False, f"ball read on wall cell {cell}"
@@ -458,29 +422,31 @@ class IcubMazeEnv(gym.Env):
             return img
         sx, sy = self.render_width / self.width, self.render_height / self.height
         to_img = np.linalg.inv(reading.homography)
-        n = self.shape[0]
+        k = self.vision_block
+        n = self.grid // k  # grid lines of the planning cells, in reading-grid units times k
 
         def px(points):
             p = cv2.perspectiveTransform(np.asarray(points, dtype=np.float64).reshape(-1, 1, 2), to_img)
             return (p.reshape(-1, 2) * [sx, sy]).round().astype(np.int32)
 
         for i in range(n + 1):
-            for seg in (((0, i), (n, i)), ((i, 0), (i, n))):
+            for seg in (((0, i * k), (n * k, i * k)), ((i * k, 0), (i * k, n * k))):
                 a, b = px(seg)
                 cv2.line(img, tuple(int(v) for v in a), tuple(int(v) for v in b), (40, 40, 40), 1, cv2.LINE_AA)
         if self._policy_overlay is not None and self.vision_maze is not None:
-            for r in range(n):
-                for c in range(n):
+            for r in range(self._policy_overlay.shape[0]):
+                for c in range(self._policy_overlay.shape[1]):
                     a = int(self._policy_overlay[r, c])
                     if a < 1 or self.vision_maze.walls[r, c]:
                         continue
                     dr, dc = _DIRS[a - 1]
-                    p0, p1 = px([(c + 0.5 - 0.3 * dc, r + 0.5 - 0.3 * dr), (c + 0.5 + 0.3 * dc, r + 0.5 + 0.3 * dr)])
+                    p0, p1 = px([((c + 0.5 - 0.3 * dc) * k, (r + 0.5 - 0.3 * dr) * k),
+                                 ((c + 0.5 + 0.3 * dc) * k, (r + 0.5 + 0.3 * dr) * k)])
                     cv2.arrowedLine(img, tuple(int(v) for v in p0), tuple(int(v) for v in p1), (30, 60, 200), 1,
                                     cv2.LINE_AA, tipLength=0.4)
         if self._last_reading is not None and self._vision_ok:
             r, c = self._vision_cell
-            centre = px([(c + 0.5, r + 0.5)])[0]
+            centre = px([((c + 0.5) * k, (r + 0.5) * k)])[0]
             cv2.circle(img, tuple(int(v) for v in centre), max(3, int(0.6 * self.render_width / n)),
                        (255, 255, 255), 2, cv2.LINE_AA)
         return img
@@ -494,68 +460,26 @@ class IcubMazeEnv(gym.Env):
     def _obs(self):
         if self.obs_mode == "pixels":
             return self._eye_frame.copy()
-        vm = self.vision_maze
-        n = self.shape[0]
+        vm, reading = self.vision_maze, self.vision_reading
+        g = self.grid
         return {
             "ball": np.array(self._vision_cell, dtype=np.int64),
             "goal": np.array(vm.goal if vm is not None else (0, 0), dtype=np.int64),
-            "walls": (vm.walls if vm is not None else np.ones((n, n), dtype=bool)).astype(np.int8),
+            "walls": (reading.grid if reading is not None else np.ones((g, g), dtype=bool)).astype(np.int8),
+            "block": int(self.vision_block),
             "vision_ok": int(self._vision_ok),
         }
 
     def _info(self):
         w, vm = self.world, self.vision_maze
-        maze_ok = vm is not None and bool(np.array_equal(vm.walls, self.maze.walls)) and \
+        maze_ok = vm is not None and vm.shape == self.maze.shape and \
+            bool(np.array_equal(vm.walls, self.maze.walls)) and \
             tuple(vm.start) == tuple(self.maze.start) and tuple(vm.goal) == tuple(self.maze.goal)
         return {"ball_cell": tuple(w.ball_cell), "ball_xy": w.ball_xy, "moves": self.moves,
                 "solvable": self._optimal is not None, "optimal_moves": self._optimal,
                 "layout_hash": self.maze.layout_hash, "sim_time": self.sim_time,
                 "vision_cell": tuple(self._vision_cell), "vision_ok": bool(self._vision_ok),
                 "vision_error": self._vision_error, "vision_failures": self.vision_failures,
-                "vision_maze_ok": maze_ok}
+                "vision_maze_ok": maze_ok, "vision_block": int(self.vision_block),
+                "variation": self.episode_variation.as_info() if self.episode_variation is not None else None}
 
-
-
-def _mix(dists: list[dict]) -> dict:
-    """The uniform mixture of successor distributions (the random tilt's draw)."""
-    out: dict = {}
-    for dist in dists:
-        for s2, p in dist.items():
-            out[s2] = out.get(s2, 0.0) + p / len(dists)
-    return out
-
-
-def _tabular(per_sa: list[list[dict]], like: TabularModel, goal_reward: float, step_cost: float) -> TabularModel:
-    """A `TabularModel` from per-(state, action) successor distributions, on ``like``'s states."""
-    n, na = len(per_sa), len(per_sa[0])
-    width = max(len(d) for row in per_sa for d in row)
-    succ = np.zeros((n, na, width), dtype=np.int64)
-    prob = np.zeros((n, na, width))
-    for s in range(n):
-        for a in range(na):
-            succ[s, a, :] = s  # padding entries carry zero probability
-            for j, (s2, p) in enumerate(sorted(per_sa[s][a].items())):
-                succ[s, a, j], prob[s, a, j] = s2, p
-    terminal = like.terminal.copy()
-    reward = np.where(terminal[succ], goal_reward, -step_cost)
-    g = np.flatnonzero(terminal)
-    succ[g] = g[:, None, None]
-    reward[g] = 0.0
-    return TabularModel(succ=succ, prob=prob, reward=reward, terminal=terminal, cells=like.cells, index=like.index)
-
-
-def _random_axis_model(model9: TabularModel, goal_reward: float, step_cost: float) -> TabularModel:
-    """The env's five actions from a model of all eight tilts (actions 1..8: NE, NW, SW, SE, N, E, S, W):
-    1..4 as they are, 0 the uniform mixture of the four axis tilts (the env's random tilt)."""
-    n = model9.n_states
-    per_sa = []
-    for s in range(n):
-        dists = []
-        for a in range(1, 9):
-            dist: dict = {}
-            for s2, p in zip(model9.succ[s, a], model9.prob[s, a]):
-                if p > 0:
-                    dist[int(s2)] = dist.get(int(s2), 0.0) + float(p)
-            dists.append(dist)
-        per_sa.append([_mix(dists[4:])] + dists[:4])
-    return _tabular(per_sa, model9, goal_reward, step_cost)

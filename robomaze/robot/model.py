@@ -10,9 +10,12 @@ with
   same reduction `robomaze.robot.kinematics` makes in Pinocchio);
 * the seven right-arm joints with armature, damping and position actuators whose
   gains are pinned in `ARM_GAINS` (tests check them and the behaviour they give);
-* gravity compensation on the arm (``body.gravcomp``): the real iCub's position
-  loops hold the arm against gravity; without it a stiff position servo would
-  sag by ``m g l / kp`` and the board's tilt would depend on its load;
+* actuator torque limits ``forcerange`` of +-`ARM_TORQUE_LIMIT` (12 N m, cited there);
+* optional gravity compensation of the arm's own links (``gravcomp=True``, the
+  bare-arm default used by the model tests). The scene with the board
+  (`robomaze.robot.scene`) turns it off: there the arm carries its links and the
+  board through its joints and the servos' integral action holds the pose
+  (`IcubBoardWorld`), as the real iCub's PID position loops do;
 * no robot contacts at all: the URDF's collision meshes overlap at every joint
   and, when they touch, the whole body goes unstable (REFERENCES.md). Robot geoms
   get ``contype = conaffinity = 0``. Nothing is lost: the board is rigidly held
@@ -72,6 +75,14 @@ ARM_GAINS: dict[str, tuple[float, float, float, float]] = {
     "r_wrist_yaw": (20.0, 2.0, 0.01, 0.2),
 }
 TIMESTEP = 0.002
+# Joint torque limits [N m] (actuator ``forcerange``). The URDF's effort="50000" is a
+# placeholder; IIT's figure for the arms is 12 N m ("arms-max-torque: 12", D. Pucci in
+# robotology/community#186, the maximum desired joint torque used in torque-controlled
+# experiments on iCub). The wrist joints are driven by smaller motors through tendons:
+# robomaze keeps the same 12 N m for them (no per-joint figure is published), so a
+# sagging wrist is limited by its gains, not by this bound.
+ARM_TORQUE_LIMIT = 12.0
+ARM_TORQUE_SOURCE = "robotology/community#186 (arms-max-torque: 12 N m)"
 
 
 def share_dir() -> str:
@@ -151,6 +162,8 @@ def icub_spec(*, base_pos=(0.0, 0.0, 0.0), gains: dict | None = None,
         act.set_to_position(kp=kp, kv=kv)
         act.ctrllimited = mujoco.mjtLimited.mjLIMITED_TRUE
         act.ctrlrange = np.array(joint.range)
+        act.forcelimited = mujoco.mjtLimited.mjLIMITED_TRUE
+        act.forcerange = np.array([-ARM_TORQUE_LIMIT, ARM_TORQUE_LIMIT])
     hand_bodies = set(HAND_GROUP_BODIES)
     for geom in spec.geoms:
         geom.contype = 0

@@ -28,19 +28,21 @@ Geometry (robomaze's choices, iCub root frame: x backwards, y right, z up):
 from __future__ import annotations
 
 import math
+from collections import deque
 
 import mujoco
 import numpy as np
 import pinocchio as pin
 
 from robomaze.maze.board import (HIDDEN_GROUP, MARKER_NAMES, BoardGeometry, board_geometry, build_board,
-                                 hold_in_pocket)
+                                 damping_ratio_for_restitution, hold_in_pocket)
 from robomaze.maze.layout import Cell, Maze
 from robomaze.maze.physics import BoardBall, MacroResult
 
 from . import model as rm
 from .kinematics import ArmKinematics
 from .tilt import BOARD_FRAME, TiltController
+from .variation import EpisodeVariation
 
 BASE_POS = (0.0, 0.0, 0.60)  # root_link (waist) height above the floor
 BOARD_SIZE = 0.24  # m: an iCub-sized board (the physics board's default is 0.30)
@@ -123,7 +125,9 @@ def icub_board_spec(maze: Maze, *, base_pos=BASE_POS, board_size: float = BOARD_
         raise ValueError("origin is fixed to 'handle' for a board held by the hand")
     geo = board_geometry(maze, board_size=board_size, origin="handle", **board_kwargs)
     kin, q_level, level = arm_setup(geo, base_pos=base_pos)
-    spec = rm.icub_spec(base_pos=base_pos)
+    # No gravity compensation anywhere: the arm carries its links and the board
+    # through its joints; `IcubBoardWorld`'s servos hold them with integral action.
+    spec = rm.icub_spec(base_pos=base_pos, gravcomp=False)
     spec.modelname = "icub_ball_maze"
     # Solver settings of the physics board (robomaze.maze.physics), which the ball needs.
     spec.option.cone = mujoco.mjtCone.mjCONE_PYRAMIDAL
@@ -147,11 +151,7 @@ def icub_board_spec(maze: Maze, *, base_pos=BASE_POS, board_size: float = BOARD_
     hand = spec.body(rm.HAND_FRAME)
     mount_pose = grip_pose().inverse()
     mount = hand.add_body(name="board_mount", pos=mount_pose.translation.tolist(), quat=_quat(mount_pose.rotation))
-    board = build_board(mount, geo)
-    # The arm's servos hold the board like the real robot's position loops: its
-    # weight (not the ball's) is compensated, as on the physics board's mount.
-    board.gravcomp = 1.0
-    mount.gravcomp = 1.0
+    build_board(mount, geo)
     # Eye camera: world pose from the level board, expressed in the (fixed) head frame.
     eye = np.asarray(base_pos, dtype=float) + np.asarray(EYE_POS)
     cam_rot = _look_rotation(eye, level.translation, level.rotation[:, 1])
@@ -177,11 +177,27 @@ class IcubBoardWorld(BoardBall):
     ``max_wait`` for the ball to rest, ``rest_speed`` the speed under which it
     counts as resting (for 0.1 s). The arm's targets are updated every
     ``control_dt`` (100 Hz, the rate of iCub's position-direct interface).
+
+    The servos: MuJoCo position actuators (P and D, `robomaze.robot.model.ARM_GAINS`,
+    torque-limited to ``forcerange``) plus an integral term run at the control rate,
+    ``integral_gain`` (1/s): the command sent is ``target - bias + integral_gain *
+    integral(target - measured)``, wound up to at most ``integral_limit`` rad. Nothing
+    compensates gravity: the integral term holds the board's weight, as iCub's PID
+    position loops do. `reset` starts the integrator where a servo holding the level
+    board at rest has settled (the static torque at that pose), so an episode starts
+    with the board level and still.
+
+    ``rolling`` (Coulomb rolling resistance coefficient, BRIO-like 0.0012) and
+    ``restitution`` (wall restitution, 0.11) are the nominal ball; ``ball_drag``
+    (1/s, 0: none) keeps the physics board's viscous drag as an option.
+    `apply_variation` puts one episode's drawn deviations in (`robomaze.robot.variation`).
     """
 
     def __init__(self, maze: Maze, *, tilt_deg: float = 6.0, diagonal_ratio: float = 1.0, move_time: float = 0.5,
                  max_wait: float = 3.0,
                  rest_speed: float = 0.01, settle_time: float = 0.3, control_dt: float = 0.01,
+                 rolling: float = 0.0012, restitution: float = 0.11, ball_drag: float = 0.0,
+                 integral_gain: float = 10.0, integral_limit: float = 0.2,
                  board_size: float = BOARD_SIZE, **board_kwargs):
         if max_wait <= 0:
             raise ValueError(f"max_wait must be > 0 s, got {max_wait}")
@@ -189,6 +205,11 @@ class IcubBoardWorld(BoardBall):
             raise ValueError(f"settle_time must be >= 0 s, got {settle_time}")
         if not 0.0 < control_dt <= 0.05:
             raise ValueError(f"control_dt must lie in (0, 0.05] s, got {control_dt}")
+        if rolling < 0 or ball_drag < 0:
+            raise ValueError(f"rolling and ball_drag must be >= 0, got {rolling}, {ball_drag}")
+        if integral_gain < 0 or integral_limit <= 0:
+            raise ValueError(f"integral_gain must be >= 0 and integral_limit > 0, got {integral_gain}, "
+                             f"{integral_limit}")
         self.control_dt = float(control_dt)
         spec, self.geo, self.kin, self.q_level = icub_board_spec(maze, board_size=board_size, **board_kwargs)
         self.model = spec.compile()
@@ -197,8 +218,17 @@ class IcubBoardWorld(BoardBall):
         self.controller = TiltController(self.kin, self.q_level, tilt_deg=tilt_deg, move_time=move_time,
                                          diagonal_ratio=diagonal_ratio)
         self.max_wait, self.rest_speed, self.settle_time = float(max_wait), float(rest_speed), float(settle_time)
+        self.integral_gain, self.integral_limit = float(integral_gain), float(integral_limit)
         m = self.model
         self._qa, self._act = rm.arm_qpos_adr(m), rm.arm_actuators(m)
+        self._va = rm.arm_dof_adr(m)
+        self._kp = np.array([m.actuator_gainprm[a, 0] for a in self._act])
+        # Velocity feedforward: a P-D servo following a moving target lags by kv/kp times
+        # its speed; the command leads by as much (otherwise the integrator winds up on that lag).
+        self._lead = np.array([-m.actuator_biasprm[a, 2] for a in self._act]) / self._kp
+        # Commands are targets beyond which the joint limits stop the arm anyway:
+        # the integral term may push a command past a limit by its wind-up bound.
+        m.actuator_ctrlrange[self._act] += np.array([-1.0, 1.0]) * self.integral_limit
         self._qb = np.array([m.joint(n).qposadr[0] for n in ("ball_x", "ball_y", "ball_z")])
         self._vb = np.array([m.joint(n).dofadr[0] for n in ("ball_x", "ball_y", "ball_z")])
         rot = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, "ball_rot")  # only in the board's "spin" model
@@ -206,31 +236,104 @@ class IcubBoardWorld(BoardBall):
         self._vrot = int(m.jnt_dofadr[rot]) if rot >= 0 else None
         self._board = m.body("board").id
         self._centre_site = m.site("board_center").id
+        self._ball_mass = float(m.body_mass[m.body("ball").id])
+        self._walls = np.array([g for g in range(m.ngeom) if (m.geom(g).name or "").startswith(("wall", "rim"))])
+        self._eye = m.camera("eye").id
+        self._eye_nominal = (m.cam_pos[self._eye].copy(), m.cam_quat[self._eye].copy())
+        self.nominal = EpisodeVariation.nominal({"rolling": float(rolling), "restitution": float(restitution)})
+        self.ball_drag = float(ball_drag)
         self._renderers: dict = {}
         self.last_stats: dict = {}
+        self.apply_variation(self.nominal)
+
+    # ------------------------------------------------------------ variation
+    def apply_variation(self, var: EpisodeVariation) -> None:
+        """Use one episode's deviations (servo bias, noise and latency, the ball's rolling
+        resistance and the walls' restitution, the eye camera's pose) and `reset`."""
+        m = self.model
+        self.variation = var
+        g = float(np.linalg.norm(m.opt.gravity))
+        for adr in self._vb[:2]:
+            m.dof_frictionloss[adr] = var.rolling * self._ball_mass * g
+            m.dof_damping[adr] = self.ball_drag * self._ball_mass
+        # MuJoCo mixes the ball's (damping ratio 1) and the wall's solref half and half;
+        # the wall's ratio is set so that the mixed contact has the restitution's ratio.
+        zeta = 2.0 * damping_ratio_for_restitution(var.restitution) - 1.0
+        if zeta <= 0:
+            raise ValueError(f"restitution {var.restitution} is beyond what a wall contact can give here")
+        m.geom_solref[self._walls, 1] = zeta
+        pos, quat = self._eye_nominal
+        rot = np.zeros(9)
+        mujoco.mju_quat2Mat(rot, quat)
+        m.cam_pos[self._eye] = pos + rot.reshape(3, 3) @ var.camera_offset
+        dq = np.zeros(4)
+        mujoco.mju_axisAngle2Quat(dq, var.camera_rotvec if np.any(var.camera_rotvec) else np.array([0.0, 0, 1]),
+                                  float(np.linalg.norm(var.camera_rotvec)))
+        q = np.zeros(4)
+        mujoco.mju_mulQuat(q, quat, dq)
+        m.cam_quat[self._eye] = q
         self.reset()
 
     # ------------------------------------------------------------------ state
     def reset(self, ball_xy=None) -> None:
-        """Arm at the level configuration, at rest; ball at rest at ``ball_xy`` (board frame; default start)."""
-        mujoco.mj_resetData(self.model, self.data)
-        self.data.qpos[self._qa] = self.q_level
-        self.data.ctrl[self._act] = self.q_level
+        """Arm holding the level pose, at rest, its servos settled; ball at rest at
+        ``ball_xy`` (board frame; default start)."""
+        m, d = self.model, self.data
+        mujoco.mj_resetData(m, d)
+        bias = self.variation.servo_bias
+        # The servo believes it holds q_level: the joints sit at q_level - bias.
+        d.qpos[self._qa] = self.q_level - bias
         self.set_ball(self.geo.cell_center(self.maze.start) if ball_xy is None else ball_xy)
+        mujoco.mj_forward(m, d)
+        # The settled integrator: its term carries the static joint torques at this pose.
+        held = d.qfrc_bias[self._va] / self._kp
+        ki = self.integral_gain
+        self._integral = held / ki if ki > 0 else np.zeros(7)
+        self._cmd = self.q_level.copy()
+        self._pipe = deque([self._cmd.copy()] * (self.variation.latency_steps + 1))
+        self._last = self._cmd.copy()
+        d.ctrl[self._act] = self.q_level - bias + (ki * self._integral if ki > 0 else 0.0)
+
+    def servo(self, target=None) -> None:
+        """One control period's command: ``target`` (or the last one), delayed by the
+        episode's latency, through the servo's bias and integral term."""
+        if target is not None:
+            self._cmd = np.asarray(target, dtype=float)
+        self._pipe.append(self._cmd)
+        desired = self._pipe.popleft()
+        lead = self._lead * (desired - self._last) / self.control_dt
+        self._last = desired
+        bias = self.variation.servo_bias
+        d = self.data
+        if self.integral_gain > 0:
+            measured = d.qpos[self._qa] + bias
+            # Conditional integration (anti-windup): the term integrates only while the
+            # command holds still; along a moving command it would wind up on the
+            # servo's transient lag and overshoot the tilt.
+            moving = float(np.abs(lead).max()) > 0.0
+            self._integral = self._integral if moving else np.clip(self._integral + (desired - measured) * self.control_dt,
+                                     -self.integral_limit / self.integral_gain,
+                                     self.integral_limit / self.integral_gain)
+            d.ctrl[self._act] = desired - bias + lead + self.integral_gain * self._integral
+        else:
+            d.ctrl[self._act] = desired - bias + lead
 
     _STATE = mujoco.mjtState.mjSTATE_INTEGRATION
 
     def get_state(self):
-        """The full integration state (time, qpos, qvel, ctrl, warm start, ...) and the pocket's catch."""
+        """The full integration state (time, qpos, qvel, ctrl, warm start, ...), the pocket's catch
+        and the servos' state (integrator, command, latency line)."""
         buf = np.empty(mujoco.mj_stateSize(self.model, self._STATE))
         mujoco.mj_getState(self.model, self.data, buf, self._STATE)
-        return buf, self._held
+        return buf, self._held, (self._integral.copy(), self._cmd.copy(), [p.copy() for p in self._pipe], self._last.copy())
 
     def set_state(self, state) -> None:
         """Restore a `get_state` snapshot: the simulation continues exactly as it did from there."""
-        buf, held = state
+        buf, held, (integral, cmd, pipe, last) = state
         mujoco.mj_setState(self.model, self.data, np.asarray(buf), self._STATE)
         self._held = bool(held)
+        self._integral, self._cmd, self._pipe = integral.copy(), cmd.copy(), deque(p.copy() for p in pipe)
+        self._last = last.copy()
         hold_in_pocket(self.model, self.geo, hold=self._held)
         mujoco.mj_forward(self.model, self.data)
 
@@ -263,10 +366,12 @@ class IcubBoardWorld(BoardBall):
         mujoco.mj_step(self.model, self.data, nstep=int(n))
 
     # ------------------------------------------------------------------ macro
-    def macro_tilt(self, direction, *, on_frame=None, frame_dt: float = 1 / 15) -> MacroResult:
+    def macro_tilt(self, direction, *, on_frame=None, frame_dt: float = 1 / 15, joint_error=None) -> MacroResult:
         """Tilt towards ``(d_row, d_col)`` with the arm, wait until the ball rests
-        (or ``max_wait``), level. ``last_stats`` then holds the phase durations,
-        the board centre's largest drift and the largest tilt reached."""
+        (or ``max_wait``), level. ``joint_error`` (7 rad, optional): this action's
+        servo tracking error, faded in with the tilt and out with the levelling.
+        ``last_stats`` then holds the phase durations, the board centre's largest
+        drift, the largest tilt reached and the largest joint torque."""
         m, d = self.model, self.data
         dt = m.opt.timestep
         chunk = max(1, int(round(self.control_dt / dt)))
@@ -279,11 +384,19 @@ class IcubBoardWorld(BoardBall):
         path = [self.ball_cell]
         state = {"captured": self.capture_check(), "drift": 0.0, "tilt": 0.0, "next_frame": t0}
 
-        def advance(ctrl=None):
+        err = None if joint_error is None else np.asarray(joint_error, dtype=float)
+        if err is not None and err.shape != (7,):
+            raise ValueError(f"joint_error must have 7 entries (one per arm joint), got shape {err.shape}")
+        state["torque"] = 0.0
+
+        def advance(target=None, traj=None, t=0.0):
             # One control period: new servo targets, then `chunk` physics steps.
-            if ctrl is not None:
-                d.ctrl[self._act] = ctrl
+            if target is not None and err is not None:
+                frac = traj.angle(t) / traj.tilt if traj.tilt else 0.0
+                target = target + err * frac
+            self.servo(target)
             mujoco.mj_step(m, d, nstep=chunk)
+            state["torque"] = max(state["torque"], float(np.abs(d.actuator_force[self._act]).max()))
             cell = self.ball_cell
             if cell != path[-1]:
                 path.append(cell)
@@ -297,7 +410,7 @@ class IcubBoardWorld(BoardBall):
 
         n_move = int(round(out.duration / cdt))
         for i in range(1, n_move + 1):
-            advance(out(i * cdt))
+            advance(out(i * cdt), out, i * cdt)
         t_tilted = self.time
         settled, rest = False, 0
         need = max(1, int(round(0.1 / cdt)))
@@ -312,13 +425,14 @@ class IcubBoardWorld(BoardBall):
                 rest = 0
         t_wait = self.time
         for i in range(1, n_move + 1):
-            advance(back(i * cdt))
+            advance(back(i * cdt), back, i * cdt)
         for _ in range(int(round(self.settle_time / cdt))):
             advance()
         captured = state["captured"]
         self.last_stats = {"tilt_s": t_tilted - t0, "wait_s": t_wait - t_tilted, "level_s": self.time - t_wait,
                            "duration_s": self.time - t0, "centre_drift_m": state["drift"],
-                           "max_tilt_deg": state["tilt"], "settled": settled or captured}
+                           "max_tilt_deg": state["tilt"], "max_torque_nm": state["torque"],
+                           "settled": settled or captured}
         return MacroResult(rest_cell=goal if captured else self.ball_cell, path=path, captured=captured,
                            settled=settled or captured, duration=self.time - t0)
 
