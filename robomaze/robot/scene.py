@@ -119,6 +119,19 @@ def arm_setup(geo: BoardGeometry, *, base_pos=BASE_POS):
     return kin, res.q, level
 
 
+# The servos that hold the board: the pinned arm gains (robomaze.robot.model) doubled in
+# P and D. With the board's 0.52 kg carried by the joints, the pinned gains let the board's
+# centre drift up to 3.8 mm along a tilt and leave 0.19 degrees of tilt 0.3 s after
+# levelling; doubled, 1.6 mm and 0.07 degrees (measured on a 16x16 board, four diagonals),
+# with torques of ~3 N m, well inside the 12 N m limit.
+HOLDING_GAIN_SCALE = 2.0
+
+
+def holding_gains() -> dict:
+    return {k: (kp * HOLDING_GAIN_SCALE, kv * HOLDING_GAIN_SCALE, arm, damp)
+            for k, (kp, kv, arm, damp) in rm.ARM_GAINS.items()}
+
+
 def icub_board_spec(maze: Maze, *, base_pos=BASE_POS, board_size: float = BOARD_SIZE, **board_kwargs):
     """Robot + board + cameras. Returns ``(spec, geo, kin, q_level)``."""
     if "origin" in board_kwargs:
@@ -127,7 +140,7 @@ def icub_board_spec(maze: Maze, *, base_pos=BASE_POS, board_size: float = BOARD_
     kin, q_level, level = arm_setup(geo, base_pos=base_pos)
     # No gravity compensation anywhere: the arm carries its links and the board
     # through its joints; `IcubBoardWorld`'s servos hold them with integral action.
-    spec = rm.icub_spec(base_pos=base_pos, gravcomp=False)
+    spec = rm.icub_spec(base_pos=base_pos, gravcomp=False, gains=holding_gains())
     spec.modelname = "icub_ball_maze"
     # Solver settings of the physics board (robomaze.maze.physics), which the ball needs.
     spec.option.cone = mujoco.mjtCone.mjCONE_PYRAMIDAL
