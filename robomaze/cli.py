@@ -49,7 +49,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--observe", choices=("state", "camera"), default="state",
                    help="camera: plan and act only on the vision pipeline's reading of the top camera "
                         "(needs --world physics)")
-    p.add_argument("--grid", type=int, default=32, help="vision grid size n for --observe camera (default 32)")
+    p.add_argument("--grid", type=int, default=32,
+                   help="vision grid size n for --observe camera and --world icub (default 32)")
 
     p = sub.add_parser("eval", help="solve many mazes and report solve and refusal rates")
     _add_maze_args(p, layout=False)
@@ -58,6 +59,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--unsolvable", type=int, default=0, metavar="K", help="add K generated unsolvable mazes")
     p.add_argument("--layouts", metavar="DIR", help="evaluate every *.txt layout in DIR instead")
     p.add_argument("--rows", metavar="FILE.jsonl", help="also write one JSON row per maze")
+    p.add_argument("--grid", type=int, default=32, help="the iCub eye's vision grid n (--world icub; default 32)")
 
     p = sub.add_parser("run", help="one train-then-evaluate run of an agent on an env")
     p.add_argument("--env", required=True)

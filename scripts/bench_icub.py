@@ -71,7 +71,7 @@ def figures(out_dir: str, seed: int = 6) -> list[str]:
     os.makedirs(out_dir, exist_ok=True)
     env = IcubMazeEnv(layout=generate(16, seed=seed), render_mode="rgb_array", render_width=480, render_height=360)
     env.reset(seed=seed)
-    policy = plan(env.tabular_model(), env.maze, "value-iteration", budget=None, seed=seed)
+    policy = plan(env.tabular_model(), env.vision_maze, "value-iteration", budget=None, seed=seed)
     env.show_policy(policy.actions)
     paths = [os.path.join(out_dir, "icub_scene_and_eye.png")]
     imageio.imwrite(paths[0], env.render())
@@ -114,7 +114,7 @@ def loop_study(mazes: int, seed: int) -> dict:
             if not env.solvable:
                 failures += info["vision_failures"]
                 continue
-            policy = plan(env.tabular_model(), env.maze, "value-iteration", budget=None, seed=maze_seed)
+            policy = plan(env.tabular_model(), env.vision_maze, "value-iteration", budget=None, seed=maze_seed)
             term = trunc = False
             n = 0
             while not (term or trunc):

@@ -219,3 +219,11 @@ def test_a_32_cell_maze_is_read_at_32_and_the_planner_uses_the_nominal_board(mon
     assert got["world_kwargs"]["restitution"] == e.world.nominal.restitution
     assert not any(k in got["world_kwargs"] for k in ("servo_bias", "latency", "camera"))
     e.close()
+
+
+def test_cli_refuses_a_grid_below_the_maze_resolution(capsys):
+    from robomaze.cli import main
+
+    assert main(["eval", "--world", "icub", "--size", "16", "--grid", "12", "--mazes", "1"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "grid 12 is below the maze's resolution (16 cells a side)" in err[0]
