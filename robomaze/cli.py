@@ -60,6 +60,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--layouts", metavar="DIR", help="evaluate every *.txt layout in DIR instead")
     p.add_argument("--rows", metavar="FILE.jsonl", help="also write one JSON row per maze")
     p.add_argument("--grid", type=int, default=32, help="the iCub eye's vision grid n (--world icub; default 32)")
+    p.add_argument("--model", choices=("mdp", "reachable", "sampled"), default=None,
+                   help="the planner's model in the physical worlds (default: the env's own)")
 
     p = sub.add_parser("run", help="one train-then-evaluate run of an agent on an env")
     p.add_argument("--env", required=True)

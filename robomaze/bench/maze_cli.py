@@ -92,6 +92,8 @@ def _world_kwargs(args) -> dict:
         kw["render_mode"] = "rgb_array"
     if getattr(args, "world", None) == "icub" and getattr(args, "grid", None) is not None:
         kw["grid"] = args.grid  # the eye's vision grid (default 32, whatever the maze)
+    if getattr(args, "world", None) in ("physics", "icub") and getattr(args, "model", None) is not None:
+        kw["model"] = args.model  # the plain tilt MDP or a physics-sampled model
     return kw
 
 
