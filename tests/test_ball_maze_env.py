@@ -116,6 +116,10 @@ def test_pixels_and_macro_render_frames():
     frames = env.render()
     assert isinstance(frames, list) and len(frames) >= 4 and all(f.shape == (48, 64, 3) for f in frames)
     assert not np.array_equal(frames[0], frames[-1])  # the board tilts and the ball moves
+    with pytest.raises(RuntimeError, match="obs_mode='state'"):  # no true layout handed out with pixels
+        env.tabular_model()
+    with pytest.raises(RuntimeError, match="obs_mode='state'"):
+        env.solvable
 
 
 def test_sampled_model_plans_a_solve():

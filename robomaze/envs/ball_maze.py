@@ -100,7 +100,9 @@ class BallMazeEnv(gym.Env):
     start measured on a noise-free copy of this board,
     `robomaze.maze.sampled.reachable_model`; "sampled": a model estimated
     from ``samples`` physics runs per cell and tilt,
-    `robomaze.maze.sampled.sample_model`); ``tilt_noise`` (0.5 degrees):
+    `robomaze.maze.sampled.sample_model`; with ``obs_mode="pixels"``
+    ``tabular_model()`` and ``solvable`` raise: the agent reads the board from
+    its frames); ``tilt_noise`` (0.5 degrees):
     standard deviation of the servo-target error added to both axes in each
     macro tilt, drawn from ``self.np_random`` (a real wrist is not exact; the
     noise also keeps a policy from looping forever where physics and the MDP
@@ -348,11 +350,21 @@ class BallMazeEnv(gym.Env):
 
     @property
     def solvable(self) -> bool:
-        """Whether the current maze can be solved under the tilt MDP."""
+        """Whether the current maze can be solved under the tilt MDP (``obs_mode="state"`` only)."""
+        self._require_state_mode("solvable")
         return self._optimal is not None
 
+    def _require_state_mode(self, what: str) -> None:
+        # With pixels the agent sees only frames: the true layout is not its to plan on.
+        if self.obs_mode != "state":
+            raise RuntimeError(f"{what} plans on the true layout and is offered only with obs_mode='state'; with "
+                               "obs_mode='pixels' the agent reads the board from its frames (robomaze.vision) "
+                               "and builds its model from that reading")
+
     def tabular_model(self):
-        """A model to plan on: the exact tilt MDP, or one sampled from this board's physics."""
+        """A model to plan on: the exact tilt MDP, or one sampled from this board's physics
+        (``obs_mode="state"`` only)."""
+        self._require_state_mode("tabular_model()")
         if self.model_kind == "mdp":
             return tilt_model(self.maze, action_set=self.action_set, goal_reward=self.goal_reward,
                               step_cost=self.step_cost)
