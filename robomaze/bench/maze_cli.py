@@ -65,6 +65,9 @@ def solve(args) -> int:
                   wall_time_s=round(time.perf_counter() - t0, 4))
     if hasattr(inner, "sim_time"):
         result["sim_time_s"] = round(float(inner.sim_time), 4)
+    if hasattr(inner, "vision_block"):  # the iCub's eye: the grid it read at and the block it inferred
+        result.update(vision_grid=inner.grid, vision_block=inner.vision_block,
+                      planning_grid=list(inner.vision_maze.shape) if inner.vision_maze is not None else None)
     if args.video:
         result["video"] = args.video
     if args.figures and policy is not None:
