@@ -227,3 +227,15 @@ def test_cli_refuses_a_grid_below_the_maze_resolution(capsys):
     assert main(["eval", "--world", "icub", "--size", "16", "--grid", "12", "--mazes", "1"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "grid 12 is below the maze's resolution (16 cells a side)" in err[0]
+
+
+def test_eval_reports_agreement_along_episodes_and_from_rest():
+    from robomaze.agents.maze import summarize
+
+    rows = [{"solvable": True, "solved": True, "refused": False, "moves": 4, "optimal_moves": 4, "return": 0.97,
+             "mdp_agree_n": 3, "mdp_rest_n": 1, "mdp_rest_agree_n": 0},
+            {"solvable": True, "solved": True, "refused": False, "moves": 6, "optimal_moves": 4, "return": 0.95,
+             "mdp_agree_n": 6, "mdp_rest_n": 1, "mdp_rest_agree_n": 1}]
+    s = summarize(rows, wall_time_s=1.0)
+    assert s["mdp_agreement"] == pytest.approx(9 / 10)  # every tilt of every episode
+    assert s["mdp_agreement_rest"] == pytest.approx(1 / 2)  # first tilts: the ball at rest on the start's centre
