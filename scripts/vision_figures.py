@@ -19,7 +19,8 @@ import numpy as np
 
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
 
-from robomaze.bench.vision_cli import MujocoScenes, write_figures  # noqa: E402
+from robomaze.bench.vision_cli import write_figures  # noqa: E402
+from robomaze.maze.camera_scenes import MujocoScenes  # noqa: E402
 from robomaze.maze import generate  # noqa: E402
 from robomaze.vision import VisionPipeline  # noqa: E402
 
@@ -32,7 +33,7 @@ def main() -> int:
     args = ap.parse_args()
     maze = generate(16, kind="perfect", seed=args.seed)
     # Noise-free frames keep the page's PNGs small; `robomaze vision-eval` adds sensor noise.
-    sc = MujocoScenes(noise=(0.0, 0.0)).render(maze, np.random.default_rng(args.seed), jitter_deg=5.0,
+    sc = MujocoScenes(noise=(0.0, 0.0), camera="top", conditions="clean").render(maze, np.random.default_rng(args.seed), jitter_deg=5.0,
                                                hide_marker=False)
     os.makedirs(args.out, exist_ok=True)
     cv2.imwrite(os.path.join(args.out, "frame_online.png"), cv2.cvtColor(sc.online, cv2.COLOR_RGB2BGR))

@@ -32,7 +32,8 @@ import numpy as np
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
 
 from robomaze.agents.tabular import value_iteration  # noqa: E402
-from robomaze.bench.vision_cli import MujocoScenes, truth_cell  # noqa: E402
+from robomaze.bench.vision_score import truth_cell  # noqa: E402
+from robomaze.maze.camera_scenes import MujocoScenes  # noqa: E402
 from robomaze.maze import Maze, generate, load_layouts, solvable, tilt_model  # noqa: E402
 from robomaze.vision import VisionError, VisionPipeline  # noqa: E402
 
@@ -66,7 +67,7 @@ def main() -> int:
         i += 1
     mazes = mazes[: args.scenes]
     rng = np.random.default_rng(args.seed)
-    source = MujocoScenes()
+    source = MujocoScenes(camera="top", conditions="clean")
     stats = {n: {"acc": [], "exact": [], "conn": [], "tilt": [], "false_open": [], "ball": [], "loss": [],
                  "cover": [], "vi_ms": [], "vi_iters": [], "fail": {}} for n in GRIDS}
     t0 = time.perf_counter()

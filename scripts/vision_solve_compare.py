@@ -3,7 +3,7 @@
 For each maze (generated from the seed, plus K sealed unsolvable ones) two
 episodes run on `robomaze/BallMaze-v0` (macro tilts): the *state* agent plans on
 the env's exact tilt MDP and acts on ``obs['ball']``; the *camera* agent
-(`robomaze.bench.vision_cli.CameraAgent`) sees only 640x480 frames of the top
+(`robomaze.agents.camera.CameraAgent`) sees only 640x480 frames of the top
 camera, extracts the grid (32 x 32 by default), plans on the extracted maze's
 tilt MDP and reads the ball's cell each step. Prints solve rate, moves over
 optimal, refusals on sealed mazes and vision failures for both.
@@ -26,7 +26,8 @@ sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
 import gymnasium as gym  # noqa: E402
 
 import robomaze  # noqa: E402,F401  (registers the envs)
-from robomaze.bench.vision_cli import FRAME_SIZE, camera_episode, state_episode  # noqa: E402
+from robomaze.agents.camera import camera_episode, state_episode  # noqa: E402
+from robomaze.bench.vision_score import FRAME_SIZE  # noqa: E402
 from robomaze.maze import generate  # noqa: E402
 
 

@@ -19,7 +19,7 @@ import numpy as np
 
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
 
-from robomaze.bench.vision_cli import MujocoScenes  # noqa: E402
+from robomaze.maze.camera_scenes import MujocoScenes  # noqa: E402
 from robomaze.maze import generate  # noqa: E402
 from robomaze.vision import VisionPipeline  # noqa: E402
 
@@ -41,7 +41,7 @@ def main() -> int:
     ap.add_argument("--grid", type=int, default=32)
     args = ap.parse_args()
     rng = np.random.default_rng(0)
-    src = MujocoScenes()
+    src = MujocoScenes(camera="top", conditions="clean")
     scenes = [src.render(generate(16, seed=i), rng, jitter_deg=5.0, hide_marker=False) for i in range(args.scenes)]
     load0 = os.getloadavg()[0]
     rows = []

@@ -7,7 +7,7 @@ import cv2
 import numpy as np
 import pytest
 
-from robomaze.bench.vision_cli import evaluate, pad_correct, summarize, truth_cell
+from robomaze.bench.vision_score import evaluate, pad_correct, summarize, truth_cell
 from robomaze.cli import main
 from robomaze.maze import generate
 from robomaze.vision.synth import CameraPose, Lighting, render

@@ -3,7 +3,8 @@
 import numpy as np
 import pytest
 
-from robomaze.bench.vision_cli import MujocoScenes, pad_correct, truth_cell
+from robomaze.bench.vision_score import pad_correct, truth_cell
+from robomaze.maze.camera_scenes import MujocoScenes
 from robomaze.maze import generate
 from robomaze.vision import BoardNotFoundError, MarkersNotFoundError, VisionPipeline
 
@@ -11,7 +12,7 @@ from robomaze.vision import BoardNotFoundError, MarkersNotFoundError, VisionPipe
 @pytest.fixture(scope="module")
 def scenes():
     rng = np.random.default_rng(7)
-    src = MujocoScenes()
+    src = MujocoScenes(camera="top", conditions="clean")
     return [src.render(generate(16, kind=k, seed=s), rng, jitter_deg=5.0, hide_marker=False)
             for k, s in (("perfect", 1), ("rooms", 2))]
 
@@ -36,7 +37,7 @@ def test_green_rim_needs_the_layout(scenes):
 
 
 def test_hidden_marker_scene_is_a_reported_failure():
-    sc = MujocoScenes().render(generate(16, seed=3), np.random.default_rng(1), jitter_deg=5.0, hide_marker=True)
+    sc = MujocoScenes(camera="top", conditions="clean").render(generate(16, seed=3), np.random.default_rng(1), jitter_deg=5.0, hide_marker=True)
     assert sc.hidden_marker is not None
     with pytest.raises(MarkersNotFoundError, match="found 3"):
         VisionPipeline(32, layout=sc.layout, camera=sc.camera).analyse_offline(sc.offline)
@@ -45,7 +46,7 @@ def test_hidden_marker_scene_is_a_reported_failure():
 def test_camera_agent_solves_and_refuses():
     gym = pytest.importorskip("gymnasium")
     import robomaze  # noqa: F401
-    from robomaze.bench.vision_cli import camera_episode
+    from robomaze.agents.camera import camera_episode
 
     env = gym.make("robomaze/BallMaze-v0", layout=generate(16, seed=0), obs_mode="pixels", camera="top",
                    width=640, height=480)

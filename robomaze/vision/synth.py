@@ -198,3 +198,35 @@ def random_scene(maze: Maze, rng: np.random.Generator, *, jitter_deg: float = 5.
     ball = tuple(float(v) for v in rests[rng.integers(len(rests))])
     hidden = int(rng.integers(4)) if rng.random() < hide_marker_rate else None
     return Scene(maze, pose, light, ball, hidden, int(rng.integers(2**31 - 1)), spec)
+
+
+class SyntheticScenes:
+    """Evaluation scenes of this module's board (flat, grey border, no renderer): the
+    `robomaze.vision.scene.RenderedScene` of a `random_scene`. ``conditions="real"``
+    adds the sensor of `robomaze.vision.conditions` (noise σ 2–8, JPEG 50–95) on top
+    of the scene's own lighting; the pose, tilt, blur and hand need the MuJoCo scenes."""
+
+    def __init__(self, conditions: str = "clean"):
+        from .conditions import NAMES
+
+        if conditions not in NAMES:
+            raise ValueError(f"unknown conditions {conditions!r}: expected one of {', '.join(NAMES)}")
+        self.conditions = conditions
+
+    def render(self, maze: Maze, rng: np.random.Generator, *, jitter_deg: float | None = None,
+               hide_marker: bool):
+        from .conditions import REAL, Draw, degrade
+        from .scene import RenderedScene
+
+        sc = random_scene(maze, rng, jitter_deg=5.0 if jitter_deg is None else jitter_deg,
+                          hide_marker_rate=1.0 if hide_marker else 0.0)
+        off, on = sc.frames()
+        cond = {"jitter_deg": 5.0 if jitter_deg is None else jitter_deg, "noise_sigma": sc.light.noise_sigma}
+        if self.conditions == "real":
+            d = Draw(noise_sigma=float(rng.uniform(*REAL.noise_sigma)),
+                     jpeg_quality=int(rng.integers(REAL.jpeg_quality[0], REAL.jpeg_quality[1] + 1)))
+            off, on = degrade(off, d, rng), degrade(on, d, rng)
+            cond.update(sensor_noise_sigma=d.noise_sigma, jpeg_quality=d.jpeg_quality)
+        # The synthetic camera keeps every marker in view (2.2 board sides away, ±jitter).
+        return RenderedScene(maze, off, on, sc.ball, sc.hidden_marker, None, None,
+                             markers_in_view=sc.hidden_marker is None, conditions=cond)

@@ -1,0 +1,225 @@
+"""Scoring the vision pipeline against the simulator's truth: `robomaze vision-eval`'s figures.
+
+`evaluate` draws N scenes (`robomaze.maze.camera_scenes.MujocoScenes`, or
+`robomaze.vision.synth.SyntheticScenes`), runs the pipeline on each (offline
+on the board without the ball, online with it), and `summarize` turns the
+per-scene rows into the JSON figures.
+
+Which scenes count where:
+
+* *readable*: every marker wholly in view and none hidden. ``read_rate`` is
+  the share of readable scenes the pipeline read (did not refuse); the
+  accuracies (``cell_accuracy``, ``exact_grid_rate``, ``ball_cell_accuracy``,
+  ``start_goal_accuracy``, ``connectivity_preserved``) are over the readable
+  scenes with a refused scene counted as wrong (0).
+* *hidden marker*: must be refused (``hidden_reported_rate``); a grid read
+  anyway and wrong is ``hidden_wrong_grid``.
+* *marker out of view* (cut by the frame edge): likewise
+  ``out_of_view_reported_rate`` and ``out_of_view_wrong_grid``.
+* timings are over the scenes read (``online_ms_median`` the median of each
+  scene's warm median).
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from collections import Counter
+
+import numpy as np
+
+from robomaze.maze import KINDS, generate
+from robomaze.vision import VisionError, VisionPipeline
+from robomaze.vision.conditions import NAMES as CONDITION_NAMES
+from robomaze.vision.scene import RenderedScene
+
+FRAME_SIZE = (640, 480)
+RENDERERS = ("mujoco", "synthetic")
+
+
+def truth_cell(maze_rc: tuple[float, float], maze_shape: tuple[int, int], n: int) -> tuple[int, int]:
+    """The n-grid cell holding a point given in maze-cell units."""
+    return (min(n - 1, int(np.floor(maze_rc[0] * n / maze_shape[0]))),
+            min(n - 1, int(np.floor(maze_rc[1] * n / maze_shape[1]))))
+
+
+def pad_correct(cell: tuple[int, int], truth: tuple[int, int], maze_shape: tuple[int, int], n: int) -> bool:
+    """A pad read at n-grid ``cell`` is right if that cell's centre lies in the true maze cell."""
+    return (int(np.floor((cell[0] + 0.5) * maze_shape[0] / n)), int(np.floor((cell[1] + 0.5) * maze_shape[1] / n))
+            ) == tuple(truth)
+
+
+def score_scene(scene: RenderedScene, n: int, *, repeats: int = 5) -> dict:
+    """Run the pipeline on one scene; a row of per-scene figures."""
+    pipe = VisionPipeline(n, layout=scene.layout, camera=scene.camera)
+    row: dict = {"maze": scene.maze.name, "size": int(scene.maze.shape[0]), "hidden_marker": scene.hidden_marker,
+                 "markers_in_view": bool(scene.markers_in_view), "conditions": scene.conditions}
+    truth = scene.maze.rasterize(n)
+    try:
+        t0 = time.perf_counter()
+        res = pipe.analyse_offline(scene.offline)
+        row["offline_ms"] = 1e3 * (time.perf_counter() - t0)
+        # Online analysis runs once per frame in a control loop: time it warm, as the
+        # median of a few repeats, in wall-clock and in process CPU time (this
+        # machine is shared, so wall-clock figures move with other people's load).
+        walls_ms, cpu_ms = [], []
+        for _ in range(repeats):
+            t0, c0 = time.perf_counter(), time.process_time()
+            now = pipe.analyse_online(scene.online)
+            walls_ms.append(1e3 * (time.perf_counter() - t0))
+            cpu_ms.append(1e3 * (time.process_time() - c0))
+        row["online_ms"] = float(np.median(walls_ms))
+        row["online_cpu_ms"] = float(np.median(cpu_ms))
+    except VisionError as exc:
+        row.update(failure=exc.reason, message=str(exc))
+        return row
+    row["failure"] = None
+    row["cell_accuracy"] = float((res.grid == truth).mean())
+    row["exact_grid"] = bool((res.grid == truth).all())
+    try:
+        seen = res.maze.connected
+    except VisionError:
+        seen = None
+    row["connectivity_preserved"] = seen == scene.maze.connected
+    tb = truth_cell(scene.ball_grid, scene.maze.shape, n)
+    row["ball_cell_ok"] = now.ball_cell == tb
+    row["ball_error_cells"] = float(np.hypot(now.ball_position[0] - scene.ball_grid[0] * n / scene.maze.shape[0],
+                                             now.ball_position[1] - scene.ball_grid[1] * n / scene.maze.shape[1]))
+    row["ball_confirmed"] = bool(now.ball_confirmed)
+    row["start_goal_ok"] = (pad_correct(res.start, scene.maze.start, scene.maze.shape, n)
+                            and pad_correct(res.goal, scene.maze.goal, scene.maze.shape, n))
+    return row
+
+
+def _readable(r: dict) -> bool:
+    return r["hidden_marker"] is None and r.get("markers_in_view", True)
+
+
+def summarize(rows: list[dict]) -> dict:
+    ok = [r for r in rows if r["failure"] is None and r["hidden_marker"] is None]
+    hidden = [r for r in rows if r["hidden_marker"] is not None]
+    readable = [r for r in rows if _readable(r)]
+    out_of_view = [r for r in rows if r["hidden_marker"] is None and not r.get("markers_in_view", True)]
+    read = [r for r in readable if r["failure"] is None]
+
+    def acc(key):  # over readable scenes; a refused one counts as wrong
+        return float(np.mean([float(r[key]) if r["failure"] is None else 0.0 for r in readable])) if readable else None
+
+    mean = lambda key, rs=read: float(np.mean([float(r[key]) for r in rs])) if rs else None  # noqa: E731
+    pct = lambda key, q, rs=ok: float(np.percentile([r[key] for r in rs], q)) if rs else None  # noqa: E731
+    plain = [r for r in rows if r["hidden_marker"] is None]
+
+    def wrong(rs):
+        return sum(1 for r in rs if r["failure"] is None and not r.get("exact_grid", False))
+
+    return {
+        "n": len(rows),
+        "n_hidden_marker": len(hidden),
+        "n_read": len(ok),
+        "n_readable": len(readable),
+        "n_out_of_view": len(out_of_view),
+        "read_rate": (len(read) / len(readable)) if readable else None,
+        "cell_accuracy": acc("cell_accuracy"),
+        "exact_grid_rate": acc("exact_grid"),
+        "connectivity_preserved": acc("connectivity_preserved"),
+        "ball_cell_accuracy": acc("ball_cell_ok"),
+        "ball_error_cells_mean": mean("ball_error_cells"),
+        "ball_error_cells_max": max((r["ball_error_cells"] for r in read), default=None),
+        "hough_confirmed_rate": mean("ball_confirmed"),
+        "start_goal_accuracy": acc("start_goal_ok"),
+        "offline_ms": mean("offline_ms", ok),
+        "online_ms": mean("online_ms", ok),
+        "online_ms_median": pct("online_ms", 50),
+        "online_ms_p95": pct("online_ms", 95),
+        "online_cpu_ms": mean("online_cpu_ms", ok),
+        "failures": dict(Counter(r["failure"] for r in plain if r["failure"] is not None)),
+        "readable_failures": dict(Counter(r["failure"] for r in readable if r["failure"] is not None)),
+        "hidden_reported_rate": (sum(r["failure"] is not None for r in hidden) / len(hidden)) if hidden else None,
+        "hidden_wrong_grid": wrong(hidden),
+        "hidden_failures": dict(Counter(r["failure"] for r in hidden if r["failure"] is not None)),
+        "out_of_view_reported_rate": (sum(r["failure"] is not None for r in out_of_view) / len(out_of_view))
+        if out_of_view else None,
+        "out_of_view_wrong_grid": wrong(out_of_view),
+    }
+
+
+def parse_sizes(size) -> tuple[int, ...]:
+    """``16``, ``"16,32"`` or a sequence -> a tuple of maze sizes (cycled over scenes)."""
+    if isinstance(size, str):
+        try:
+            sizes = tuple(int(s) for s in size.split(",") if s.strip())
+        except ValueError:
+            raise ValueError(f"--size must be integers separated by commas, got {size!r}") from None
+    elif isinstance(size, int):
+        sizes = (size,)
+    else:
+        sizes = tuple(int(s) for s in size)
+    if not sizes or any(s < 7 for s in sizes):
+        raise ValueError(f"--size must be maze sizes >= 7, got {size!r}")
+    return sizes
+
+
+def make_source(renderer: str, camera: str, conditions):
+    if renderer == "mujoco":
+        from robomaze.maze.camera_scenes import MujocoScenes
+
+        return MujocoScenes(camera=camera, conditions=conditions)
+    if renderer == "synthetic":
+        from robomaze.vision.synth import SyntheticScenes
+
+        return SyntheticScenes(conditions)
+    raise ValueError(f"unknown renderer {renderer!r}: expected one of {', '.join(RENDERERS)}")
+
+
+def evaluate(*, scenes: int, seed: int, grid: int = 32, size=(16, 32), kind: str = "all", layouts=None,
+             jitter_deg: float | None = None, hide_marker_rate: float = 0.0, renderer: str = "mujoco",
+             camera: str = "eye", conditions: str = "real", progress=None, source=None) -> tuple[dict, list[dict]]:
+    """N scenes scored; (summary, rows). ``jitter_deg`` None: the conditions' own
+    (8° real, 5° clean); ``source`` overrides the scene maker (the figure script)."""
+    from robomaze.maze.camera_scenes import CAMERA_NAMES
+
+    if scenes < 1:
+        raise ValueError(f"--scenes must be >= 1, got {scenes}")
+    if jitter_deg is not None and jitter_deg < 0:
+        raise ValueError(f"--camera-jitter must be >= 0 degrees, got {jitter_deg}")
+    if not 0.0 <= hide_marker_rate <= 1.0:
+        raise ValueError(f"--hide-marker-rate must lie in [0, 1], got {hide_marker_rate}")
+    if kind != "all" and kind not in KINDS:
+        raise ValueError(f"unknown maze kind {kind!r}: expected 'all' or one of {KINDS}")
+    if camera not in CAMERA_NAMES:
+        raise ValueError(f"unknown camera {camera!r}: expected one of {', '.join(CAMERA_NAMES)}")
+    if isinstance(conditions, str) and conditions not in CONDITION_NAMES:
+        raise ValueError(f"unknown conditions {conditions!r}: expected one of {', '.join(CONDITION_NAMES)}")
+    sizes = parse_sizes(size)
+    if source is None:
+        source = make_source(renderer, camera, conditions)
+    rng = np.random.default_rng(np.random.SeedSequence([int(seed), 4]))
+    rows = []
+    t0 = time.perf_counter()
+    load0 = os.getloadavg()[0]
+    for i in range(scenes):
+        if layouts:
+            maze = layouts[i % len(layouts)]
+        else:
+            k = KINDS[i % len(KINDS)] if kind == "all" else kind
+            maze = generate(sizes[i % len(sizes)], kind=k, seed=seed * 100_003 + i)
+        hide = bool(rng.random() < hide_marker_rate)
+        scene = source.render(maze, rng, jitter_deg=jitter_deg, hide_marker=hide)
+        row = score_scene(scene, grid)
+        row["index"] = i
+        rows.append(row)
+        if progress is not None:
+            progress(i + 1, scenes)
+    summary = summarize(rows)
+    summary.update(grid=grid, seed=seed, camera_jitter_deg=jitter_deg, renderer=renderer,
+                   camera=camera if renderer == "mujoco" else "synthetic",
+                   conditions=conditions if isinstance(conditions, str) else conditions.name,
+                   sizes=list(sizes) if not layouts else None,
+                   hide_marker_rate=hide_marker_rate, frame=f"{FRAME_SIZE[0]}x{FRAME_SIZE[1]}",
+                   wall_time_s=round(time.perf_counter() - t0, 2),
+                   load_average=[round(load0, 2), round(os.getloadavg()[0], 2)], cpus=os.cpu_count())
+    return summary, rows
+
+
+__all__ = ["FRAME_SIZE", "evaluate", "make_source", "pad_correct", "parse_sizes", "score_scene", "summarize",
+           "truth_cell"]
