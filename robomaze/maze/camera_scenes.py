@@ -64,6 +64,22 @@ def _ball_grid(geo, x: float, y: float) -> tuple[float, float]:
     return (hy - y) / geo.cell, (x + hx) / geo.cell
 
 
+def project(m, d, camera: str, size: tuple[int, int], points) -> np.ndarray:
+    """Pixel coordinates (x right, y down) of world ``points`` in a named camera; NaN behind it."""
+    cam = m.camera(camera).id
+    w, h = size
+    f = 0.5 * h / math.tan(math.radians(m.cam_fovy[cam]) / 2)
+    p = (np.atleast_2d(points) - d.cam_xpos[cam]) @ d.cam_xmat[cam].reshape(3, 3)
+    z = np.where(p[:, 2] < 0, -p[:, 2], np.nan)
+    return np.column_stack([w / 2 + f * p[:, 0] / z, h / 2 - f * p[:, 1] / z])
+
+
+def marker_pixels(m, d, camera: str, size: tuple[int, int]) -> np.ndarray:
+    """The four marker centres (NW, NE, SE, SW = top-left ... bottom-left) in pixels: the truth
+    the pipeline's corners are compared with."""
+    return project(m, d, camera, size, np.array([d.geom_xpos[m.geom(n).id] for n in MARKER_NAMES]))
+
+
 def markers_in_view(m, d, camera: str, size: tuple[int, int], radius: float, margin_px: float = 2.0) -> bool:
     """Every marker disc wholly inside the frame (its centre and rim projected; hidden
     markers are not looked at here)."""
@@ -244,11 +260,12 @@ class MujocoScenes:
             off = board.render(self.camera, draw, xy, with_ball=False)
             on = board.render(self.camera, draw, xy, with_ball=True)
             in_view = board.markers_in_view(self.camera) and hidden is None
+            truth_px = marker_pixels(m, board.data, self.camera, self.size)
             off, on = degrade(off, draw, rng), degrade(on, draw, rng)
             fovy = float(m.cam_fovy[m.camera(self.camera).id])
             return RenderedScene(maze, off, on, _ball_grid(geo, *xy), hidden, BoardLayout.from_board_geometry(geo),
                                  CameraModel.from_fovy(fovy, *self.size), markers_in_view=in_view,
-                                 conditions=draw.as_dict())
+                                 conditions=dict(draw.as_dict(), marker_px=np.round(truth_px, 3).tolist()))
         finally:
             board.close()
 

@@ -3,12 +3,13 @@
 OpenCV and NumPy only; no Gymnasium, no agents (see DESIGN.md, "Imports run one way").
 """
 
-from .errors import (BallNotFoundError, BoardNotFoundError, EmptyImageError, ImageFormatError, MarkerGeometryError,
-                     MarkersNotFoundError, NotCalibratedError, PadNotFoundError, SaturatedImageError, VisionError)
+from .errors import (BallNotFoundError, BoardNotFoundError, BoardOutOfViewError, EmptyImageError, GridInconsistentError,
+                     ImageFormatError, MarkerGeometryError, MarkersNotFoundError, NotCalibratedError, PadHiddenError,
+                     PadNotFoundError, SaturatedImageError, VisionError)
 from .pipeline import DEFAULT_GRID, GRID_SIZES, VisionPipeline, VisionResult, read_board
 
 __all__ = [
-    "BallNotFoundError", "BoardNotFoundError", "DEFAULT_GRID", "EmptyImageError", "GRID_SIZES", "ImageFormatError",
+    "BallNotFoundError", "BoardNotFoundError", "BoardOutOfViewError", "GridInconsistentError", "PadHiddenError", "DEFAULT_GRID", "EmptyImageError", "GRID_SIZES", "ImageFormatError",
     "MarkerGeometryError", "MarkersNotFoundError", "NotCalibratedError", "PadNotFoundError", "SaturatedImageError",
     "VisionError", "VisionPipeline", "VisionResult", "read_board",
 ]

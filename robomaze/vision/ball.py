@@ -115,3 +115,71 @@ def read_ball(frame: np.ndarray, region: Region, h_grid: np.ndarray, n: int, *,
         hough_pos = (v + (circles[best, 1] - PATCH_PX / 2) / k, u + (circles[best, 0] - PATCH_PX / 2) / k)
     return BallReading(position=(row, col), cell=cell, radius_cells=seen_radius, hough_confirmed=confirmed,
                        hough_offset_cells=offset, hough_position=hough_pos)
+
+
+def redness(rgb: np.ndarray, gains=None) -> np.ndarray:
+    """``R - max(G, B)`` per pixel after white balance (``gains``), clipped to 0..255, uint8.
+
+    The ball and the markers share one paint: their redness, measured on this
+    board's markers under this light, sets the ball's threshold (`find_ball`),
+    rather than fixed HSV bounds (a small, blurred, compressed ball's
+    saturation falls below any fixed floor first)."""
+    img = rgb if gains is None else cv2.transform(rgb, np.diag(np.asarray(gains, dtype=np.float64)))
+    r = img[..., 0].astype(np.int16)
+    other = np.maximum(img[..., 1], img[..., 2]).astype(np.int16)
+    return np.clip(r - other, 0, 255).astype(np.uint8)
+
+
+def find_ball(frame: np.ndarray, corners: np.ndarray, *, marker_redness: float, gains=None,
+              marker_radius_px: np.ndarray | None = None, window: tuple[int, int, int, int] | None = None,
+              min_area: int = 3) -> Region | None:
+    """The ball as the reddest connected region inside the marker quadrilateral (or ``window``,
+    x0, y0, x1, y1, e.g. a tracker's prediction), markers excluded; None if there is none.
+
+    A pixel is ball-red if its redness exceeds half the markers' (measured on
+    the offline frame): a ball half hidden behind a wall, blurred by the
+    board's motion and JPEG-compressed keeps that much of its paint's redness
+    in its core, where a fixed saturation floor loses it. Among the candidate
+    regions the one with the most redness (area times mean) wins."""
+    h, w = frame.shape[:2]
+    quad = np.asarray(corners, dtype=float).reshape(4, 2)
+    if window is None:
+        x0, y0 = np.floor(quad.min(axis=0)).astype(int)
+        x1, y1 = np.ceil(quad.max(axis=0)).astype(int) + 1
+    else:
+        x0, y0, x1, y1 = (int(v) for v in window)
+    x0, y0, x1, y1 = max(0, x0), max(0, y0), min(w, x1), min(h, y1)
+    if x1 - x0 < 2 or y1 - y0 < 2:
+        return None
+    red = redness(np.ascontiguousarray(frame[y0:y1, x0:x1]), gains)
+    mask = (red > 0.5 * marker_redness).astype(np.uint8)
+    # Keep only the inside of the quadrilateral, and blank the markers' discs.
+    inside = np.zeros_like(mask)
+    cv2.fillConvexPoly(inside, np.round(quad - [x0, y0]).astype(np.int32), 1)
+    mask &= inside
+    if marker_radius_px is not None:
+        for (cx, cy), r in zip(quad, np.broadcast_to(marker_radius_px, (4,))):
+            cv2.circle(mask, (int(round(cx - x0)), int(round(cy - y0))), int(np.ceil(1.6 * r + 2)), 0, -1)
+    out = cv2.connectedComponentsWithStats(mask, connectivity=8)
+    n = int(out[0])
+    if n <= 1:
+        return None
+    stats = np.asarray(out[2]).reshape(n, -1)
+    labels = np.asarray(out[1])
+    best, best_mass = -1, 0.0
+    for i in range(1, n):
+        area = int(stats[i, 4])
+        if area < min_area:
+            continue
+        bx, by, bw, bh = (int(v) for v in stats[i, :4])
+        mass = float(red[by:by + bh, bx:bx + bw][labels[by:by + bh, bx:bx + bw] == i].sum())
+        if mass > best_mass:
+            best, best_mass = i, mass
+    if best < 0:
+        return None
+    bx, by, bw, bh, area = (int(v) for v in stats[best, :5])
+    sel = labels[by:by + bh, bx:bx + bw] == best
+    wts = red[by:by + bh, bx:bx + bw].astype(np.float64) * sel
+    ys, xs = np.mgrid[by:by + bh, bx:bx + bw]
+    cx, cy = float((wts * xs).sum() / wts.sum()), float((wts * ys).sum() / wts.sum())
+    return Region((x0 + cx, y0 + cy), area, (x0 + bx, y0 + by, bw, bh))

@@ -130,3 +130,77 @@ def classify(hsv: np.ndarray, th: ColourThresholds = DEFAULT_THRESHOLDS, *, brig
     labels[dark & (s < th.dark_max_saturation)] = GOAL
     labels[dark & (s >= th.dark_max_saturation) & ~green] = OTHER
     return labels
+
+
+# The board's palette (`robomaze.maze.draw`): the reference colours white balance maps to.
+PALETTE_PATH = (230.0, 200.0, 40.0)
+PALETTE_WALL = (40.0, 140.0, 60.0)
+
+
+def white_balance_gains(rgb: np.ndarray, labels: np.ndarray, *, min_pixels: int = 200) -> np.ndarray:
+    """Per-channel gains (R, G, B) that undo the light's colour, measured on the board itself.
+
+    The board's path and wall tops have known colours (the palette). Under a
+    tinted light (colour temperature) a pixel of palette colour ``r`` reads
+    about ``s * g * r`` per channel (MuJoCo's lighting and a camera's response
+    are multiplicative per channel; ``s`` the brightness, ``g`` the light's
+    colour). In logs that is linear: the median path and wall-top colours give
+    six equations for ``g`` (up to scale) and the two brightnesses, solved by
+    least squares; channels clipped near 255 or lost in the noise near 0 are
+    left out. Returns gains scaled to keep the mean brightness (green = 1 when
+    neutral); ones when too little of either colour is seen.
+    """
+    rows, rhs = [], []
+    for j, (cls, ref) in enumerate(((PATH, PALETTE_PATH), (WALL, PALETTE_WALL))):
+        sel = labels == cls
+        if int(sel.sum()) < min_pixels:
+            return np.ones(3)
+        med = np.median(rgb[sel].reshape(-1, 3).astype(np.float64), axis=0)
+        for c in range(3):
+            if 6.0 <= med[c] <= 248.0:
+                row = np.zeros(4)
+                row[j] = 1.0  # brightness of this colour
+                if c:
+                    row[1 + c] = 1.0  # log gain of G (c=1) and B (c=2); R's is the reference
+                rows.append(row)
+                rhs.append(np.log(med[c]) - np.log(ref[c]))
+    a = np.array(rows)
+    if len(rows) < 4 or np.linalg.matrix_rank(a) < 4:
+        return np.ones(3)
+    sol = np.linalg.lstsq(a, np.array(rhs), rcond=None)[0]
+    light = np.exp(np.array([0.0, sol[2], sol[3]]))  # the light's colour, R = 1
+    gains = 1.0 / light
+    return gains / np.exp(np.mean(np.log(gains)))
+
+
+def apply_gains(rgb: np.ndarray, gains: np.ndarray) -> np.ndarray:
+    """``rgb * gains`` per channel, clipped to uint8 (``cv2.transform``: one pass, no float copy)."""
+    if np.allclose(gains, 1.0):
+        return rgb
+    return cv2.transform(rgb, np.diag(np.asarray(gains, dtype=np.float64)))
+
+
+def refit_faces(labels: np.ndarray, value: np.ndarray, *, separation: float = 0.9) -> tuple[np.ndarray, dict]:
+    """Fit this frame's wall-face brightness and relabel dim wall-coloured pixels as faces.
+
+    `rectify.mark_wall_faces` finds faces by geometry at the end of each run of
+    wall colour towards the camera; a corridor too narrow to show its floor
+    from this camera leaves a face that geometry cannot tell from a top (the
+    run is as long either way). The geometric faces measure how bright a face
+    is under this frame's light: if they are clearly dimmer than the tops
+    (median below ``separation`` of the tops'), every wall-coloured pixel
+    below the midpoint of the two medians is a face. When lighting makes faces
+    as bright as tops, nothing changes (and the corridor stays unread).
+    """
+    wall, side = labels == WALL, labels == SIDE
+    info = {"face_refit": False}
+    if int(wall.sum()) < 100 or int(side.sum()) < 100:
+        return labels, info
+    top_v, face_v = float(np.median(value[wall])), float(np.median(value[side]))
+    info.update(top_value=top_v, face_value=face_v)
+    if face_v >= separation * top_v:
+        return labels, info
+    out = labels.copy()
+    out[wall & (value < 0.5 * (top_v + face_v))] = SIDE
+    info["face_refit"] = True
+    return out, info

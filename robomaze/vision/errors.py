@@ -70,3 +70,25 @@ class NotCalibratedError(VisionError):
     """Online analysis was asked for before any offline analysis."""
 
     reason = "not_calibrated"
+
+
+class BoardOutOfViewError(MarkersNotFoundError):
+    """A marker is cut by the frame's edge or lies outside it: the board is not wholly in view.
+    (A `MarkersNotFoundError`: callers that catch that keep working.)"""
+
+    reason = "board_out_of_view"
+
+
+class PadHiddenError(PadNotFoundError):
+    """A pad's colour is nowhere in view: on an oblique camera, the wall in front of its cell
+    hides it (``details['pad']``, ``details['hidden_free_cells']``: how many free cells this
+    camera cannot see the floor of). Re-reading from another tilt can show it."""
+
+    reason = "pad_hidden"
+
+
+class GridInconsistentError(VisionError):
+    """The reading fails its own consistency check: a pad or the ball on a wall cell
+    (``details['what']``, ``details['cell']``). The grid is not returned."""
+
+    reason = "grid_inconsistent"

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from .errors import MarkerGeometryError, MarkersNotFoundError
+from .errors import BoardOutOfViewError, MarkerGeometryError, MarkersNotFoundError
 
 CORNER_NAMES = ("top-left", "top-right", "bottom-right", "bottom-left")
 _OPEN_KERNEL = np.ones((3, 3), np.uint8)
@@ -160,8 +160,8 @@ def find_markers(mask: np.ndarray, *, min_area: int | None = None, max_area_rati
     cut = [r for r in four if r.touches_edge(mask.shape)]
     if cut:
         x, y = cut[0].centroid
-        raise MarkersNotFoundError(f"{len(cut)} marker(s) cut by the image edge (near x={x:.0f}, y={y:.0f}): "
-                                   "the board is not fully in view", found=4 - len(cut))
+        raise BoardOutOfViewError(f"{len(cut)} marker(s) cut by the image edge (near x={x:.0f}, y={y:.0f}): "
+                                  "the board is not fully in view", found=4 - len(cut))
     areas = np.array([r.area for r in four], dtype=float)
     if areas.max() > max_area_ratio * areas.min():
         raise MarkersNotFoundError(f"the four largest red regions differ in size {int(areas.max())} vs "
@@ -178,6 +178,40 @@ def _areas_by_corner(regions: list[Region], corners: np.ndarray) -> np.ndarray:
     cents = np.array([r.centroid for r in regions])
     idx = [int(np.argmin(((cents - c) ** 2).sum(axis=1))) for c in corners]
     return np.array([regions[i].area for i in idx], dtype=float)
+
+
+def match_expected(regions: list[Region], expected: np.ndarray, *, marker_area=None, tolerance: float = 0.1,
+                   area_tolerance: float = 1.6) -> np.ndarray | None:
+    """The four markers as the blob-shaped regions nearest to ``expected`` corners (the
+    offline ones, or a tracker's last), each within ``tolerance`` of the board's
+    size and of its own offline area; ordered corners (4, 2), or None if any is
+    missing (a red thing elsewhere in the frame does not matter)."""
+    expected = np.asarray(expected, dtype=float).reshape(4, 2)
+    blobs = [r for r in regions if r.blob_like]
+    if len(blobs) < 4:
+        return None
+    cents = np.array([b.centroid for b in blobs])
+    side = float(np.ptp(expected, axis=0).max())
+    areas = None if marker_area is None else np.broadcast_to(np.asarray(marker_area, dtype=float), (4,))
+    out, used = [], set()
+    for k, c in enumerate(expected):
+        d = np.hypot(*(cents - c).T)
+        order = np.argsort(d)
+        pick = None
+        for i in order:
+            if d[i] > tolerance * side:
+                break
+            if i in used:
+                continue
+            if areas is not None and abs(np.log(blobs[i].area / areas[k])) >= np.log(area_tolerance):
+                continue
+            pick = int(i)
+            break
+        if pick is None:
+            return None
+        used.add(pick)
+        out.append(cents[pick])
+    return np.array(out)
 
 
 def split_markers_and_ball(regions: list[Region], *, shape: tuple[int, ...] | None = None,
@@ -218,7 +252,7 @@ def split_markers_and_ball(regions: list[Region], *, shape: tuple[int, ...] | No
                 side = float(np.ptp(expected_corners, axis=0).max())
                 consistent = consistent and float(np.abs(corners - expected_corners).max()) < 0.1 * side
         if consistent:
-            raise BallNotFoundError("the 4 corner markers are visible but no ball is", found=4)
+            raise BallNotFoundError("the 4 corner markers are visible but no ball is", found=4, corners=corners)
         raise MarkersNotFoundError("found 4 red regions that are not 4 markers: a marker is hidden "
                                    "(need the 4 corner markers and the ball)", found=3)
     # The ball is the one region that is not a vertex of the five centroids' convex hull.
@@ -231,7 +265,7 @@ def split_markers_and_ball(regions: list[Region], *, shape: tuple[int, ...] | No
     i = inside[0]
     corners = order_corners(np.delete(pts, i, axis=0).astype(float))
     if shape is not None and any(b.touches_edge(shape) for j, b in enumerate(blobs) if j != i):
-        raise MarkersNotFoundError("a marker is cut by the image edge: the board is not fully in view", found=3)
+        raise BoardOutOfViewError("a marker is cut by the image edge: the board is not fully in view", found=3)
     if marker_area is not None:
         areas = _areas_by_corner([b for j, b in enumerate(blobs) if j != i], corners)
         if np.any(np.abs(np.log(areas / marker_area)) >= np.log(area_tolerance)):

@@ -24,17 +24,23 @@ import numpy as np
 
 from robomaze.maze import Maze
 
-from .ball import BallReading, read_ball
-from .colour import DEFAULT_THRESHOLDS, ColourThresholds, check_frame, classify, red_mask, to_hsv
+from .ball import BallReading, find_ball, read_ball, redness
+from .colour import (DEFAULT_THRESHOLDS, ColourThresholds, apply_gains, check_frame, classify, red_mask, refit_faces,
+                     to_hsv, white_balance_gains)
 from .colour import GOAL as GOAL_CLASS
 from .colour import START as START_CLASS
-from .errors import BoardNotFoundError, NotCalibratedError, VisionError
+from .colour import PATH as PATH_CLASS
+from .colour import RED as RED_CLASS
+from .errors import (BallNotFoundError, BoardNotFoundError, GridInconsistentError, MarkerGeometryError,
+                     NotCalibratedError, PadHiddenError, PadNotFoundError, VisionError)
 from .geometry import BoardLayout, CameraModel, camera_pose, metric_to_grid, plane_homography
-from .markers import find_markers, min_region_area, red_regions, red_regions_coarse, split_markers_and_ball
-from .rectify import (BOARD_PX, extract_grid, mark_wall_faces, find_maze_box, find_pad, grid_homography, marker_square_homography,
+from .markers import (find_markers, match_expected, min_region_area, red_regions, red_regions_coarse,
+                      split_markers_and_ball)
+from .rectify import (BOARD_PX, cell_fractions, extract_grid, mark_wall_faces, find_maze_box, find_pad, grid_homography, marker_square_homography,
                       px_per_cell, warp_grid)
 
 GRID_SIZES = (16, 32, 50)
+FLOOR_CLASSES = (PATH_CLASS, START_CLASS, GOAL_CLASS, RED_CLASS)  # what a visible floor shows
 DEFAULT_GRID = 32
 
 
@@ -107,6 +113,9 @@ class VisionPipeline:
         self.offline: VisionResult | None = None
         self.images: dict[str, np.ndarray] = {}
         self._marker_area: np.ndarray | None = None
+        self._marker_radius_px: np.ndarray | None = None
+        self._marker_redness = 128.0
+        self._gains = np.ones(3)
         self._camera_centre: np.ndarray | None = None
 
     def _homographies(self, corners: np.ndarray, box) -> dict[str, np.ndarray]:
@@ -157,20 +166,42 @@ class VisionPipeline:
             box = find_maze_box(board, th)
         hs = self._homographies(corners, box)
         rect = warp_grid(frame, hs["grid"], n, self.cell_px)
-        labels = classify(to_hsv(rect), th)
+        # White balance measured on the board's own path and wall tops, then
+        # every colour test runs on the balanced views (see white_balance_gains).
+        gains = white_balance_gains(rect, classify(to_hsv(rect), th))
+        rect = apply_gains(rect, gains)
+        rect_hsv = to_hsv(rect)
+        labels = classify(rect_hsv, th)
+        face_info = {}
         if self.camera is not None and self.layout.wall_height > 0:
             labels = mark_wall_faces(labels, self._face_shift(n))
+            labels, face_info = refit_faces(labels, rect_hsv[..., 2])
         walls, diag = extract_grid(labels, n)
+        diag.update(white_balance=[round(float(g), 4) for g in gains], **face_info)
         if diag["classified_fraction"] < 0.6:
             raise BoardNotFoundError(f"only {100 * diag['classified_fraction']:.0f}% of the maze area has path or "
                                      "wall colour: not a maze board, or badly lit")
         if self.camera is not None:
-            floor = warp_grid(frame, hs["floor"], n, self.cell_px)
+            floor = apply_gains(warp_grid(frame, hs["floor"], n, self.cell_px), gains)
             floor_labels = classify(to_hsv(floor), th)
         else:
             floor, floor_labels = rect, labels
-        start, start_area = find_pad(floor_labels, walls, START_CLASS, "start")
-        goal, goal_area = find_pad(floor_labels, walls, GOAL_CLASS, "goal")
+        if self.keep_images:  # kept before the pads are looked for: a refused frame can be inspected too
+            self.images = {"frame": frame, "hsv": hsv, "red_mask": mask, "rectified": rect, "labels": labels,
+                           "floor": floor, "floor_labels": floor_labels}
+            if board is not None:
+                self.images["board"] = board
+        try:
+            start, start_area = find_pad(floor_labels, walls, START_CLASS, "start")
+            goal, goal_area = find_pad(floor_labels, walls, GOAL_CLASS, "goal")
+        except PadNotFoundError as exc:
+            if self.camera is None or isinstance(exc, GridInconsistentError):
+                raise
+            # Say why: on an oblique camera a pad behind a wall is out of sight.
+            hidden = int((~walls & (cell_fractions(floor_labels, n, FLOOR_CLASSES) < 0.1)).sum())
+            raise PadHiddenError(f"{exc}; this camera sees no floor in {hidden} free cells, so the pad is "
+                                 "probably hidden behind a wall: re-read from another tilt", pad=exc.details.get("pad"),
+                                 hidden_free_cells=hidden) from exc
         if start == goal:
             raise BoardNotFoundError(f"start and goal pads read as the same cell {start}")
         ms = 1e3 * (time.perf_counter() - t0)
@@ -183,23 +214,57 @@ class VisionPipeline:
                               confidence=1.0 - diag["uncertain_cells"] / float(n * n), diagnostics=diag)
         self.offline = result
         self._marker_area = np.array([r.area for r in regions], dtype=float)  # per corner, TL TR BR BL
-        if self.keep_images:
-            self.images = {"frame": frame, "hsv": hsv, "red_mask": mask, "rectified": rect, "labels": labels,
-                           "floor": floor, "floor_labels": floor_labels}
-            if board is not None:
-                self.images["board"] = board
+        self._marker_radius_px = np.sqrt(self._marker_area / np.pi)
+        self._gains = gains
+        # The paint's redness under this light, measured on the markers (the ball's threshold online).
+        red = redness(frame, gains)
+        self._marker_redness = float(np.median(red[mask > 0])) if (mask > 0).any() else 128.0
         return result
 
     # ----------------------------------------------------------------- online
-    def analyse_online(self, frame: np.ndarray) -> VisionResult:
+    def _markers_and_ball(self, frame, regions, *, window=None, expected=None):
+        """Corners and the ball's region of an online frame.
+
+        The thesis's rule first: of five red blobs the ball is the one inside the
+        other four. When the ball shows no blob of its own (half hidden behind a
+        wall, blurred, compressed) or something red lies outside the board, the
+        four markers are matched to the expected corners and the ball is looked
+        for by redness inside them (`ball.find_ball`)."""
+        off = self.offline
+        expected = off.corners if expected is None else expected
+        corners = ball_region = None
+        try:
+            corners, ball_region = split_markers_and_ball(regions, shape=frame.shape, marker_area=self._marker_area,
+                                                          expected_corners=expected)
+        except BallNotFoundError as exc:
+            corners = np.asarray(exc.details["corners"])
+        except MarkerGeometryError:
+            corners = match_expected(regions, expected, marker_area=self._marker_area)
+            if corners is None:
+                raise
+        if window is not None and ball_region is not None:
+            x0, y0, x1, y1 = window
+            bx, by = ball_region.centroid
+            if not (x0 <= bx < x1 and y0 <= by < y1):
+                ball_region = None  # a red blob, but not where the tracker expects the ball
+        if ball_region is None:
+            ball_region = find_ball(frame, corners, marker_redness=self._marker_redness, gains=self._gains,
+                                    marker_radius_px=self._marker_radius_px, window=window)
+        if ball_region is None:
+            raise BallNotFoundError("the 4 corner markers are visible but no ball is: no region inside them is as "
+                                    "red as half the markers" + (" (in the tracker's window)" if window else ""),
+                                    found=4, corners=corners)
+        return corners, ball_region
+
+    def analyse_online(self, frame: np.ndarray, *, window: tuple[int, int, int, int] | None = None
+                       ) -> VisionResult:
         if self.offline is None:
             raise NotCalibratedError("run analyse_offline on a frame of the empty board first")
         t0 = time.perf_counter()
         frame = check_frame(frame)
         off, n = self.offline, self.grid_size
         regions = red_regions_coarse(frame, self.thresholds, min_area=min_region_area(frame.shape))
-        corners, ball_region = split_markers_and_ball(regions, shape=frame.shape, marker_area=self._marker_area,
-                                                      expected_corners=off.corners)
+        corners, ball_region = self._markers_and_ball(frame, regions, window=window)
         hs = self._homographies(corners, off.maze_box)
         known_r = foot = cam_h = None
         if self.layout is not None and self.layout.ball_radius > 0:
@@ -212,6 +277,9 @@ class VisionPipeline:
                 cam_h = (-float(c[2]) - self.layout.ball_radius) * g
         ball: BallReading = read_ball(frame, ball_region, hs["ball"], n, radius_cells=known_r, camera_foot=foot,
                                       camera_height_cells=cam_h)
+        if off.grid[ball.cell]:
+            raise GridInconsistentError(f"the ball's centre reads in wall cell {ball.cell}: the ball or the grid is "
+                                        "misread", what="ball", cell=ball.cell, position=ball.position)
         ms = 1e3 * (time.perf_counter() - t0)
         drift = float(np.abs(corners - off.corners).max())
         diag = dict(off.diagnostics, online_ms=ms, marker_drift_px=drift, ball_radius_cells=ball.radius_cells,

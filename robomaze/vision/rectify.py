@@ -12,7 +12,7 @@ import cv2
 import numpy as np
 
 from .colour import GOAL, OTHER, PATH, RED, SIDE, START, WALL, ColourThresholds, classify, to_hsv
-from .errors import BoardNotFoundError, PadNotFoundError
+from .errors import BoardNotFoundError, GridInconsistentError, PadNotFoundError
 
 BOARD_PX = 480  # side of the marker-square view used to find the maze's border
 
@@ -203,7 +203,8 @@ def find_pad(labels: np.ndarray, walls: np.ndarray, cls: int, name: str) -> tupl
     frac = np.where(walls, -1.0, frac)
     r, c = np.unravel_index(int(np.argmax(frac)), frac.shape)
     if frac[r, c] <= 0:
-        raise PadNotFoundError(f"the {name} pad lies only on wall cells", pad=name)
+        raise GridInconsistentError(f"the {name} pad lies only on cells read as walls: the grid or the pad is "
+                                    "misread", what=f"{name}_pad", pad=name)
     return (int(r), int(c)), area_cells
 
 
