@@ -80,9 +80,10 @@ def marker_pixels(m, d, camera: str, size: tuple[int, int]) -> np.ndarray:
     return project(m, d, camera, size, np.array([d.geom_xpos[m.geom(n).id] for n in MARKER_NAMES]))
 
 
-def markers_in_view(m, d, camera: str, size: tuple[int, int], radius: float, margin_px: float = 2.0) -> bool:
-    """Every marker disc wholly inside the frame (its centre and rim projected; hidden
-    markers are not looked at here)."""
+def markers_in_view(m, d, camera: str, size: tuple[int, int], radius: float, margin_px: float = 5.0) -> bool:
+    """Every marker disc wholly inside the frame, ``margin_px`` clear of its edge (its centre
+    and rim projected; motion blur and JPEG spread a disc by a few pixels, and a
+    marker touching the edge is cut). Hidden markers are not looked at here."""
     cam = m.camera(camera).id
     w, h = size
     f = 0.5 * h / math.tan(math.radians(m.cam_fovy[cam]) / 2)

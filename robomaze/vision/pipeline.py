@@ -256,15 +256,21 @@ class VisionPipeline:
                                     found=4, corners=corners)
         return corners, ball_region
 
-    def analyse_online(self, frame: np.ndarray, *, window: tuple[int, int, int, int] | None = None
-                       ) -> VisionResult:
+    def analyse_online(self, frame: np.ndarray, *, window: tuple[int, int, int, int] | None = None,
+                       expected_corners: np.ndarray | None = None) -> VisionResult:
+        """The ball (and the board's pose) in a frame of the board with the ball.
+
+        ``window`` (x0, y0, x1, y1 pixels) limits the ball search to where a
+        tracker predicts it; ``expected_corners`` are where the markers should
+        be (default: the offline frame's; a tracker passes the last frame's, as
+        the board moves). Raises a `VisionError` naming what failed."""
         if self.offline is None:
             raise NotCalibratedError("run analyse_offline on a frame of the empty board first")
         t0 = time.perf_counter()
         frame = check_frame(frame)
         off, n = self.offline, self.grid_size
         regions = red_regions_coarse(frame, self.thresholds, min_area=min_region_area(frame.shape))
-        corners, ball_region = self._markers_and_ball(frame, regions, window=window)
+        corners, ball_region = self._markers_and_ball(frame, regions, window=window, expected=expected_corners)
         hs = self._homographies(corners, off.maze_box)
         known_r = foot = cam_h = None
         if self.layout is not None and self.layout.ball_radius > 0:
