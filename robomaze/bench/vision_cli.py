@@ -31,14 +31,17 @@ def eval_command(args) -> int:
         if not args.json and (done == total or done % max(1, total // 10) == 0):
             print(f"  {done}/{total} scenes", flush=True)
 
-    summary, rows = evaluate(scenes=args.scenes, seed=args.seed, grid=args.grid, size=args.size, kind=args.kind,
-                             layouts=layouts, jitter_deg=args.camera_jitter, hide_marker_rate=args.hide_marker_rate,
-                             renderer=args.renderer, camera=args.camera, conditions=args.conditions,
-                             progress=progress)
-    if args.rows:
-        with open(args.rows, "w") as fh:
-            for r in rows:
-                fh.write(json.dumps(r) + "\n")
+    # Rows are written as they are scored: a long run can be watched (and is not lost).
+    fh = open(args.rows, "w") if args.rows else None
+    try:
+        summary, rows = evaluate(scenes=args.scenes, seed=args.seed, grid=args.grid, size=args.size, kind=args.kind,
+                                 layouts=layouts, jitter_deg=args.camera_jitter,
+                                 hide_marker_rate=args.hide_marker_rate, renderer=args.renderer, camera=args.camera,
+                                 conditions=args.conditions, progress=progress,
+                                 on_row=None if fh is None else (lambda r: (fh.write(json.dumps(r) + "\n"), fh.flush())))
+    finally:
+        if fh is not None:
+            fh.close()
     if args.json:
         print(json.dumps(summary))
     else:

@@ -173,9 +173,11 @@ def make_source(renderer: str, camera: str, conditions):
 
 def evaluate(*, scenes: int, seed: int, grid: int = 32, size=(16, 32), kind: str = "all", layouts=None,
              jitter_deg: float | None = None, hide_marker_rate: float = 0.0, renderer: str = "mujoco",
-             camera: str = "eye", conditions: str = "real", progress=None, source=None) -> tuple[dict, list[dict]]:
+             camera: str = "eye", conditions: str = "real", progress=None, source=None, on_row=None
+             ) -> tuple[dict, list[dict]]:
     """N scenes scored; (summary, rows). ``jitter_deg`` None: the conditions' own
-    (8° real, 5° clean); ``source`` overrides the scene maker (the figure script)."""
+    (8° real, 5° clean); ``source`` overrides the scene maker (the figure script);
+    ``on_row(row)`` sees each scene's row as soon as it is scored."""
     from robomaze.maze.camera_scenes import CAMERA_NAMES
 
     if scenes < 1:
@@ -208,6 +210,8 @@ def evaluate(*, scenes: int, seed: int, grid: int = 32, size=(16, 32), kind: str
         row = score_scene(scene, grid)
         row["index"] = i
         rows.append(row)
+        if on_row is not None:
+            on_row(row)
         if progress is not None:
             progress(i + 1, scenes)
     summary = summarize(rows)

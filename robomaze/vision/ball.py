@@ -97,7 +97,8 @@ def read_ball(frame: np.ndarray, region: Region, h_grid: np.ndarray, n: int, *,
         tan = dist / camera_height_cells
         if tan > OBLIQUE_TAN:
             away /= dist
-            ys, xs = np.nonzero(redness > 40)
+            # The ball's outline at half its own peak redness (blur and JPEG soften the edge).
+            ys, xs = np.nonzero(redness > max(20.0, 0.5 * float(redness.max())))
             if len(ys) >= 5:
                 rows = v + (ys + 0.5 - PATCH_PX / 2) / k
                 cols = u + (xs + 0.5 - PATCH_PX / 2) / k

@@ -30,8 +30,9 @@ from .colour import (DEFAULT_THRESHOLDS, ColourThresholds, apply_gains, check_fr
 from .colour import GOAL as GOAL_CLASS
 from .colour import START as START_CLASS
 from .colour import PATH as PATH_CLASS
+from .colour import WALL as WALL_CLASS
 from .colour import RED as RED_CLASS
-from .errors import (BallNotFoundError, BoardNotFoundError, GridInconsistentError, MarkerGeometryError,
+from .errors import (BallNotFoundError, BoardNotFoundError, BoardOutOfViewError, MarkersNotFoundError, GridInconsistentError, MarkerGeometryError,
                      NotCalibratedError, PadHiddenError, PadNotFoundError, VisionError)
 from .geometry import BoardLayout, CameraModel, camera_pose, metric_to_grid, plane_homography
 from .markers import (find_markers, match_expected, min_region_area, red_regions, red_regions_coarse,
@@ -81,6 +82,19 @@ class VisionResult:
             return Maze(self.grid, self.start, self.goal, name=f"vision-{self.grid_size}")
         except ValueError as exc:
             raise BoardNotFoundError(f"the extracted grid is not a valid maze: {exc}") from exc
+
+
+def _raise_if_off_frame(frame: np.ndarray, th: ColourThresholds, exc: MarkersNotFoundError) -> None:
+    """Markers are missing: if the board's own colours (path, walls) run off the frame's
+    edge, say the board is out of view (a `BoardOutOfViewError`) rather than hidden."""
+    if isinstance(exc, BoardOutOfViewError):
+        return
+    ring = np.concatenate([frame[0], frame[-1], frame[:, 0], frame[:, -1]])[None]
+    labels = classify(to_hsv(np.ascontiguousarray(ring)), th, bright_level=255.0)
+    share = float(np.isin(labels, (PATH_CLASS, WALL_CLASS)).mean())
+    if share > 0.02:
+        raise BoardOutOfViewError(f"{exc}; the board's colours run off the frame's edge ({100 * share:.0f}% of it): "
+                                  "the board is not wholly in view", **exc.details) from exc
 
 
 class VisionPipeline:
@@ -156,13 +170,22 @@ class VisionPipeline:
         hsv = to_hsv(frame)
         mask = red_mask(frame, th)
         min_area = min_region_area(frame.shape)
-        corners, regions = find_markers(mask, min_area=min_area)
+        try:
+            corners, regions = find_markers(mask, min_area=min_area)
+        except MarkersNotFoundError as exc:
+            _raise_if_off_frame(frame, th, exc)
+            raise
         board = None
         if self.layout is not None:
             box = self.layout.maze_box(BOARD_PX)
         else:
             board = cv2.warpPerspective(frame, marker_square_homography(corners, BOARD_PX), (BOARD_PX, BOARD_PX),
                                         flags=cv2.INTER_LINEAR)
+            # Balance the light first (measured on the view's centre, which is maze):
+            # a warm light makes a grey border look like the yellow path.
+            q = BOARD_PX // 4
+            centre = np.ascontiguousarray(board[q:-q, q:-q])
+            board = apply_gains(board, white_balance_gains(centre, classify(to_hsv(centre), th)))
             box = find_maze_box(board, th)
         hs = self._homographies(corners, box)
         rect = warp_grid(frame, hs["grid"], n, self.cell_px)
@@ -270,7 +293,11 @@ class VisionPipeline:
         frame = check_frame(frame)
         off, n = self.offline, self.grid_size
         regions = red_regions_coarse(frame, self.thresholds, min_area=min_region_area(frame.shape))
-        corners, ball_region = self._markers_and_ball(frame, regions, window=window, expected=expected_corners)
+        try:
+            corners, ball_region = self._markers_and_ball(frame, regions, window=window, expected=expected_corners)
+        except MarkersNotFoundError as exc:
+            _raise_if_off_frame(frame, self.thresholds, exc)
+            raise
         hs = self._homographies(corners, off.maze_box)
         known_r = foot = cam_h = None
         if self.layout is not None and self.layout.ball_radius > 0:

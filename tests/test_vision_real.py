@@ -1,0 +1,166 @@
+"""Vision under real conditions: the drawn conditions, white balance, named refusals, the tracker."""
+
+import json
+
+import numpy as np
+import pytest
+
+from robomaze.maze import generate
+from robomaze.vision import (BoardOutOfViewError, GridInconsistentError, MarkersNotFoundError, VisionError,
+                             VisionPipeline)
+from robomaze.vision.colour import apply_gains, classify, to_hsv, white_balance_gains
+from robomaze.vision.conditions import CLEAN, REAL, Draw, colour_temperature_rgb, conditions, degrade, only
+from robomaze.vision.synth import CameraPose, Lighting, render
+from robomaze.vision.track import BallLostError, BallTracker
+
+MAZE = generate(16, seed=5)
+POSE = CameraPose(yaw_deg=3, pitch_deg=-2, roll_deg=1)
+
+
+def test_real_conditions_are_drawn_within_their_documented_ranges():
+    rng = np.random.default_rng(0)
+    draws = [REAL.draw(rng) for _ in range(300)]
+    for d in draws:
+        assert max(abs(d.yaw_deg), abs(d.pitch_deg), abs(d.roll_deg)) <= 8.0
+        assert max(abs(v) for v in d.offset_m) <= 0.02
+        assert 0.5 <= d.light_gain <= 1.5 and 3000 <= d.colour_temp_k <= 8000 and d.shadows
+        assert 2.0 <= d.noise_sigma <= 8.0 and 50 <= d.jpeg_quality <= 95
+        assert max(abs(v) for v in d.tilt_deg) <= 10.0 and np.hypot(*d.tilt_rate_deg_s) <= 40.0 + 1e-9
+        assert d.hand is not None and -1 <= d.hand <= 1
+        sun = np.array(d.sun_dir)
+        assert np.degrees(np.arccos(-sun[2] / np.linalg.norm(sun))) <= 35.0 + 1e-9
+    # the ranges are used, not just bounded
+    assert np.ptp([d.noise_sigma for d in draws]) > 5 and np.ptp([d.light_gain for d in draws]) > 0.8
+    assert not CLEAN.shadows and CLEAN.jpeg_quality is None and CLEAN.board_tilt_deg == 0
+    with pytest.raises(ValueError, match="unknown conditions 'foggy'"):
+        conditions("foggy")
+    with pytest.raises(ValueError, match="unknown condition"):
+        only({"fog": 1.0})
+    assert only({"noise_sigma": 5.0}).draw(rng).noise_sigma == 5.0
+
+
+def test_colour_temperature_and_sensor():
+    warm, white, cold = (colour_temperature_rgb(k) for k in (3000, 6500, 8000))
+    assert warm[0] == 1.0 and warm[2] < 0.5  # tungsten: red-heavy
+    assert np.allclose(white, 1.0, atol=0.05)
+    assert cold[2] == 1.0 and cold[0] < 1.0
+    frame = render(MAZE, POSE, Lighting(), rng=np.random.default_rng(0))
+    out = degrade(frame, Draw(noise_sigma=5.0, jpeg_quality=50), np.random.default_rng(1))
+    assert out.shape == frame.shape and out.dtype == np.uint8
+    diff = np.abs(out.astype(int) - frame).mean()
+    assert 2.0 < diff < 15.0  # noise and compression changed it, the picture survived
+
+
+def test_white_balance_undoes_a_tinted_light():
+    tint = np.array(colour_temperature_rgb(3200))
+    frame = render(MAZE, POSE, Lighting(tint=tuple(tint)), rng=np.random.default_rng(0))
+    pipe = VisionPipeline(32, keep_images=True)
+    res = pipe.analyse_offline(frame)
+    assert np.array_equal(res.grid, MAZE.rasterize(32))
+    light = 1.0 / np.array(res.diagnostics["white_balance"])
+    assert np.allclose(light / light[0], tint / tint[0], atol=0.08)  # the light's colour, measured on the board
+    balanced = pipe.images["rectified"]  # the balanced maze view
+    again = white_balance_gains(balanced, classify(to_hsv(balanced)))
+    assert np.allclose(again, 1.0, atol=0.08)
+    labels = classify(to_hsv(balanced))
+    assert np.array_equal(white_balance_gains(balanced, np.zeros_like(labels)), np.ones(3))  # nothing to measure
+    assert np.array_equal(apply_gains(balanced, np.ones(3)), balanced)
+
+
+def test_ball_on_a_wall_is_an_inconsistent_grid_not_an_answer():
+    wall = tuple(int(v) for v in np.argwhere(MAZE.walls)[5])
+    pipe = VisionPipeline(32)
+    pipe.analyse_offline(render(MAZE, POSE, rng=np.random.default_rng(0)))
+    frame = render(MAZE, POSE, ball=(wall[0] + 0.5, wall[1] + 0.5), rng=np.random.default_rng(1))
+    with pytest.raises(GridInconsistentError, match="wall cell") as err:
+        pipe.analyse_online(frame)
+    assert err.value.reason == "grid_inconsistent" and err.value.details["what"] == "ball"
+
+
+def test_board_out_of_view_is_named():
+    frame = render(MAZE, CameraPose(offset=(0.32, 0.0), distance=1.6), rng=np.random.default_rng(0))
+    with pytest.raises(MarkersNotFoundError) as err:  # still a MarkersNotFoundError for old callers
+        VisionPipeline(32).analyse_offline(frame)
+    assert isinstance(err.value, BoardOutOfViewError) and err.value.reason == "board_out_of_view"
+
+
+def _free_row_run():
+    """A horizontal run of >= 4 free cells (row, c0, c1) of MAZE."""
+    for r in range(MAZE.shape[0]):
+        run = 0
+        for c in range(MAZE.shape[1]):
+            run = run + 1 if not MAZE.walls[r, c] else 0
+            if run >= 4:
+                return r, c - run + 1, c
+    raise AssertionError("no corridor")
+
+
+def test_tracker_follows_coasts_and_says_when_lost():
+    pipe = VisionPipeline(32)
+    pipe.analyse_offline(render(MAZE, POSE, rng=np.random.default_rng(0)))
+    tracker = BallTracker(pipe, fps=30, max_coast=2)
+    r, c0, c1 = _free_row_run()
+    cols = np.linspace(c0 + 0.5, c1 + 0.5, 8)
+    for k, col in enumerate(cols):
+        frame = render(MAZE, POSE, ball=(r + 0.5, col), rng=np.random.default_rng(10 + k))
+        out = tracker.update(frame)
+        assert out.measured and abs(out.position[0] - 2 * (r + 0.5)) < 0.3 and abs(out.position[1] - 2 * col) < 0.3
+        if k:
+            assert out.window is not None  # searched where the filter predicted
+    assert tracker.kf.statePost[3, 0] > 0  # it has learned the ball moves east
+    empty = render(MAZE, POSE, rng=np.random.default_rng(99))
+    coast = tracker.update(empty)
+    assert not coast.measured and coast.error.startswith("ball_missing") and coast.position[1] > 2 * cols[-1]
+    tracker.update(empty)
+    with pytest.raises(BallLostError, match="not been seen for 3 frames"):
+        tracker.update(empty)
+
+
+def test_tracker_needs_a_calibrated_pipeline():
+    with pytest.raises(VisionError, match="analyse_offline"):
+        BallTracker(VisionPipeline(32))
+
+
+def test_a_real_eye_scene_renders_with_its_truth():
+    pytest.importorskip("mujoco")
+    from robomaze.maze.camera_scenes import MujocoScenes
+
+    sc = MujocoScenes(camera="eye", conditions="real").render(generate(16, seed=1), np.random.default_rng(3),
+                                                              hide_marker=False)
+    assert sc.online.shape == (480, 640, 3) and sc.offline.dtype == np.uint8
+    assert {"light_gain", "tilt_deg", "jpeg_quality", "hand", "marker_px"} <= set(sc.conditions)
+    assert np.abs(sc.online.astype(int) - sc.offline).max() > 50  # the ball is in one frame only
+    pipe = VisionPipeline(32, layout=sc.layout, camera=sc.camera)
+    try:
+        res = pipe.analyse_offline(sc.offline)
+    except VisionError as exc:  # a refusal must be named
+        assert exc.reason in ("pad_hidden", "board_out_of_view", "markers_missing", "grid_inconsistent")
+    else:
+        corners = np.array(sc.conditions["marker_px"])
+        assert np.abs(res.corners - corners).max() < 2.0  # sub-pixel-ish marker centres under blur and JPEG
+    with pytest.raises(ValueError, match="unknown camera"):
+        MujocoScenes(camera="side")
+
+
+@pytest.mark.parametrize("argv, match", [
+    (["--camera", "side"], "unknown camera"),
+    (["--conditions", "foggy"], "unknown conditions"),
+    (["--hide-marker-rate", "-0.1"], "hide-marker-rate"),
+    (["--size", "16,x"], "--size"),
+])
+def test_vision_eval_bad_input_is_one_line_exit_2(argv, match, capsys):
+    from robomaze.cli import main
+
+    assert main(["vision-eval", *argv, "--scenes", "1"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert match in err and len(err.splitlines()) == 1
+
+
+def test_vision_eval_reports_camera_conditions_and_read_rate(capsys):
+    from robomaze.cli import main
+
+    assert main(["vision-eval", "--renderer", "synthetic", "--conditions", "real", "--scenes", "3", "--seed", "2",
+                 "--size", "16", "--json"]) == 0
+    res = json.loads(capsys.readouterr().out)
+    assert res["camera"] == "synthetic" and res["conditions"] == "real" and res["n_readable"] == 3
+    assert res["read_rate"] == 1.0 and res["cell_accuracy"] == 1.0 and res["exact_grid_rate"] == 1.0
