@@ -180,7 +180,8 @@ def apply_gains(rgb: np.ndarray, gains: np.ndarray) -> np.ndarray:
     return cv2.transform(rgb, np.diag(np.asarray(gains, dtype=np.float64)))
 
 
-def refit_faces(labels: np.ndarray, value: np.ndarray, *, separation: float = 0.9) -> tuple[np.ndarray, dict]:
+def refit_faces(labels: np.ndarray, value: np.ndarray, cells: int, *, separation: float = 0.9
+                ) -> tuple[np.ndarray, dict]:
     """Fit this frame's wall-face brightness and relabel dim wall-coloured pixels as faces.
 
     `rectify.mark_wall_faces` finds faces by geometry at the end of each run of
@@ -200,7 +201,18 @@ def refit_faces(labels: np.ndarray, value: np.ndarray, *, separation: float = 0.
     info.update(top_value=top_v, face_value=face_v)
     if face_v >= separation * top_v:
         return labels, info
+    # Decided per grid cell, not per pixel: a hidden corridor's cell is face from side
+    # to side, while a top dimmed in part (a shadow, a shading gradient) keeps its
+    # majority of top-bright pixels and stays a top.
+    thr = 0.5 * (top_v + face_v)
+    n = int(cells)
+    k = labels.shape[0] // n
+    w = wall[: n * k, : n * k].reshape(n, k, n, k)
+    dim = (wall & (value < thr))[: n * k, : n * k].reshape(n, k, n, k)
+    face_cells = dim.sum(axis=(1, 3)) > 0.5 * np.maximum(1, w.sum(axis=(1, 3)))
+    relabel = np.zeros_like(wall)
+    relabel[: n * k, : n * k] = (np.repeat(np.repeat(face_cells, k, axis=0), k, axis=1)) & wall[: n * k, : n * k]
     out = labels.copy()
-    out[wall & (value < 0.5 * (top_v + face_v))] = SIDE
-    info["face_refit"] = True
+    out[relabel] = SIDE
+    info.update(face_refit=True, face_cells=int(face_cells.sum()))
     return out, info

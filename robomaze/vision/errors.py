@@ -92,3 +92,11 @@ class GridInconsistentError(VisionError):
     (``details['what']``, ``details['cell']``). The grid is not returned."""
 
     reason = "grid_inconsistent"
+
+
+class GridUnverifiableError(VisionError):
+    """An oblique view where a corridor could hide whole behind a wall and the light does
+    not tell a wall's face from its top: the grid is not returned (``details``:
+    ``face_reach_cells``, ``face_top_ratio``). Another tilt or light can show it."""
+
+    reason = "grid_unverifiable"

@@ -33,7 +33,7 @@ from .colour import PATH as PATH_CLASS
 from .colour import WALL as WALL_CLASS
 from .colour import RED as RED_CLASS
 from .errors import (BallNotFoundError, BoardNotFoundError, BoardOutOfViewError, MarkersNotFoundError, GridInconsistentError, MarkerGeometryError,
-                     NotCalibratedError, PadHiddenError, PadNotFoundError, VisionError)
+                     GridUnverifiableError, NotCalibratedError, PadHiddenError, PadNotFoundError, VisionError)
 from .geometry import BoardLayout, CameraModel, camera_pose, metric_to_grid, plane_homography
 from .markers import (find_markers, match_expected, min_region_area, red_regions, red_regions_coarse,
                       split_markers_and_ball)
@@ -197,8 +197,21 @@ class VisionPipeline:
         labels = classify(rect_hsv, th)
         face_info = {}
         if self.camera is not None and self.layout.wall_height > 0:
-            labels = mark_wall_faces(labels, self._face_shift(n))
-            labels, face_info = refit_faces(labels, rect_hsv[..., 2])
+            shift = self._face_shift(n)
+            labels = mark_wall_faces(labels, shift)
+            labels, face_info = refit_faces(labels, rect_hsv[..., 2], n)
+            # Where a wall's face hangs over more than a grid cell, a corridor behind it
+            # can be hidden whole, and only a face's shading tells it from a wall top.
+            # If this light shades faces like tops, such a reading cannot be checked.
+            reach = float(np.hypot(shift[..., 0], shift[..., 1]).max()) / self.cell_px
+            face_info["face_reach_cells"] = round(reach, 3)
+            if reach > 1.0 and not face_info.get("face_refit"):
+                ratio = face_info.get("face_value", float("nan")) / max(1.0, face_info.get("top_value", 1.0))
+                raise GridUnverifiableError(
+                    f"wall faces hang over up to {reach:.1f} grid cells from this camera, so a corridor behind a "
+                    f"wall can be hidden whole, and under this light faces are as bright as wall tops (ratio "
+                    f"{ratio:.2f}): the grid cannot be checked; re-read from another tilt or light",
+                    face_reach_cells=reach, face_top_ratio=ratio)
         walls, diag = extract_grid(labels, n)
         diag.update(white_balance=[round(float(g), 4) for g in gains], **face_info)
         if diag["classified_fraction"] < 0.6:
