@@ -8,7 +8,7 @@
    the bin (a refused scene counts as wrong) -> ``accuracy_vs_conditions.png``.
 2. ``--examples K``: K eye frames drawn under the real conditions with what the
    pipeline read laid over them (markers, every grid cell's reading, wrong cells
-   crossed in red, pads, the ball read and true) -> ``real_examples.png``.
+   crossed in red, pads, the ball read and true) -> ``real_examples.jpg``.
 
     MUJOCO_GL=egl python scripts/vision_real_figures.py --rows rows.jsonl --examples 6 [--out envs/maze/vision]
 """
@@ -145,8 +145,8 @@ def examples_figure(k: int, seed: int, out: str) -> str:
         tiles.append(np.zeros_like(tiles[0]))
     grid = np.vstack([np.hstack(tiles[i:i + 3]) for i in range(0, len(tiles), 3)])
     grid = cv2.resize(grid, (grid.shape[1] * 2 // 3, grid.shape[0] * 2 // 3), interpolation=cv2.INTER_AREA)
-    path = os.path.join(out, "real_examples.png")
-    cv2.imwrite(path, cv2.cvtColor(grid, cv2.COLOR_RGB2BGR))
+    path = os.path.join(out, "real_examples.jpg")  # JPEG: a photo-like mosaic, 5x smaller than PNG
+    cv2.imwrite(path, cv2.cvtColor(grid, cv2.COLOR_RGB2BGR), [int(cv2.IMWRITE_JPEG_QUALITY), 88])
     return path
 
 

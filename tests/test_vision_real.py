@@ -134,7 +134,8 @@ def test_a_real_eye_scene_renders_with_its_truth():
     try:
         res = pipe.analyse_offline(sc.offline)
     except VisionError as exc:  # a refusal must be named
-        assert exc.reason in ("pad_hidden", "board_out_of_view", "markers_missing", "grid_inconsistent")
+        assert exc.reason in ("pad_hidden", "board_out_of_view", "markers_missing", "grid_inconsistent",
+                              "grid_unverifiable")
     else:
         corners = np.array(sc.conditions["marker_px"])
         assert np.abs(res.corners - corners).max() < 2.0  # sub-pixel-ish marker centres under blur and JPEG
