@@ -22,7 +22,7 @@ from robomaze.bench.vision_score import summarize  # noqa: E402
 
 KEYS = ("n", "n_readable", "read_rate", "cell_accuracy", "exact_grid_rate", "ball_cell_accuracy",
         "start_goal_accuracy", "connectivity_preserved", "ball_error_cells_mean", "online_ms_median",
-        "online_cpu_ms", "offline_ms", "readable_failures", "n_hidden_marker", "hidden_reported_rate",
+        "online_cpu_ms", "offline_ms", "readable_failures", "read_wrong_grid", "n_hidden_marker", "hidden_reported_rate",
         "hidden_wrong_grid", "n_out_of_view", "out_of_view_reported_rate", "out_of_view_wrong_grid")
 
 

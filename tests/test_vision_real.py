@@ -165,3 +165,19 @@ def test_vision_eval_reports_camera_conditions_and_read_rate(capsys):
     res = json.loads(capsys.readouterr().out)
     assert res["camera"] == "synthetic" and res["conditions"] == "real" and res["n_readable"] == 3
     assert res["read_rate"] == 1.0 and res["cell_accuracy"] == 1.0 and res["exact_grid_rate"] == 1.0
+
+
+def test_summary_counts_readable_refusals_as_wrong_and_silent_errors():
+    from robomaze.bench.vision_score import summarize
+
+    base = {"hidden_marker": None, "markers_in_view": True, "connectivity_preserved": True, "ball_cell_ok": True,
+            "ball_error_cells": 0.1, "ball_confirmed": True, "start_goal_ok": True, "offline_ms": 5.0,
+            "online_ms": 1.0, "online_cpu_ms": 1.0}
+    rows = [dict(base, failure=None, cell_accuracy=1.0, exact_grid=True),
+            dict(base, failure=None, cell_accuracy=0.99, exact_grid=False),
+            {"hidden_marker": None, "markers_in_view": True, "failure": "pad_hidden"},
+            {"hidden_marker": None, "markers_in_view": False, "failure": "board_out_of_view"}]
+    s = summarize(rows)
+    assert s["n_readable"] == 3 and s["read_rate"] == 2 / 3 and s["read_wrong_grid"] == 1
+    assert s["exact_grid_rate"] == 1 / 3 and np.isclose(s["cell_accuracy"], 1.99 / 3)
+    assert s["out_of_view_reported_rate"] == 1.0 and s["readable_failures"] == {"pad_hidden": 1}

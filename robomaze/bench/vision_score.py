@@ -16,6 +16,8 @@ Which scenes count where:
   anyway and wrong is ``hidden_wrong_grid``.
 * *marker out of view* (cut by the frame edge): likewise
   ``out_of_view_reported_rate`` and ``out_of_view_wrong_grid``.
+* ``read_wrong_grid``: readable scenes read (not refused) whose grid is not
+  exact: the errors the pipeline did not notice.
 * timings are over the scenes read (``online_ms_median`` the median of each
   scene's warm median).
 """
@@ -134,6 +136,8 @@ def summarize(rows: list[dict]) -> dict:
         "online_cpu_ms": mean("online_cpu_ms", ok),
         "failures": dict(Counter(r["failure"] for r in plain if r["failure"] is not None)),
         "readable_failures": dict(Counter(r["failure"] for r in readable if r["failure"] is not None)),
+        # Read without a refusal, yet not the true grid: the silent errors.
+        "read_wrong_grid": wrong(readable),
         "hidden_reported_rate": (sum(r["failure"] is not None for r in hidden) / len(hidden)) if hidden else None,
         "hidden_wrong_grid": wrong(hidden),
         "hidden_failures": dict(Counter(r["failure"] for r in hidden if r["failure"] is not None)),

@@ -231,7 +231,7 @@ class VisionPipeline:
             start, start_area = find_pad(floor_labels, walls, START_CLASS, "start")
             goal, goal_area = find_pad(floor_labels, walls, GOAL_CLASS, "goal")
         except PadNotFoundError as exc:
-            if self.camera is None or isinstance(exc, GridInconsistentError):
+            if self.camera is None:
                 raise
             # Say why: on an oblique camera a pad behind a wall is out of sight.
             hidden = int((~walls & (cell_fractions(floor_labels, n, FLOOR_CLASSES) < 0.1)).sum())
