@@ -67,7 +67,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true")
 
     p = sub.add_parser("leaderboard", help="score every agent on every env over seeds; write pages and videos")
-    p.add_argument("--preset", default="quick", help="quick or full (robomaze/bench/presets/presets.toml)")
+    p.add_argument("--preset", default="quick", help="quick (a smoke test), full or long "
+                                                     "(robomaze/bench/presets/presets.toml)")
     p.add_argument("--envs", default="*", metavar="PATTERN", help="fnmatch pattern of env ids")
     p.add_argument("--agents", default="*", metavar="PATTERN", help="fnmatch pattern of agent names")
     p.add_argument("--seeds", type=int, default=None, help="override the preset's number of seeds")
@@ -81,6 +82,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--fresh", action="store_true",
                    help="move DIR/results.jsonl aside and run every task again (needed after a code change)")
     p.add_argument("--no-progress", action="store_true")
+    p.add_argument("--dry-run", action="store_true",
+                   help="print the matrix and its estimated time (from --timings and DIR's rows); run nothing")
+    p.add_argument("--timings", action="append", metavar="FILE.jsonl",
+                   help="result rows of earlier runs to estimate --dry-run's time from (repeatable)")
 
     p = sub.add_parser("video", help="film one episode of an agent on an env (off-screen)")
     p.add_argument("--env", required=True)

@@ -34,6 +34,14 @@ quick = { eval_mazes = 2, unsolvable = 1 }
 ["q-learning"."robomaze/TiltMaze-v0"]
 full = { budget = 500, eval_mazes = 1, unsolvable = 0 }
 """,
+    "references.toml": """
+["robomaze/TiltMaze-v0"]
+metric = "mean_return"
+random = 0.2
+random_note = "test"
+reference_agent = "value-iteration"
+reference_note = "the oracle's optimum"
+""",
     "fidelity.toml": """
 [[maze]]
 source = "thesis"
@@ -58,7 +66,11 @@ def presets(tmp_path, monkeypatch):
 
 def _row(env, agent, seed, score, **extra):
     return {"env": env, "agent": agent, "seed": seed, "key": f"{env}|{agent}|{seed}", "budget": None,
-            "metrics": {"mean_return": score, "solve_rate": extra.get("solve_rate", 1.0)}, "wall_time_s": 1.0}
+            "metrics": {"mean_return": score, "solve_rate": extra.get("solve_rate", 1.0)}, "wall_time_s": 1.0,
+            "oracle": extra.get("oracle", False), "preset": extra.get("preset", "quick"),
+            "label": extra.get("label", ""), "truncated": extra.get("truncated"),
+            "eval_setup": {"mazes": 2}, "env_options": {"size": 16}, "non_default_options": {},
+            "code": "c0de", "git_describe": "abc1234-dirty", "train_wall_s": None}
 
 
 def test_stats_known_values():
@@ -86,8 +98,12 @@ def test_matrix_from_data_files(presets):
     assert len(build_matrix("quick", agents="rand*")[0]) == 2
     with pytest.raises(ValueError, match="unknown preset"):
         build_matrix("medium")
-    with pytest.raises(ValueError, match="no runs match"):
+    with pytest.raises(ValueError, match="matches no registered env"):
         build_matrix("quick", envs="robomaze/Nope-*")
+    with pytest.raises(ValueError, match="matches no agent"):
+        build_matrix("quick", agents="nobody*")
+    with pytest.raises(ValueError, match="no runs match"):  # both exist, but no quick entry pairs them
+        build_matrix("quick", envs="robomaze/Swingy*")
 
 
 def test_bad_preset_files_are_named(presets):
@@ -118,26 +134,98 @@ def test_results_file_survives_a_torn_line(tmp_path):
 def test_pages_numbers_from_fixture(presets, tmp_path):
     from robomaze.bench.pages import write_pages
 
-    rows = [_row("robomaze/TiltMaze-v0", "value-iteration", s, v) for s, v in enumerate([0.9, 0.95, 1.0])]
-    rows += [_row("robomaze/TiltMaze-v0", "random", s, v, solve_rate=0.5) for s, v in enumerate([0.1, 0.2, 0.3])]
+    rows = [_row("robomaze/TiltMaze-v0", "q-learning", s, v, truncated=1) for s, v in enumerate([0.9, 0.95, 1.0])]
+    rows += [_row("robomaze/TiltMaze-v0", "random", s, v, solve_rate=0.5, truncated=0)
+             for s, v in enumerate([0.1, 0.2, 0.3])]
     rows[0]["metrics"]["learning_curve"] = [0.0, 0.5, 1.0]
     out = tmp_path / "lb"
     out.mkdir()
+    (presets / "references.toml").write_text('["robomaze/TiltMaze-v0"]\nmetric = "mean_return"\nrandom = 0.2\n'
+                                             'reference = 1.2\n')
     written = write_pages(rows, str(out), preset="quick", pages_dir=str(tmp_path / "envs"),
-                          videos={"robomaze/TiltMaze-v0": {"value-iteration": "videos/v.mp4"}})
+                          videos={"robomaze/TiltMaze-v0": {"q-learning": "videos/v.mp4"}})
     text = (out / "LEADERBOARD.md").read_text()
     assert "QUICK PRESET (test)" in text
-    # value-iteration: mean 0.95, std of (0.9, 0.95, 1.0) = 0.0408; random: mean 0.2
-    assert "| [value-iteration](videos/v.mp4) | 3 | 0.95 ± 0.0408 |" in text
-    assert "| random | 3 | 0.2 ± 0.0816 |" in text
-    assert text.index("value-iteration") < text.index("| random |")  # ranked
-    assert "| value-iteration | 1 | — |" in text and "| random | — | 0 |" in text  # P(VI > random) = 1
+    # q-learning: mean 0.95, std of (0.9, 0.95, 1.0) = 0.0408, normalised (0.95 - 0.2) / 1.0 = 0.75;
+    # truncated summed over seeds; a train time not reported is n/a.
+    assert "| [q-learning](videos/v.mp4) | quick | 3 | 0.95 ± 0.0408 | 0.95 [0.9, 1] | 0.75 | 1 | 3 |" in text
+    assert "| random | quick | 3 | 0.2 ± 0.0816 | 0.2 [0.1, 0.3] | 0 | 0.5 | 0 |" in text
+    assert "| mazes=2 | — | n/a | n/a | 1 |" in text
+    assert text.index("q-learning") < text.index("| random |")  # ranked
+    assert "| q-learning | — | 1 |" in text and "| random | 0 | — |" in text  # P(q > random) = 1
+    assert "c0de (abc1234-dirty)" in text and "size=16" in text
+    assert "| robomaze/TiltMaze-v0 | q-learning | mean_return 0.95 [0.9, 1] |" in text  # the summary
     page = (tmp_path / "envs" / "maze" / "results.md").read_text()
-    assert "| thesis | 100 % | value-iteration on robomaze/TiltMaze-v0, solve_rate: 1 |" in page
+    assert "| thesis | 100 % | not run in this leaderboard |" in page  # fidelity names value-iteration
     assert (tmp_path / "envs" / "maze" / "scores.png").exists()
     assert (tmp_path / "envs" / "maze" / "learning_curves.png").exists()
-    assert "learning_curves.png" in page
-    assert len(written) >= 3
+    assert (tmp_path / "envs" / "maze" / "profile.png").exists()
+    assert "learning_curves.png" in page and "Videos of the best non-oracle agent" in page
+    assert len(written) >= 4
+
+
+def test_oracle_never_ranked_normalised_or_filmed(presets, tmp_path):
+    from robomaze.bench.pages import best_agents, family_aggregate, ranked, summarise, write_pages
+    from robomaze.bench.leaderboard import load_presets
+
+    env = "robomaze/TiltMaze-v0"
+    rows = [_row(env, "value-iteration", s, 1.0 + 0.01 * s, oracle=True) for s in range(3)]
+    rows += [_row(env, "q-learning", s, v) for s, v in enumerate([0.5, 0.6, 0.7])]
+    rows += [_row(env, "random", s, v) for s, v in enumerate([0.1, 0.2, 0.3])]
+    scores = load_presets()["scores"]
+    summary = summarise(rows, scores)
+    by_name = summary["maze"][env]
+    assert ranked(by_name, scores[env]) == ["q-learning", "random"]
+    assert best_agents(summary, scores) == {env: "q-learning"}
+    agg = family_aggregate(summary["maze"], scores)
+    assert agg["agents"] == ["q-learning", "random"]
+    assert all("value-iteration" not in pair for pair in agg["poi"])
+    # The oracle is only the reference level: random 0.2 -> 0, its IQM 1.01 -> 1.
+    assert stats.iqm(agg["normalised"]["q-learning"][env]) == pytest.approx((0.6 - 0.2) / (1.01 - 0.2))
+    out = tmp_path / "lb"
+    out.mkdir()
+    write_pages(rows, str(out), preset="quick", pages_dir=None)
+    text = (out / "LEADERBOARD.md").read_text()
+    ranking, oracles = text.split("Oracles (given the true model")[:2]
+    assert "| value-iteration |" not in ranking.split("### robomaze/TiltMaze-v0")[1]
+    assert "| value-iteration | quick | 3 |" in oracles
+    assert "| maze | robomaze/TiltMaze-v0 | q-learning |" in text
+
+
+def test_normalisation_needs_matching_anchors(presets):
+    from robomaze.bench.leaderboard import load_presets
+    from robomaze.bench.pages import family_aggregate, summarise
+
+    env = "robomaze/TiltMaze-v0"
+    rows = [_row(env, "q-learning", s, v) for s, v in enumerate([0.5, 0.6, 0.7])]
+    scores = load_presets()["scores"]
+    summary = summarise(rows, scores)
+    agg = family_aggregate(summary["maze"], scores)  # the reference oracle did not run
+    assert agg["agents"] == [] and "not run" in agg["notes"][env]
+    agg = family_aggregate(summary["maze"], scores, {env: {"metric": "solve_rate", "random": 0, "reference": 1}})
+    assert agg["agents"] == [] and "ranked by 'mean_return'" in agg["notes"][env]
+    agg = family_aggregate(summary["maze"], scores, {env: {"metric": "mean_return", "random": 0.5, "reference": 1}})
+    assert agg["normalised"]["q-learning"][env].tolist() == pytest.approx([0.0, 0.2, 0.4])  # not clipped
+    with pytest.raises(ValueError, match="no scale"):
+        stats.normalise([1.0], 0.5, 0.5)
+
+
+def test_stats_agree_with_rliable():
+    """IQM, stratified-bootstrap CI, probability of improvement and performance profile
+    against rliable 1.2.0 on fixed scores of 3 agents x 4 envs (tests/data/make_rliable_reference.py)."""
+    ref = json.load(open(os.path.join(os.path.dirname(__file__), "data", "rliable_reference.json")))
+    for agent, runs in ref["scores"].items():
+        a = np.asarray(runs)  # (seeds, envs)
+        strata = [a[:, j] for j in range(a.shape[1])]
+        point, lo, hi = stats.stratified_bootstrap_ci(strata, reps=ref["reps"])
+        assert point == pytest.approx(ref["iqm"][agent], abs=1e-12)
+        # Different random streams: the percentile bounds agree to the bootstrap's own noise.
+        assert lo == pytest.approx(ref["ci"][agent][0], abs=0.005)
+        assert hi == pytest.approx(ref["ci"][agent][1], abs=0.005)
+        assert stats.performance_profile(a, ref["taus"]) == pytest.approx(ref["profile"][agent], abs=1e-12)
+    for pair, p in ref["poi"].items():
+        x, y = (np.asarray(ref["scores"][k]) for k in pair.split(">"))
+        assert stats.probability_of_improvement(list(x.T), list(y.T)) == pytest.approx(p, abs=1e-12)
 
 
 def test_run_matrix_resumes_without_repeating(presets, tmp_path):

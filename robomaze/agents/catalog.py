@@ -25,6 +25,15 @@ class AgentEntry:
     # fn(env, agent_name, *, seed, budget, **hyperparameters) -> policy_fn(obs, info) -> action,
     # called on an env already reset with ``seed``.
     policy: str | None = None
+    oracle: bool = False  # given the true model or an exact copy of the world: shown apart, never ranked
+
+    def is_oracle(self, env_id: str) -> bool:
+        """``oracle`` is True/False for every env, or a tuple of env ids / fnmatch
+        patterns on which the agent is handed the exact world (value iteration is
+        exact on TiltMaze's tabular model, an approximation of the physical boards)."""
+        if isinstance(self.oracle, (tuple, list)):
+            return any(fnmatch.fnmatchcase(env_id, pat) for pat in self.oracle)
+        return bool(self.oracle)
 
     def supports(self, env_id: str) -> bool:
         return any(fnmatch.fnmatchcase(env_id, pat) for pat in self.envs)
@@ -52,7 +61,9 @@ _PEDESTRIANS = ("robomaze/PedestrianRoom-v0", "robomaze/PedestrianCorridor-v0")
 
 AGENTS: tuple[AgentEntry, ...] = (
     AgentEntry("value-iteration", "robomaze.agents.maze:run_value_iteration", _MAZE_GRID,
-               summary="value iteration on the maze's tilt model, then policy smoothing", policy=_MAZE_POLICY),
+               summary="value iteration on the maze's tilt model, then policy smoothing (on TiltMaze that model is "
+                       "the env itself: the computed optimum, an oracle)", policy=_MAZE_POLICY,
+               oracle=("robomaze/TiltMaze-v0",)),
     AgentEntry("sarsa", "robomaze.agents.maze:run_sarsa", _MAZE_GRID,
                summary="SARSA (epsilon-greedy) on simulated tilts of the maze's model", policy=_MAZE_POLICY),
     AgentEntry("q-learning", "robomaze.agents.maze:run_q_learning", _MAZE_GRID,
@@ -60,10 +71,12 @@ AGENTS: tuple[AgentEntry, ...] = (
     AgentEntry("random", "robomaze.agents.maze:run_random", _MAZE_GRID,
                summary="uniformly random tilts (a floor)", policy=_MAZE_POLICY),
     AgentEntry("tabular", "robomaze.agents.swingy:run_tabular", ("robomaze/SwingyMonkey-v0",),
-               summary="write-up's Q table: 5 bins per variable + inferred gravity (budget: games)",
+               summary="tabular (tuned bins): the write-up's 5-bin Q table, bin edges tuned to the gaps, "
+                       "+ inferred gravity (budget: games)",
                policy="robomaze.agents.swingy:make_policy"),
     AgentEntry("linear", "robomaze.agents.swingy:run_linear", ("robomaze/SwingyMonkey-v0",),
-               summary="write-up's linear Q: sklearn SGDRegressor.partial_fit, (Bm-Bt)^2, Vm(Bm-Bt) (games)",
+               summary="linear (tuned: replay, scaler, per-gravity averaged SGD): the write-up's features "
+                       "(Bm-Bt)^2, Vm(Bm-Bt) with sklearn SGDRegressor.partial_fit (games)",
                policy="robomaze.agents.swingy:make_policy"),
     AgentEntry("dqn", "robomaze.agents.swingy:run_dqn", ("robomaze/SwingyMonkey-v0",), extra="deep",
                summary="stable-baselines3 DQN, CPU torch (budget: env steps)"),
@@ -71,10 +84,12 @@ AGENTS: tuple[AgentEntry, ...] = (
                summary="stable-baselines3 PPO, CPU torch (budget: env steps)"),
     AgentEntry("planner", "robomaze.agents.swingy_plan:run_planner", ("robomaze/SwingyMonkey-v0",),
                summary="lookahead DP over the tree cycle with the game's true model (no learning; budget 0)",
-               policy="robomaze.agents.swingy_plan:make_policy"),
+               policy="robomaze.agents.swingy_plan:make_policy", oracle=True),
     AgentEntry("model-based", "robomaze.agents.swingy_plan:run_model_based", ("robomaze/SwingyMonkey-v0",),
                summary="learns gravity, jump impulse and gap histograms from play, plans by the cycle DP (games)",
                policy="robomaze.agents.swingy_plan:make_policy"),
+    AgentEntry("random", "robomaze.agents.swingy:run_random", ("robomaze/SwingyMonkey-v0",),
+               summary="jump with probability 1/2 every tick (a floor; no training)"),
     AgentEntry("social-force", "robomaze.agents.crowd:run_social_force", _PEDESTRIANS,
                summary="Helbing-Farkas-Vicsek 2000 social force at 0.01 s on the same starts (no learning)"),
     AgentEntry("random", "robomaze.agents.crowd:run_random", _PEDESTRIANS,

@@ -84,6 +84,17 @@ def evaluate(policy: Callable[[np.ndarray], np.ndarray], env_id: str = "robomaze
     return out
 
 
+def eval_report(metrics: dict, max_ticks: int | None = None) -> dict:
+    """The leaderboard's ``eval_setup``, ``truncated`` and ``env_options`` of an `evaluate` run."""
+    games = {k[len("eval_games_"):]: v for k, v in sorted(metrics.items()) if k.startswith("eval_games_g")}
+    # The batched env's default cap is the registered id's (100 000 ticks).
+    cap = gym.spec("robomaze/SwingyMonkey-v0").max_episode_steps if max_ticks is None else int(max_ticks)
+    return {"eval_setup": {"games": games, "seed": EVAL_SEED, "tick_cap": cap},
+            "truncated": int(metrics.get("eval_truncated", 0)),
+            "env_options": {"gravity": sorted(int(g[1:]) for g in games), "gravity_obs": "inferred",
+                            "max_episode_steps": cap}}
+
+
 def score_metrics(result: dict, per_game: bool = False) -> dict:
     """``mean_score_g1`` / ``mean_score_g4`` (and median, max, games) from `evaluate`'s result;
     with ``per_game`` also every game's score under ``per_game`` (``{"g1": [...], "g4": [...]}``)."""
@@ -330,7 +341,7 @@ def _run(kind: str, env_id: str, seed: int, budget, hyperparameters: dict) -> di
         metrics[f"train_last50_mean_g{g}"] = float(sel.mean()) if sel.size else float("nan")
     metrics.update(train_ticks=int(log["ticks"]), train_s=round(train_s, 2),
                    learning_curve=learning_curve(log["scores"]))
-    return {"metrics": metrics, "budget": games, "budget_unit": "games"}
+    return {"metrics": metrics, "budget": games, "budget_unit": "games", **eval_report(metrics)}
 
 
 def learning_curve(values, points: int = 50) -> list[float]:
@@ -349,6 +360,17 @@ def run_tabular(env_id: str, *, seed: int, budget: int | None = None, **hyperpar
 def run_linear(env_id: str, *, seed: int, budget: int | None = None, **hyperparameters) -> dict:
     """Train `LinearQ` for ``budget`` games (default 200), then `evaluate`."""
     return _run("linear", env_id, seed, budget, dict(hyperparameters))
+
+
+def run_random(env_id: str, *, seed: int, budget: int | None = None, **hyperparameters) -> dict:
+    """A floor: jump with probability 1/2 on every tick (no training), on the fixed evaluation."""
+    hp = dict(hyperparameters)
+    eval_games = int(hp.pop("eval_games", EVAL_GAMES))
+    if hp or eval_games < 100:
+        raise ValueError(f"random takes only eval_games (>= 100), got {sorted(hp)} / {eval_games}")
+    rng = np.random.default_rng(seed)
+    metrics = score_metrics(evaluate(lambda obs: rng.integers(0, 2, len(obs)), env_id, n_games=eval_games))
+    return {"metrics": metrics, "budget": 0, "budget_unit": "games", **eval_report(metrics)}
 
 
 # -- deep baselines (stable-baselines3, through robomaze.agents.deep) --------------------------
@@ -387,7 +409,7 @@ def _run_deep(algo: str, env_id: str, seed: int, budget, hyperparameters: dict) 
     out = run_sb3(env_id, algo, seed=seed, budget=budget, hyperparams=hyperparameters, evaluate_fn=evaluate_fn,
                   env_kwargs={"gravity_obs": "inferred"}, wrapper=ScaledObs)
     out.pop("model")
-    return out
+    return {**out, **eval_report(out["metrics"])}
 
 
 def run_dqn(env_id: str, *, seed: int, budget: int | None = None, **hyperparameters) -> dict:

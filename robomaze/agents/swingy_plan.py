@@ -299,7 +299,7 @@ def train_model_based(learner: ModelBasedPlanner, env_id: str, *, games: int, se
 # -- runners -------------------------------------------------------------------------------------
 def run_planner(env_id: str, *, seed: int, budget: int | None = None, **hyperparameters) -> dict:
     """Plan with the game's true model (no learning; ``budget`` must be None or 0), then evaluate."""
-    from robomaze.agents.swingy import EVAL_GAMES, evaluate, score_metrics
+    from robomaze.agents.swingy import EVAL_GAMES, eval_report, evaluate, score_metrics
 
     if budget not in (None, 0):
         raise ValueError(f"the planner does not train: budget must be None or 0, got {budget!r}")
@@ -320,12 +320,12 @@ def run_planner(env_id: str, *, seed: int, budget: int | None = None, **hyperpar
     metrics = score_metrics(evaluate(LookaheadPolicy(plans), env_id, n_games=eval_games, max_ticks=eval_max_ticks),
                             per_game)
     metrics.update(train_s=round(plan_s, 2), plan_iterations={str(g): p.iterations for g, p in plans.items()})
-    return {"metrics": metrics, "budget": 0, "budget_unit": "games"}
+    return {"metrics": metrics, "budget": 0, "budget_unit": "games", **eval_report(metrics, eval_max_ticks)}
 
 
 def run_model_based(env_id: str, *, seed: int, budget: int | None = None, **hyperparameters) -> dict:
     """Train `ModelBasedPlanner` for ``budget`` games (default 20), then evaluate its plan."""
-    from robomaze.agents.swingy import EVAL_GAMES, evaluate, learning_curve, score_metrics
+    from robomaze.agents.swingy import EVAL_GAMES, eval_report, evaluate, learning_curve, score_metrics
 
     hp = dict(hyperparameters)
     eval_games = int(hp.pop("eval_games", EVAL_GAMES))
@@ -346,7 +346,7 @@ def run_model_based(env_id: str, *, seed: int, budget: int | None = None, **hype
                    learned_gravities=sorted(learner.gravities),
                    learned_impulse_mean=float((np.arange(KMAX + 1) * imp).sum()),
                    impulse_samples=int(learner.impulse_counts.sum()))
-    return {"metrics": metrics, "budget": games, "budget_unit": "games"}
+    return {"metrics": metrics, "budget": games, "budget_unit": "games", **eval_report(metrics, eval_max_ticks)}
 
 
 def make_policy(env, agent: str, *, seed: int, budget: int | None = None, **hyperparameters):

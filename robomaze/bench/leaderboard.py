@@ -50,10 +50,14 @@ class Task:
     preset: str
     budget: int | None
     hyperparameters: dict = field(default_factory=dict)
+    label: str = ""  # tells apart two configurations of one agent on one env (e.g. two budgets)
 
     @property
     def config_hash(self) -> str:
-        blob = json.dumps({"budget": self.budget, "hp": self.hyperparameters}, sort_keys=True)
+        cfg = {"budget": self.budget, "hp": self.hyperparameters}
+        if self.label:  # unlabelled keys stay what they were before labels existed
+            cfg["label"] = self.label
+        blob = json.dumps(cfg, sort_keys=True)
         return hashlib.sha1(blob.encode()).hexdigest()[:10]
 
     @property
@@ -73,11 +77,21 @@ def load_presets() -> dict:
     return _load_toml("presets.toml")
 
 
+_NOT_AGENT_FILES = ("presets.toml", "fidelity.toml", "references.toml")
+
+
+def load_references() -> dict:
+    """Per-env normalisation anchors (references.toml); {} when the file is absent."""
+    if not presets_dir().joinpath("references.toml").is_file():
+        return {}
+    return _load_toml("references.toml")
+
+
 def load_agent_configs() -> dict[tuple[str, str], dict]:
     """{(agent, env): {preset: {budget?, **hyperparameters}}} from every agent-family file."""
     out: dict[tuple[str, str], dict] = {}
     for entry in sorted(presets_dir().iterdir(), key=lambda p: p.name):
-        if not entry.name.endswith(".toml") or entry.name in ("presets.toml", "fidelity.toml"):
+        if not entry.name.endswith(".toml") or entry.name in _NOT_AGENT_FILES:
             continue
         data = _load_toml(entry.name)
         for agent, envs in data.items():
@@ -90,9 +104,36 @@ def load_agent_configs() -> dict[tuple[str, str], dict]:
     return out
 
 
+def page_presets(preset: str) -> list[str]:
+    """The presets whose rows share ``preset``'s pages: itself, the presets that
+    declare ``merge_into = preset`` and the one it merges into (``long`` -> ``full``)."""
+    presets = load_presets()["presets"]
+    if preset not in presets:
+        raise ValueError(f"unknown preset {preset!r}: expected one of {sorted(presets)}")
+    home = presets[preset].get("merge_into", preset)
+    if home not in presets:
+        raise ValueError(f"presets.toml: [presets.{preset}] merges into {home!r}, which is not a preset")
+    return [home] + sorted(p for p, spec in presets.items() if spec.get("merge_into") == home and p != home)
+
+
+def _configs(file: str, agent: str, env_id: str, preset: str, value) -> list[dict]:
+    """A preset entry is one table, or an array of tables (one row each, told apart by ``label``)."""
+    items = value if isinstance(value, list) else [value]
+    if not items or not all(isinstance(i, dict) for i in items):
+        raise ValueError(f"presets/{file}: {agent} on {env_id}, '{preset}' must be a table or an array of tables")
+    labels = [str(i.get("label", "")) for i in items]
+    if len(set(labels)) != len(labels):
+        raise ValueError(f"presets/{file}: {agent} on {env_id}, '{preset}': several configurations need "
+                         f"distinct 'label's, got {labels}")
+    return [dict(i) for i in items]
+
+
 def build_matrix(preset: str, *, envs: str = "*", agents: str = "*", seeds: int | None = None
                  ) -> tuple[list[Task], list[str]]:
-    """Tasks of the preset, plus notes on (env, agent) pairs that are skipped and why."""
+    """Tasks of the preset, plus notes on (env, agent) pairs that are skipped and why.
+
+    Raises ValueError for an unknown preset, a pattern matching no env or agent,
+    and a budget that does not exceed its algorithm's own warm-up (`check_warmup`)."""
     import robomaze  # noqa: F401  (registers the envs)
     from robomaze.agents.catalog import AGENTS
     from robomaze.registry import ENVS
@@ -103,6 +144,10 @@ def build_matrix(preset: str, *, envs: str = "*", agents: str = "*", seeds: int 
     n_seeds = presets[preset]["seeds"] if seeds is None else int(seeds)
     if n_seeds < 1:
         raise ValueError(f"--seeds must be >= 1, got {n_seeds}")
+    if not any(fnmatch.fnmatchcase(e.id, envs) for e in ENVS):
+        raise ValueError(f"--envs {envs!r} matches no registered env: known are {[e.id for e in ENVS]}")
+    if not any(fnmatch.fnmatchcase(a.name, agents) for a in AGENTS):
+        raise ValueError(f"--agents {agents!r} matches no agent: known are {sorted({a.name for a in AGENTS})}")
     configs = load_agent_configs()
     known_envs = {e.id for e in ENVS}
     for (agent, env_id), cfg in configs.items():
@@ -117,22 +162,86 @@ def build_matrix(preset: str, *, envs: str = "*", agents: str = "*", seeds: int 
         for a in AGENTS:
             if not a.supports(e.id) or not fnmatch.fnmatchcase(a.name, agents):
                 continue
+            cfg = configs.get((a.name, e.id))
+            if cfg is None or preset not in cfg:
+                skipped.append(f"{a.name} on {e.id}: no '{preset}' entry in the presets files")
+                continue
+            items = _configs(cfg["_file"], a.name, e.id, preset, cfg[preset])
             missing = _missing_extra(a.extra)
             if missing:
                 skipped.append(f"{a.name} on {e.id}: needs the '{a.extra}' extra ({missing} is not installed: "
                                f"pip install 'robomaze[{a.extra}]')")
                 continue
-            cfg = configs.get((a.name, e.id))
-            if cfg is None or preset not in cfg:
-                skipped.append(f"{a.name} on {e.id}: no '{preset}' entry in the presets files")
-                continue
-            hp = dict(cfg[preset])
-            budget = hp.pop("budget", None)
-            for seed in range(n_seeds):
-                tasks.append(Task(e.id, a.name, seed, preset, budget, hp))
+            for item in items:
+                hp = dict(item)
+                budget = hp.pop("budget", None)
+                label = str(hp.pop("label", ""))
+                check_warmup(a.name, e.id, budget, hp, where=f"presets/{cfg['_file']}: {a.name} on {e.id} "
+                                                               f"('{preset}'{', ' + label if label else ''})")
+                for seed in range(n_seeds):
+                    tasks.append(Task(e.id, a.name, seed, preset, budget, hp, label))
     if not tasks:
+        if not any(preset in cfg for cfg in configs.values()):
+            raise ValueError(f"preset {preset!r} has no entries yet in the presets files")
         raise ValueError(f"no runs match --envs {envs!r} and --agents {agents!r} in preset {preset!r}")
     return tasks, skipped
+
+
+# ------------------------------------------------------------------ warm-up rule
+def _sb3_defaults(algo: str) -> dict:
+    import inspect
+
+    import stable_baselines3 as sb3
+
+    params = inspect.signature(getattr(sb3, algo.upper()).__init__).parameters
+    return {k: p.default for k, p in params.items() if p.default is not p.empty}
+
+
+def _in_force(algo: str, env_id: str, hp: dict, keys: tuple[str, ...], where: str) -> dict:
+    """The warm-up hyperparameters in force: the preset's, else robomaze.agents.deep's per-env
+    defaults, else SB3's. A runner with its own defaults (no deep.HYPERPARAMS row for the env)
+    must state them in the preset, so that the check is made on what actually runs."""
+    from robomaze.agents.deep import DEFAULT_BUDGET, HYPERPARAMS, default_hyperparams
+
+    own = HYPERPARAMS.get(algo, {}).get(env_id)
+    missing = [k for k in keys if k not in hp]
+    if own is None and missing:
+        raise ValueError(f"{where}: state {missing} in the preset (the runner's defaults are not in "
+                         f"robomaze.agents.deep.HYPERPARAMS, so the warm-up cannot be checked)")
+    vals = {**_sb3_defaults(algo), **default_hyperparams(algo, env_id), **hp}
+    vals["_default_budget"] = DEFAULT_BUDGET[algo]
+    return vals
+
+
+def warmup_steps(agent: str, env_id: str, hp: dict, where: str = "") -> tuple[int, str] | None:
+    """(steps, why) an algorithm spends before it has learned anything, or None when it has no
+    warm-up: DQN's ``learning_starts`` + one ``train_freq`` (its first gradient step), PPO's two
+    rollouts ``2 n_steps n_envs`` (one update is one rollout's worth of learning, no trend)."""
+    if agent == "dqn":
+        v = _in_force("dqn", env_id, hp, ("learning_starts", "train_freq", "n_envs"), where)
+        tf = v["train_freq"][0] if isinstance(v["train_freq"], (list, tuple)) else v["train_freq"]
+        steps = int(v["learning_starts"]) + int(tf) * int(v["n_envs"])
+        return steps, f"learning_starts {v['learning_starts']} + train_freq {tf} x n_envs {v['n_envs']}"
+    if agent == "ppo":
+        v = _in_force("ppo", env_id, hp, ("n_steps", "n_envs"), where)
+        steps = 2 * int(v["n_steps"]) * int(v["n_envs"])
+        return steps, f"two rollouts: 2 x n_steps {v['n_steps']} x n_envs {v['n_envs']}"
+    return None
+
+
+def check_warmup(agent: str, env_id: str, budget, hp: dict, *, where: str) -> None:
+    """A budget that does not exceed the algorithm's warm-up is an error, not a row."""
+    w = warmup_steps(agent, env_id, hp, where)
+    if w is None:
+        return
+    steps, why = w
+    if budget is None:
+        from robomaze.agents.deep import DEFAULT_BUDGET
+
+        budget = DEFAULT_BUDGET[agent]
+    if int(budget) <= steps:
+        raise ValueError(f"{where}: budget {budget} does not exceed the warm-up of {steps} steps ({why}): "
+                         f"the run would not learn; raise the budget or shorten the warm-up")
 
 
 _EXTRA_MODULES = {"deep": ("torch", "stable_baselines3"), "multiagent": ("pettingzoo",), "ray": ("ray",)}
@@ -196,8 +305,52 @@ def execute(task: Task) -> dict:
     from robomaze.bench.run import run_one
 
     row = run_one(task.env, task.agent, task.seed, task.budget, **task.hyperparameters)
-    row.update(preset=task.preset, key=task.key)
+    # The worker's own fingerprint: a Ray node with other code is caught, not mislabelled.
+    row.update(preset=task.preset, key=task.key, label=task.label, code=code_fingerprint())
     return row
+
+
+# ------------------------------------------------------------------ time estimate
+def estimate(tasks: list[Task], timing_rows: list[dict], workers: int = 1) -> dict:
+    """Predicted wall time of ``tasks`` from rows measured before (any results file).
+
+    A task takes the mean ``wall_time_s`` of rows of the same env, agent and
+    configuration; failing that, of the same env and agent scaled linearly by
+    budget (a rough guide: evaluation does not scale with the budget); tasks with
+    neither are listed as unknown. ``workers`` divides the total (an ideal pool)."""
+    import numpy as np
+
+    def cfg(r):
+        return json.dumps({"b": r.get("budget"), "hp": r.get("hyperparameters", {})}, sort_keys=True)
+
+    exact: dict = {}
+    loose: dict = {}
+    for r in timing_rows:
+        if "wall_time_s" not in r:
+            continue
+        exact.setdefault((r["env"], r["agent"], cfg(r)), []).append(r["wall_time_s"])
+        loose.setdefault((r["env"], r["agent"]), []).append((r.get("budget") or 0, r["wall_time_s"]))
+    per: dict = {}
+    unknown = []
+    for t in tasks:
+        c = json.dumps({"b": t.budget, "hp": t.hyperparameters}, sort_keys=True)
+        if (t.env, t.agent, c) in exact:
+            sec, how = float(np.mean(exact[(t.env, t.agent, c)])), "measured"
+        elif (t.env, t.agent) in loose:
+            pts = loose[(t.env, t.agent)]
+            b0 = np.mean([b for b, _ in pts])
+            sec = float(np.mean([w for _, w in pts]))
+            if t.budget and b0:
+                sec *= t.budget / b0
+            how = "scaled by budget"
+        else:
+            unknown.append(t)
+            continue
+        k = (t.env, t.agent, t.label or (f"{t.budget}" if t.budget is not None else ""))
+        n, tot, _, longest = per.get(k, (0, 0.0, how, 0.0))
+        per[k] = (n + 1, tot + sec, how, max(longest, sec))
+    total = sum(v[1] for v in per.values())
+    return {"per_pair": per, "total_s": total, "wall_s": total / max(1, workers), "unknown": unknown}
 
 
 # ------------------------------------------------------------------ running
@@ -212,6 +365,10 @@ def run_matrix(tasks: list[Task], out_dir: str, *, backend: str = "local", worke
     Raises `StaleResultsError` when rows of these tasks were made by other code
     (see the module docstring) unless ``fresh``, which first renames the file to
     ``results.<time>.stale.jsonl``."""
+    if backend not in ("local", "ray"):
+        raise ValueError(f"unknown backend {backend!r}: expected 'local' or 'ray'")
+    if backend == "ray":
+        check_ray_address(ray_address)
     os.makedirs(out_dir, exist_ok=True)
     path = os.path.join(out_dir, "results.jsonl")
     code = code_fingerprint()
@@ -234,19 +391,18 @@ def run_matrix(tasks: list[Task], out_dir: str, *, backend: str = "local", worke
     counts = {"total": len(tasks), "skipped_done": len(tasks) - len(todo), "ran": 0, "failed": 0}
     if not todo:
         return counts
-    if backend == "local":
-        results = _run_local(todo, workers)
-    elif backend == "ray":
-        results = _run_ray(todo, ray_address, workers)
-    else:
-        raise ValueError(f"unknown backend {backend!r}: expected 'local' or 'ray'")
+    results = _run_local(todo, workers) if backend == "local" else _run_ray(todo, ray_address, workers)
     with _Progress(len(tasks), counts["skipped_done"], enabled=progress) as bar:
         for task, row, error in results(bar):
             if error is not None:
                 counts["failed"] += 1
                 bar.log(f"[red]FAILED[/red] {task.env} {task.agent} seed {task.seed}: {error}")
                 continue
-            row["code"] = code
+            if row.get("code") != code:
+                counts["failed"] += 1
+                bar.log(f"[red]FAILED[/red] {task.env} {task.agent} seed {task.seed}: the worker ran other code "
+                        f"({row.get('code')}, this checkout is {code}): install the same robomaze on every node")
+                continue
             append_row(path, row)
             counts["ran"] += 1
             bar.advance()
@@ -278,11 +434,31 @@ def _run_local(todo: list[Task], workers: int | None):
     return results
 
 
-def _run_ray(todo: list[Task], address: str | None, workers: int | None):
+def check_ray_address(address: str | None, timeout: float = 10.0) -> None:
+    """Fail within ``timeout`` seconds, in one line, when nothing listens at a Ray address
+    (``ray.init`` itself can wait minutes). None / "auto" / "local" are left to Ray."""
+    import importlib.util
+    import socket
+
+    if importlib.util.find_spec("ray") is None:
+        raise ValueError("the ray backend needs the 'ray' extra: pip install 'robomaze[ray]'")
+    if address in (None, "", "auto", "local"):
+        return
+    hostport = address.split("://", 1)[-1].rstrip("/")
+    host, sep, port = hostport.rpartition(":")
+    if not sep or not port.isdigit():
+        raise ValueError(f"--ray-address {address!r} is not HOST:PORT (e.g. 10.0.0.1:6379, the head's "
+                         f"'ray start --head' address)")
     try:
-        import ray
-    except ImportError as exc:
-        raise ValueError("the ray backend needs the 'ray' extra: pip install 'robomaze[ray]'") from exc
+        with socket.create_connection((host.strip("[]"), int(port)), timeout=timeout):
+            pass
+    except OSError as exc:
+        raise ValueError(f"no Ray cluster answers at {address} ({exc.strerror or exc}): start one with "
+                         f"'ray start --head --port {port}' on that machine, or check the address") from exc
+
+
+def _run_ray(todo: list[Task], address: str | None, workers: int | None):
+    import ray
 
     def results(bar):
         started_here = not ray.is_initialized()

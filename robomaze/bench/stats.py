@@ -1,9 +1,12 @@
 """Aggregate statistics over seeds, after rliable (Agarwal et al. 2021).
 
-Implemented with NumPy/SciPy (rliable itself pulls in a plotting stack): the
+Implemented with NumPy/SciPy (rliable pulls in a plotting stack, and its
+``arch`` dependency does not import with pandas 3): the
 interquartile mean, percentile confidence intervals from a *stratified*
 bootstrap (resample runs within each env, never across), probability of
-improvement and performance profiles.
+improvement and performance profiles. tests/test_leaderboard.py checks them
+against rliable 1.2.0's own functions on fixed data of several envs
+(tests/data/rliable_reference.json, made by tests/data/make_rliable_reference.py).
 """
 
 from __future__ import annotations
@@ -32,9 +35,14 @@ def stratified_bootstrap_ci(strata: list, statistic=iqm, *, reps: int = 2000, al
         raise ValueError("every stratum needs at least one run")
     rng = np.random.default_rng(seed)
     point = statistic(np.concatenate(arrays))
-    samples = np.empty(reps)
-    for i in range(reps):
-        samples[i] = statistic(np.concatenate([a[rng.integers(a.size, size=a.size)] for a in arrays]))
+    if statistic is iqm:
+        # All replicates at once: (reps, runs) resampled within each stratum, trimmed per row.
+        sample = np.concatenate([a[rng.integers(a.size, size=(reps, a.size))] for a in arrays], axis=1)
+        samples = _st.trim_mean(sample, 0.25, axis=1)
+    else:
+        samples = np.empty(reps)
+        for i in range(reps):
+            samples[i] = statistic(np.concatenate([a[rng.integers(a.size, size=a.size)] for a in arrays]))
     lo, hi = np.quantile(samples, [alpha / 2, 1 - alpha / 2])
     return float(point), float(lo), float(hi)
 
@@ -52,13 +60,15 @@ def probability_of_improvement(x_by_env: list, y_by_env: list) -> float:
     return float(np.mean(probs))
 
 
-def normalise(scores: np.ndarray, lo: float, hi: float, higher_is_better: bool = True) -> np.ndarray:
-    """Map scores to [0, 1] between the env's worst (lo) and best (hi) observed runs."""
-    s = np.asarray(scores, float)
-    if hi == lo:
-        return np.ones_like(s)
-    z = (s - lo) / (hi - lo)
-    return z if higher_is_better else 1.0 - z
+def normalise(scores, random_level: float, reference_level: float) -> np.ndarray:
+    """Scores on the env's fixed scale: ``random_level`` -> 0, ``reference_level`` -> 1.
+
+    Not clipped: a run beating the reference scores above 1, one below random
+    below 0. A lower-is-better metric works the same way (its reference is
+    below its random level)."""
+    if reference_level == random_level:
+        raise ValueError(f"the reference level equals the random level ({random_level}): no scale")
+    return (np.asarray(scores, float) - random_level) / (reference_level - random_level)
 
 
 def performance_profile(normalised_runs, taus) -> np.ndarray:
