@@ -316,3 +316,117 @@ def test_video_command(tmp_path, capsys):
 
     frames = imageio.mimread(str(out))
     assert len(frames) == info["frames"] and frames[0].shape[2] == 3
+
+
+def test_budget_not_above_warmup_is_rejected_at_load(presets):
+    pytest.importorskip("stable_baselines3")
+    deep = presets / "deep.toml"
+    # DQN on Swingy: learning_starts 5000 + train_freq 4 (robomaze.agents.deep.HYPERPARAMS).
+    deep.write_text('["dqn"."robomaze/SwingyMonkey-v0"]\nquick = { budget = 5000 }\n')
+    with pytest.raises(ValueError, match=r"deep.toml: dqn on robomaze/SwingyMonkey-v0.*budget 5000 does not exceed "
+                                         r"the warm-up of 5004 steps"):
+        build_matrix("quick")
+    deep.write_text('["dqn"."robomaze/SwingyMonkey-v0"]\nquick = { budget = 3000, learning_starts = 1000 }\n')
+    assert {t.budget for t in build_matrix("quick", agents="dqn")[0]} == {3000}
+    # PPO: two rollouts of n_steps x n_envs (Swingy's n_envs is 8).
+    deep.write_text('["ppo"."robomaze/SwingyMonkey-v0"]\nquick = { budget = 4096, n_steps = 256 }\n')
+    with pytest.raises(ValueError, match="warm-up of 4096 steps"):
+        build_matrix("quick")
+    # A runner whose defaults robomaze.agents.deep does not know must state them.
+    deep.write_text('["ppo"."robomaze/PedestrianRoom-v0"]\nquick = { budget = 100000 }\n')
+    with pytest.raises(ValueError, match=r"state \['n_steps', 'n_envs'\]"):
+        build_matrix("quick")
+
+
+def test_packaged_presets_load_and_pass_the_warmup_rule(monkeypatch):
+    monkeypatch.delenv("ROBOMAZE_PRESETS_DIR", raising=False)
+    from robomaze.bench.leaderboard import load_presets, load_references, page_presets
+
+    for preset in ("quick", "full"):
+        tasks, _ = build_matrix(preset)
+        assert len({t.key for t in tasks}) == len(tasks)
+    assert page_presets("long") == page_presets("full") == ["full", "long"]
+    scores = load_presets()["scores"]
+    for env_id, ref in load_references().items():
+        assert env_id in scores and set(ref) >= {"metric", "random", "random_note", "reference_note"}
+        assert ("reference" in ref) != ("reference_agent" in ref)
+    # The write-up's learners run at the write-up's 200 games beside the larger budget.
+    full, _ = build_matrix("full", envs="robomaze/SwingyMonkey-v0", agents="[tl]*")
+    assert {(t.agent, t.budget) for t in full} >= {("tabular", 200), ("tabular", 1000), ("linear", 200)}
+
+
+def test_long_rows_and_labels_share_the_full_pages(presets, tmp_path):
+    from robomaze.bench.pages import write_pages
+
+    (presets / "presets.toml").write_text(TINY["presets.toml"] + '[presets.long]\nseeds = 1\nmerge_into = "full"\n'
+                                                                  'note = "long (test)"\n')
+    (presets / "tabular.toml").write_text(
+        '["q-learning"."robomaze/TiltMaze-v0"]\n'
+        'full = [{ budget = 500, label = "500 tilts", eval_mazes = 1, unsolvable = 0 },'
+        ' { budget = 900, label = "900 tilts", eval_mazes = 1, unsolvable = 0 }]\n'
+        'long = { budget = 5000, eval_mazes = 1, unsolvable = 0 }\n')
+    full, _ = build_matrix("full")
+    assert sorted({t.label for t in full}) == ["500 tilts", "900 tilts"] and len(full) == 6
+    rows = [_row("robomaze/TiltMaze-v0", "q-learning", s, 0.5 + 0.1 * s, preset="full", label=t.label)
+            for s, t in enumerate(full)]
+    rows += [_row("robomaze/TiltMaze-v0", "q-learning", 0, 0.9, preset="long")]
+    out = tmp_path / "lb"
+    out.mkdir()
+    write_pages(rows, str(out), preset="long", pages_dir=None)
+    text = (out / "LEADERBOARD.md").read_text()
+    assert "full (test)" in text and "1 from preset `long`" in text and "6 from preset `full`" in text
+    assert "| q-learning (500 tilts) | full | 3 |" in text and "| q-learning (900 tilts) | full | 3 |" in text
+    assert "| q-learning | long | 1 |" in text
+
+
+def _cli(*args, env=None):
+    cmd = [sys.executable, "-m", "robomaze.cli", "leaderboard", *args]
+    t0 = time.perf_counter()
+    p = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=120)
+    return p, time.perf_counter() - t0
+
+
+def test_cli_bad_input_is_one_line_and_exit_2(presets, tmp_path):
+    out = str(tmp_path / "lb")
+    for args, needle in [(["--preset", "medium"], "unknown preset"),
+                         (["--envs", "robomaze/Nope*"], "matches no registered env"),
+                         (["--agents", "nobody"], "matches no agent")]:
+        p, _ = _cli(*args, "--out", out, "--no-progress")
+        assert p.returncode == 2 and needle in p.stderr and len(p.stderr.strip().splitlines()) == 1, p.stderr
+    pytest.importorskip("ray")
+    # Nothing listens on port 1: refused at once, never a wait for ray.init.
+    p, took = _cli("--backend", "ray", "--ray-address", "127.0.0.1:1", "--out", out, "--no-progress")
+    assert p.returncode == 2 and "no Ray cluster answers at 127.0.0.1:1" in p.stderr and took < 30
+
+
+def test_rows_carry_how_they_were_measured(presets, tmp_path):
+    tasks, _ = build_matrix("quick", agents="value-iteration", seeds=1)
+    out = str(tmp_path / "lb")
+    run_matrix(tasks, out, workers=1, progress=False)
+    (row,), _ = read_results(os.path.join(out, "results.jsonl"))
+    assert row["oracle"] is True  # value iteration on TiltMaze's exact model
+    assert row["eval_setup"] == {"mazes": 2, "unsolvable_mazes": 1} and row["truncated"] == 0
+    assert row["env_options"]["max_episode_steps"] == 100 and row["env_options"]["size"] == 16
+    assert row["non_default_options"] == {}  # the maze count is not the env's `unsolvable` option
+    assert row["git_describe"] and row["train_wall_s"] is None
+    from robomaze.bench.run import env_options
+
+    force, changed = env_options("robomaze/PedestrianCorridor-v0", {"n_agents": 4, "scenario": "corridor"})
+    assert force["dt"] == 0.2 and changed == {"n_agents": 4}  # the registry's scenario is the id's default
+
+
+def test_quick_preset_smoke_on_a_tiny_matrix(monkeypatch, tmp_path):
+    """The packaged quick preset end to end (run, pages, a video) on one cheap pair."""
+    monkeypatch.delenv("ROBOMAZE_PRESETS_DIR", raising=False)
+    out, pages = tmp_path / "lb", tmp_path / "envs"
+    env = {k: v for k, v in os.environ.items() if k != "ROBOMAZE_PRESETS_DIR"}
+    p, _ = _cli("--envs", "robomaze/TiltMaze-v0", "--agents", "[rq]*", "--seeds", "1", "--workers", "1",
+                "--out", str(out), "--pages", str(pages), "--no-progress", env=env)
+    assert p.returncode == 0, p.stderr
+    text = (out / "LEADERBOARD.md").read_text()
+    assert "SMOKE TEST" in text and "## Summary" in text
+    assert "| maze | robomaze/TiltMaze-v0 | q-learning |" in text  # random ranks below it
+    assert list((out / "videos").glob("*q-learning.mp4"))
+    p, _ = _cli("--envs", "robomaze/TiltMaze-v0", "--agents", "[rq]*", "--seeds", "1", "--dry-run",
+                "--out", str(out), env=env)
+    assert p.returncode == 0 and "2 runs" in p.stdout and "measured" in p.stdout

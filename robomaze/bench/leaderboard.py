@@ -315,29 +315,35 @@ def estimate(tasks: list[Task], timing_rows: list[dict], workers: int = 1) -> di
     """Predicted wall time of ``tasks`` from rows measured before (any results file).
 
     A task takes the mean ``wall_time_s`` of rows of the same env, agent and
-    configuration; failing that, of the same env and agent scaled linearly by
-    budget (a rough guide: evaluation does not scale with the budget); tasks with
-    neither are listed as unknown. ``workers`` divides the total (an ideal pool)."""
+    configuration; failing that, of the same budget with other options; failing
+    that, of the same env, agent and other options scaled linearly by budget (a
+    rough guide: evaluation does not scale with the budget); tasks with none are
+    listed as unknown (rows of other evaluation set-ups say nothing about them). ``workers`` divides the total (an ideal pool)."""
     import numpy as np
 
     def cfg(r):
         return json.dumps({"b": r.get("budget"), "hp": r.get("hyperparameters", {})}, sort_keys=True)
 
     exact: dict = {}
+    same_budget: dict = {}
     loose: dict = {}
     for r in timing_rows:
         if "wall_time_s" not in r:
             continue
         exact.setdefault((r["env"], r["agent"], cfg(r)), []).append(r["wall_time_s"])
-        loose.setdefault((r["env"], r["agent"]), []).append((r.get("budget") or 0, r["wall_time_s"]))
+        same_budget.setdefault((r["env"], r["agent"], r.get("budget")), []).append(r["wall_time_s"])
+        hp = json.dumps(r.get("hyperparameters", {}), sort_keys=True)
+        loose.setdefault((r["env"], r["agent"], hp), []).append((r.get("budget") or 0, r["wall_time_s"]))
     per: dict = {}
     unknown = []
     for t in tasks:
         c = json.dumps({"b": t.budget, "hp": t.hyperparameters}, sort_keys=True)
         if (t.env, t.agent, c) in exact:
             sec, how = float(np.mean(exact[(t.env, t.agent, c)])), "measured"
-        elif (t.env, t.agent) in loose:
-            pts = loose[(t.env, t.agent)]
+        elif (t.env, t.agent, t.budget) in same_budget:
+            sec, how = float(np.mean(same_budget[(t.env, t.agent, t.budget)])), "same budget, other options"
+        elif (t.env, t.agent, json.dumps(t.hyperparameters, sort_keys=True)) in loose:
+            pts = loose[(t.env, t.agent, json.dumps(t.hyperparameters, sort_keys=True))]
             b0 = np.mean([b for b, _ in pts])
             sec = float(np.mean([w for _, w in pts]))
             if t.budget and b0:
