@@ -405,7 +405,8 @@ def test_rows_carry_how_they_were_measured(presets, tmp_path):
     run_matrix(tasks, out, workers=1, progress=False)
     (row,), _ = read_results(os.path.join(out, "results.jsonl"))
     assert row["oracle"] is True  # value iteration on TiltMaze's exact model
-    assert row["eval_setup"] == {"mazes": 2, "unsolvable_mazes": 1} and row["truncated"] == 0
+    assert row["eval_setup"] == {"mazes": 2, "unsolvable_mazes": 1, "caps": {"max_episode_steps": 100}}
+    assert row["truncated"] == 0
     assert row["env_options"]["max_episode_steps"] == 100 and row["env_options"]["size"] == 16
     assert row["non_default_options"] == {}  # the maze count is not the env's `unsolvable` option
     assert row["git_describe"] and row["train_wall_s"] is None

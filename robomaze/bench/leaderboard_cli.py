@@ -59,7 +59,9 @@ def dry_run(args, tasks, skipped) -> int:
     print(f"preset '{args.preset}': {len(tasks)} runs")
     print(f"{'env':<32} {'agent (config)':<44} {'runs':>4} {'s/run':>8} {'longest':>8}  how")
     for (env, agent, cfg), (n, tot, how, longest) in sorted(est["per_pair"].items(), key=lambda kv: -kv[1][1]):
-        print(f"{env:<32} {(agent + ' ' + cfg).strip():<44} {n:>4} {tot / n:>8.0f} {longest:>8.0f}  {how}")
+        # The full preset holds runs of <= 20 min; longer ones belong in `long`.
+        flag = "  OVER 20 MIN: move to the long preset" if longest > 1200 and args.preset == "full" else ""
+        print(f"{env:<32} {(agent + ' ' + cfg).strip():<44} {n:>4} {tot / n:>8.0f} {longest:>8.0f}  {how}{flag}")
     if est["unknown"]:
         names = sorted({f"{t.env} {_task_name(t)}" for t in est["unknown"]})
         print(f"no timing for {len(est['unknown'])} runs: " + "; ".join(names))

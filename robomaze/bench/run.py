@@ -122,6 +122,7 @@ def env_options(env_id: str, set_options: dict | None = None) -> tuple[dict, dic
 # (the crowd runners' evaluation crowd size). Only these: a name shared by chance
 # (the maze runners' ``unsolvable`` is a count of mazes) is not an option.
 _HP_AS_OPTION = ("n_agents",)
+_CAPS = ("max_episode_steps", "max_steps", "max_cycles")
 
 
 def _options_set(env_id: str, hyperparameters: dict, out: dict) -> dict:
@@ -179,6 +180,11 @@ def run_one(env_id: str, agent: str, seed: int, budget: int | None = None, **hyp
     setup = out.get("eval_setup", derived_setup)
     truncated = out.get("truncated", derived_trunc)
     force, non_default = env_options(env_id, _options_set(env_id, hyperparameters, out))
+    if isinstance(setup, dict) and not any("cap" in k for k in setup):
+        # The episode caps in force, where the env states one (None = the env's own default).
+        caps = {k: force[k] for k in _CAPS if force.get(k) is not None}
+        if caps:
+            setup = {**setup, "caps": caps}
     train = metrics.get("train_s")
     return {
         "env": env_id,
