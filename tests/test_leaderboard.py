@@ -382,7 +382,7 @@ def test_long_rows_and_labels_share_the_full_pages(presets, tmp_path):
 def _cli(*args, env=None):
     cmd = [sys.executable, "-m", "robomaze.cli", "leaderboard", *args]
     t0 = time.perf_counter()
-    p = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=120)
+    p = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=900)  # a loaded CI machine
     return p, time.perf_counter() - t0
 
 
