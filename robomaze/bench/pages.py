@@ -74,10 +74,10 @@ def row_name(row: dict) -> str:
     return f"{row['agent']} ({row['label']})" if row.get("label") else row["agent"]
 
 
-def _common(values: list):
-    """The one value every row shares, else "varies"."""
+def _common(values: list, differs: str = "varies across seeds"):
+    """The one value every row shares, else ``differs``."""
     blobs = {json.dumps(v, sort_keys=True) for v in values}
-    return values[0] if len(blobs) == 1 else "varies across seeds"
+    return values[0] if len(blobs) == 1 else differs
 
 
 def _mean_or_na(xs):
@@ -241,7 +241,7 @@ def _env_table(env_id: str, by_name: dict, spec: dict, agg: dict, videos: dict, 
     if oracles:
         lines += ["Oracles (given the true model or an exact copy of the world): shown apart, never ranked.", "",
                   "| " + " | ".join(head) + " |", sep] + [cells(n) for n in oracles] + [""]
-    options = _common([s["env_options"] for s in by_name.values()])
+    options = _common([s["env_options"] for s in by_name.values()], "they differ between rows")
     lines += [f"Env options in force (defaults included): {_compact(options) if isinstance(options, dict) else options}"
               " — a row's own changes are in its non-default column.", ""]
     codes = sorted({c for s in by_name.values() for c in s["code"]})
