@@ -440,7 +440,7 @@ def _run_local(todo: list[Task], workers: int | None):
     return results
 
 
-def check_ray_address(address: str | None, timeout: float = 10.0) -> None:
+def check_ray_address(address: str | None, timeout: float = 5.0) -> None:
     """Fail within ``timeout`` seconds, in one line, when nothing listens at a Ray address
     (``ray.init`` itself can wait minutes). None / "auto" / "local" are left to Ray."""
     import importlib.util
@@ -464,16 +464,27 @@ def check_ray_address(address: str | None, timeout: float = 10.0) -> None:
 
 
 def _run_ray(todo: list[Task], address: str | None, workers: int | None):
+    if address:
+        # Ray retries a GCS that does not answer for ~20 s by default; 10 s keeps a dead
+        # address under the 30 s the CLI promises (set the variable to wait longer).
+        os.environ.setdefault("RAY_gcs_server_port_wait_time_s", "10")
     import ray
 
-    def results(bar):
-        started_here = not ray.is_initialized()
-        if started_here:
-            kw = {"include_dashboard": False, "log_to_driver": False, "configure_logging": False}
+    started_here = not ray.is_initialized()
+    if started_here:
+        kw = {"include_dashboard": False, "log_to_driver": False, "configure_logging": False}
+        try:
             if address:
                 ray.init(address=address, **kw)
             else:
                 ray.init(num_cpus=workers or os.cpu_count(), **kw)
+        except (ConnectionError, RuntimeError) as exc:
+            # Something listens at the address but no Ray GCS answers.
+            first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+            where = f"at {address}" if address else "on this machine (a local Ray)"
+            raise ValueError(f"no Ray cluster answers {where}: {first}") from exc
+
+    def results(bar):
         try:
             remote = ray.remote(execute)
             refs = {remote.remote(t): t for t in todo}
