@@ -34,6 +34,14 @@ quick = { eval_mazes = 2, unsolvable = 1 }
 ["q-learning"."robomaze/TiltMaze-v0"]
 full = { budget = 500, eval_mazes = 1, unsolvable = 0 }
 """,
+    "references.toml": """
+["robomaze/TiltMaze-v0"]
+metric = "mean_return"
+random = 0.2
+random_note = "test"
+reference_agent = "value-iteration"
+reference_note = "the oracle's optimum"
+""",
     "fidelity.toml": """
 [[maze]]
 source = "thesis"
@@ -58,7 +66,11 @@ def presets(tmp_path, monkeypatch):
 
 def _row(env, agent, seed, score, **extra):
     return {"env": env, "agent": agent, "seed": seed, "key": f"{env}|{agent}|{seed}", "budget": None,
-            "metrics": {"mean_return": score, "solve_rate": extra.get("solve_rate", 1.0)}, "wall_time_s": 1.0}
+            "metrics": {"mean_return": score, "solve_rate": extra.get("solve_rate", 1.0)}, "wall_time_s": 1.0,
+            "oracle": extra.get("oracle", False), "preset": extra.get("preset", "quick"),
+            "label": extra.get("label", ""), "truncated": extra.get("truncated"),
+            "eval_setup": {"mazes": 2}, "env_options": {"size": 16}, "non_default_options": {},
+            "code": "c0de", "git_describe": "abc1234-dirty", "train_wall_s": None}
 
 
 def test_stats_known_values():
@@ -86,8 +98,12 @@ def test_matrix_from_data_files(presets):
     assert len(build_matrix("quick", agents="rand*")[0]) == 2
     with pytest.raises(ValueError, match="unknown preset"):
         build_matrix("medium")
-    with pytest.raises(ValueError, match="no runs match"):
+    with pytest.raises(ValueError, match="matches no registered env"):
         build_matrix("quick", envs="robomaze/Nope-*")
+    with pytest.raises(ValueError, match="matches no agent"):
+        build_matrix("quick", agents="nobody*")
+    with pytest.raises(ValueError, match="no runs match"):  # both exist, but no quick entry pairs them
+        build_matrix("quick", envs="robomaze/Swingy*")
 
 
 def test_bad_preset_files_are_named(presets):
@@ -118,26 +134,98 @@ def test_results_file_survives_a_torn_line(tmp_path):
 def test_pages_numbers_from_fixture(presets, tmp_path):
     from robomaze.bench.pages import write_pages
 
-    rows = [_row("robomaze/TiltMaze-v0", "value-iteration", s, v) for s, v in enumerate([0.9, 0.95, 1.0])]
-    rows += [_row("robomaze/TiltMaze-v0", "random", s, v, solve_rate=0.5) for s, v in enumerate([0.1, 0.2, 0.3])]
+    rows = [_row("robomaze/TiltMaze-v0", "q-learning", s, v, truncated=1) for s, v in enumerate([0.9, 0.95, 1.0])]
+    rows += [_row("robomaze/TiltMaze-v0", "random", s, v, solve_rate=0.5, truncated=0)
+             for s, v in enumerate([0.1, 0.2, 0.3])]
     rows[0]["metrics"]["learning_curve"] = [0.0, 0.5, 1.0]
     out = tmp_path / "lb"
     out.mkdir()
+    (presets / "references.toml").write_text('["robomaze/TiltMaze-v0"]\nmetric = "mean_return"\nrandom = 0.2\n'
+                                             'reference = 1.2\n')
     written = write_pages(rows, str(out), preset="quick", pages_dir=str(tmp_path / "envs"),
-                          videos={"robomaze/TiltMaze-v0": {"value-iteration": "videos/v.mp4"}})
+                          videos={"robomaze/TiltMaze-v0": {"q-learning": "videos/v.mp4"}})
     text = (out / "LEADERBOARD.md").read_text()
     assert "QUICK PRESET (test)" in text
-    # value-iteration: mean 0.95, std of (0.9, 0.95, 1.0) = 0.0408; random: mean 0.2
-    assert "| [value-iteration](videos/v.mp4) | 3 | 0.95 ± 0.0408 |" in text
-    assert "| random | 3 | 0.2 ± 0.0816 |" in text
-    assert text.index("value-iteration") < text.index("| random |")  # ranked
-    assert "| value-iteration | 1 | — |" in text and "| random | — | 0 |" in text  # P(VI > random) = 1
+    # q-learning: mean 0.95, std of (0.9, 0.95, 1.0) = 0.0408, normalised (0.95 - 0.2) / 1.0 = 0.75;
+    # truncated summed over seeds; a train time not reported is n/a.
+    assert "| [q-learning](videos/v.mp4) | quick | 3 | 0.95 ± 0.0408 | 0.95 [0.9, 1] | 0.75 | 1 | 3 |" in text
+    assert "| random | quick | 3 | 0.2 ± 0.0816 | 0.2 [0.1, 0.3] | 0 | 0.5 | 0 |" in text
+    assert "| mazes=2 | — | n/a | n/a | 1 |" in text
+    assert text.index("q-learning") < text.index("| random |")  # ranked
+    assert "| q-learning | — | 1 |" in text and "| random | 0 | — |" in text  # P(q > random) = 1
+    assert "c0de (abc1234-dirty)" in text and "size=16" in text
+    assert "| robomaze/TiltMaze-v0 | q-learning | mean_return 0.95 [0.9, 1] |" in text  # the summary
     page = (tmp_path / "envs" / "maze" / "results.md").read_text()
-    assert "| thesis | 100 % | value-iteration on robomaze/TiltMaze-v0, solve_rate: 1 |" in page
+    assert "| thesis | 100 % | not run in this leaderboard |" in page  # fidelity names value-iteration
     assert (tmp_path / "envs" / "maze" / "scores.png").exists()
     assert (tmp_path / "envs" / "maze" / "learning_curves.png").exists()
-    assert "learning_curves.png" in page
-    assert len(written) >= 3
+    assert (tmp_path / "envs" / "maze" / "profile.png").exists()
+    assert "learning_curves.png" in page and "Videos of the best non-oracle agent" in page
+    assert len(written) >= 4
+
+
+def test_oracle_never_ranked_normalised_or_filmed(presets, tmp_path):
+    from robomaze.bench.pages import best_agents, family_aggregate, ranked, summarise, write_pages
+    from robomaze.bench.leaderboard import load_presets
+
+    env = "robomaze/TiltMaze-v0"
+    rows = [_row(env, "value-iteration", s, 1.0 + 0.01 * s, oracle=True) for s in range(3)]
+    rows += [_row(env, "q-learning", s, v) for s, v in enumerate([0.5, 0.6, 0.7])]
+    rows += [_row(env, "random", s, v) for s, v in enumerate([0.1, 0.2, 0.3])]
+    scores = load_presets()["scores"]
+    summary = summarise(rows, scores)
+    by_name = summary["maze"][env]
+    assert ranked(by_name, scores[env]) == ["q-learning", "random"]
+    assert best_agents(summary, scores) == {env: "q-learning"}
+    agg = family_aggregate(summary["maze"], scores)
+    assert agg["agents"] == ["q-learning", "random"]
+    assert all("value-iteration" not in pair for pair in agg["poi"])
+    # The oracle is only the reference level: random 0.2 -> 0, its IQM 1.01 -> 1.
+    assert stats.iqm(agg["normalised"]["q-learning"][env]) == pytest.approx((0.6 - 0.2) / (1.01 - 0.2))
+    out = tmp_path / "lb"
+    out.mkdir()
+    write_pages(rows, str(out), preset="quick", pages_dir=None)
+    text = (out / "LEADERBOARD.md").read_text()
+    ranking, oracles = text.split("Oracles (given the true model")[:2]
+    assert "| value-iteration |" not in ranking.split("### robomaze/TiltMaze-v0")[1]
+    assert "| value-iteration | quick | 3 |" in oracles
+    assert "| maze | robomaze/TiltMaze-v0 | q-learning |" in text
+
+
+def test_normalisation_needs_matching_anchors(presets):
+    from robomaze.bench.leaderboard import load_presets
+    from robomaze.bench.pages import family_aggregate, summarise
+
+    env = "robomaze/TiltMaze-v0"
+    rows = [_row(env, "q-learning", s, v) for s, v in enumerate([0.5, 0.6, 0.7])]
+    scores = load_presets()["scores"]
+    summary = summarise(rows, scores)
+    agg = family_aggregate(summary["maze"], scores)  # the reference oracle did not run
+    assert agg["agents"] == [] and "not run" in agg["notes"][env]
+    agg = family_aggregate(summary["maze"], scores, {env: {"metric": "solve_rate", "random": 0, "reference": 1}})
+    assert agg["agents"] == [] and "ranked by 'mean_return'" in agg["notes"][env]
+    agg = family_aggregate(summary["maze"], scores, {env: {"metric": "mean_return", "random": 0.5, "reference": 1}})
+    assert agg["normalised"]["q-learning"][env].tolist() == pytest.approx([0.0, 0.2, 0.4])  # not clipped
+    with pytest.raises(ValueError, match="no scale"):
+        stats.normalise([1.0], 0.5, 0.5)
+
+
+def test_stats_agree_with_rliable():
+    """IQM, stratified-bootstrap CI, probability of improvement and performance profile
+    against rliable 1.2.0 on fixed scores of 3 agents x 4 envs (tests/data/make_rliable_reference.py)."""
+    ref = json.load(open(os.path.join(os.path.dirname(__file__), "data", "rliable_reference.json")))
+    for agent, runs in ref["scores"].items():
+        a = np.asarray(runs)  # (seeds, envs)
+        strata = [a[:, j] for j in range(a.shape[1])]
+        point, lo, hi = stats.stratified_bootstrap_ci(strata, reps=ref["reps"])
+        assert point == pytest.approx(ref["iqm"][agent], abs=1e-12)
+        # Different random streams: the percentile bounds agree to the bootstrap's own noise.
+        assert lo == pytest.approx(ref["ci"][agent][0], abs=0.005)
+        assert hi == pytest.approx(ref["ci"][agent][1], abs=0.005)
+        assert stats.performance_profile(a, ref["taus"]) == pytest.approx(ref["profile"][agent], abs=1e-12)
+    for pair, p in ref["poi"].items():
+        x, y = (np.asarray(ref["scores"][k]) for k in pair.split(">"))
+        assert stats.probability_of_improvement(list(x.T), list(y.T)) == pytest.approx(p, abs=1e-12)
 
 
 def test_run_matrix_resumes_without_repeating(presets, tmp_path):
@@ -228,3 +316,118 @@ def test_video_command(tmp_path, capsys):
 
     frames = imageio.mimread(str(out))
     assert len(frames) == info["frames"] and frames[0].shape[2] == 3
+
+
+def test_budget_not_above_warmup_is_rejected_at_load(presets):
+    pytest.importorskip("stable_baselines3")
+    deep = presets / "deep.toml"
+    # DQN on Swingy: learning_starts 5000 + train_freq 4 (robomaze.agents.deep.HYPERPARAMS).
+    deep.write_text('["dqn"."robomaze/SwingyMonkey-v0"]\nquick = { budget = 5000 }\n')
+    with pytest.raises(ValueError, match=r"deep.toml: dqn on robomaze/SwingyMonkey-v0.*budget 5000 does not exceed "
+                                         r"the warm-up of 5004 steps"):
+        build_matrix("quick")
+    deep.write_text('["dqn"."robomaze/SwingyMonkey-v0"]\nquick = { budget = 3000, learning_starts = 1000 }\n')
+    assert {t.budget for t in build_matrix("quick", agents="dqn")[0]} == {3000}
+    # PPO: two rollouts of n_steps x n_envs (Swingy's n_envs is 8).
+    deep.write_text('["ppo"."robomaze/SwingyMonkey-v0"]\nquick = { budget = 4096, n_steps = 256 }\n')
+    with pytest.raises(ValueError, match="warm-up of 4096 steps"):
+        build_matrix("quick")
+    # A runner whose defaults robomaze.agents.deep does not know must state them.
+    deep.write_text('["ppo"."robomaze/PedestrianRoom-v0"]\nquick = { budget = 100000 }\n')
+    with pytest.raises(ValueError, match=r"state \['n_steps', 'n_envs'\]"):
+        build_matrix("quick")
+
+
+def test_packaged_presets_load_and_pass_the_warmup_rule(monkeypatch):
+    monkeypatch.delenv("ROBOMAZE_PRESETS_DIR", raising=False)
+    from robomaze.bench.leaderboard import load_presets, load_references, page_presets
+
+    for preset in ("quick", "full"):
+        tasks, _ = build_matrix(preset)
+        assert len({t.key for t in tasks}) == len(tasks)
+    assert page_presets("long") == page_presets("full") == ["full", "long"]
+    scores = load_presets()["scores"]
+    for env_id, ref in load_references().items():
+        assert env_id in scores and set(ref) >= {"metric", "random", "random_note", "reference_note"}
+        assert ("reference" in ref) != ("reference_agent" in ref)
+    # The write-up's learners run at the write-up's 200 games beside the larger budget.
+    full, _ = build_matrix("full", envs="robomaze/SwingyMonkey-v0", agents="[tl]*")
+    assert {(t.agent, t.budget) for t in full} >= {("tabular", 200), ("tabular", 1000), ("linear", 200)}
+
+
+def test_long_rows_and_labels_share_the_full_pages(presets, tmp_path):
+    from robomaze.bench.pages import write_pages
+
+    (presets / "presets.toml").write_text(TINY["presets.toml"] + '[presets.long]\nseeds = 1\nmerge_into = "full"\n'
+                                                                  'note = "long (test)"\n')
+    (presets / "tabular.toml").write_text(
+        '["q-learning"."robomaze/TiltMaze-v0"]\n'
+        'full = [{ budget = 500, label = "500 tilts", eval_mazes = 1, unsolvable = 0 },'
+        ' { budget = 900, label = "900 tilts", eval_mazes = 1, unsolvable = 0 }]\n'
+        'long = { budget = 5000, eval_mazes = 1, unsolvable = 0 }\n')
+    full, _ = build_matrix("full")
+    assert sorted({t.label for t in full}) == ["500 tilts", "900 tilts"] and len(full) == 6
+    rows = [_row("robomaze/TiltMaze-v0", "q-learning", s, 0.5 + 0.1 * s, preset="full", label=t.label)
+            for s, t in enumerate(full)]
+    rows += [_row("robomaze/TiltMaze-v0", "q-learning", 0, 0.9, preset="long")]
+    out = tmp_path / "lb"
+    out.mkdir()
+    write_pages(rows, str(out), preset="long", pages_dir=None)
+    text = (out / "LEADERBOARD.md").read_text()
+    assert "full (test)" in text and "1 from preset `long`" in text and "6 from preset `full`" in text
+    assert "| q-learning (500 tilts) | full | 3 |" in text and "| q-learning (900 tilts) | full | 3 |" in text
+    assert "| q-learning | long | 1 |" in text
+
+
+def _cli(*args, env=None):
+    cmd = [sys.executable, "-m", "robomaze.cli", "leaderboard", *args]
+    t0 = time.perf_counter()
+    p = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=900)  # a loaded CI machine
+    return p, time.perf_counter() - t0
+
+
+def test_cli_bad_input_is_one_line_and_exit_2(presets, tmp_path):
+    out = str(tmp_path / "lb")
+    for args, needle in [(["--preset", "medium"], "unknown preset"),
+                         (["--envs", "robomaze/Nope*"], "matches no registered env"),
+                         (["--agents", "nobody"], "matches no agent")]:
+        p, _ = _cli(*args, "--out", out, "--no-progress")
+        assert p.returncode == 2 and needle in p.stderr and len(p.stderr.strip().splitlines()) == 1, p.stderr
+    pytest.importorskip("ray")
+    # Nothing listens on port 1: refused at once, never a wait for ray.init.
+    p, took = _cli("--backend", "ray", "--ray-address", "127.0.0.1:1", "--out", out, "--no-progress")
+    assert p.returncode == 2 and "no Ray cluster answers at 127.0.0.1:1" in p.stderr and took < 30
+
+
+def test_rows_carry_how_they_were_measured(presets, tmp_path):
+    tasks, _ = build_matrix("quick", agents="value-iteration", seeds=1)
+    out = str(tmp_path / "lb")
+    run_matrix(tasks, out, workers=1, progress=False)
+    (row,), _ = read_results(os.path.join(out, "results.jsonl"))
+    assert row["oracle"] is True  # value iteration on TiltMaze's exact model
+    assert row["eval_setup"] == {"mazes": 2, "unsolvable_mazes": 1, "caps": {"max_episode_steps": 100}}
+    assert row["truncated"] == 0
+    assert row["env_options"]["max_episode_steps"] == 100 and row["env_options"]["size"] == 16
+    assert row["non_default_options"] == {}  # the maze count is not the env's `unsolvable` option
+    assert row["git_describe"] and row["train_wall_s"] is None
+    from robomaze.bench.run import env_options
+
+    force, changed = env_options("robomaze/PedestrianCorridor-v0", {"n_agents": 4, "scenario": "corridor"})
+    assert force["dt"] == 0.2 and changed == {"n_agents": 4}  # the registry's scenario is the id's default
+
+
+def test_quick_preset_smoke_on_a_tiny_matrix(monkeypatch, tmp_path):
+    """The packaged quick preset end to end (run, pages, a video) on one cheap pair."""
+    monkeypatch.delenv("ROBOMAZE_PRESETS_DIR", raising=False)
+    out, pages = tmp_path / "lb", tmp_path / "envs"
+    env = {k: v for k, v in os.environ.items() if k != "ROBOMAZE_PRESETS_DIR"}
+    p, _ = _cli("--envs", "robomaze/TiltMaze-v0", "--agents", "[rq]*", "--seeds", "1", "--workers", "1",
+                "--out", str(out), "--pages", str(pages), "--no-progress", env=env)
+    assert p.returncode == 0, p.stderr
+    text = (out / "LEADERBOARD.md").read_text()
+    assert "SMOKE TEST" in text and "## Summary" in text
+    assert "| maze | robomaze/TiltMaze-v0 | q-learning |" in text  # random ranks below it
+    assert list((out / "videos").glob("*q-learning.mp4"))
+    p, _ = _cli("--envs", "robomaze/TiltMaze-v0", "--agents", "[rq]*", "--seeds", "1", "--dry-run",
+                "--out", str(out), env=env)
+    assert p.returncode == 0 and "2 runs" in p.stdout and "measured" in p.stdout
