@@ -7,8 +7,9 @@ import pytest
 from robomaze.crowd import CrowdWorld, Rewards, corridor, greedy_from_obs, make_scenario, obs_names, rimea_test1, room
 from robomaze.crowd.geometry import pair_min_distance, point_segment, swept_segment_distance
 from robomaze.crowd.kernels import warm_up
-from robomaze.crowd.metrics import (TraceRecorder, density_map, exit_flow, fundamental_diagram, run_metrics,
-                                    social_force_trace, speed_vs_nearest, weidmann_speed)
+from robomaze.crowd.metrics import (CONTACT_MARGIN, Trace, TraceRecorder, contacts, density_map, exit_flow,
+                                    fundamental_diagram, queue_flow, run_metrics, social_force_trace,
+                                    speed_vs_nearest, weidmann_speed)
 from robomaze.crowd.social_force import HFVParams, SocialForce
 
 
@@ -42,16 +43,23 @@ def test_scenarios_match_the_source():
         make_scenario("stadium")
 
 
+@pytest.mark.parametrize("physics", [None, {"push_depth": 8, "keep_right": True}])
 @pytest.mark.parametrize("scenario,n,policy", [("room", 90, "random"), ("room", 90, "greedy"),
                                                ("corridor", 12, "random"), ("corridor", 12, "greedy")])
-def test_agents_never_overlap_each_other_or_walls(scenario, n, policy):
+def test_agents_never_overlap_each_other_or_walls(scenario, n, policy, physics):
+    """The property test: 10^5 agent moves per case (agents x decisions while
+    active), never an overlap, never a disc in a wall."""
     sc = make_scenario(scenario)
-    w = CrowdWorld(sc, n)
+    w = CrowdWorld(sc, n, physics=physics)
     rng = np.random.default_rng(3)
-    for episode in range(2):
+    moves = 0
+    while moves < 100_000:
         w.reset(rng)
         obs = w.observe()
-        for _ in range(60):
+        for _ in range(sc.decisions):
+            if not w.active.any():
+                break
+            moves += int(w.active.sum())
             a = rng.integers(0, 5, n) if policy == "random" else greedy_from_obs(obs)
             w.step(a)
             obs = w.observe()
@@ -140,7 +148,7 @@ def test_a_move_into_a_standing_agent_slides_round_it():
 
 @pytest.mark.parametrize("keep_right", [True, False])
 def test_oncoming_agents_pass_on_their_right(keep_right):
-    w = CrowdWorld(corridor(), 2, keep_right=keep_right)
+    w = CrowdWorld(corridor(), 2, physics={"keep_right": keep_right})
     w.reset(np.random.default_rng(0), positions=np.array([[6.0, 1.0], [8.0, 1.0]]),
             headings=np.array([0.0, np.pi]))
     w.speed[:] = 1.2
@@ -162,7 +170,7 @@ def test_pushing_breaks_an_arch_at_the_door():
     pos = np.array([[14.71, 7.195], [14.71, 7.805], [14.1, 7.5], [13.5, 7.19], [13.5, 7.81]])
     out = {}
     for depth in (0, 8):
-        w = CrowdWorld(room(), 5, push_depth=depth)
+        w = CrowdWorld(room(), 5, physics={"push_depth": depth})
         w.reset(np.random.default_rng(0), positions=pos, headings=np.zeros(5))
         w.speed[:] = 1.2
         obs = w.observe()
@@ -175,13 +183,11 @@ def test_pushing_breaks_an_arch_at_the_door():
     assert out == {0: 0, 8: 5}
 
 
-def test_greedy_crowd_evacuates_the_room_at_a_realistic_door_flow():
-    """Issue 7's target for the collision model: greedy gets >= 95 % of 90 agents
-    out within 700 decisions, at a door flow inside the measured 1.0-1.8 p/s."""
+def _greedy_room(physics, seed=0):
     sc = room()
-    w = CrowdWorld(sc, 90)
-    w.reset(np.random.default_rng(0))
-    rec = TraceRecorder(w)
+    w = CrowdWorld(sc, 90, physics=physics)
+    w.reset(np.random.default_rng(seed))
+    rec = TraceRecorder(w, budget_s=sc.decisions * w.dt)
     rec.sample()
     obs = w.observe()
     for _ in range(sc.decisions):
@@ -190,30 +196,46 @@ def test_greedy_crowd_evacuates_the_room_at_a_realistic_door_flow():
         rec.sample()
         if not w.active.any():
             break
-    m = run_metrics(rec.trace())
-    assert m["arrived_fraction"] >= 0.95
-    assert 1.0 <= m["exit_flow_pps"] <= 1.8
+    return run_metrics(rec.trace())
 
 
-def test_greedy_groups_cross_the_corridor():
+def test_walking_blind_jams_the_door_unless_the_world_helps():
+    """Issue 15: with agent-neutral physics (the default) the greedy rule that
+    ignores everyone jams the 0.8 m door; only pushing and keep-right (named
+    options, off by default) got it out."""
+    m = _greedy_room(None)
+    assert m["arrived_fraction"] < 0.2 and m["censored"]
+    assert m["evacuation_time_s"] == 140.0 and m["score"] < 0.2
+    helped = _greedy_room({"push_depth": 8, "keep_right": True})
+    assert helped["arrived_fraction"] >= 0.95
+
+
+def test_greedy_groups_meeting_head_on_do_not_always_cross_the_corridor():
     sc = corridor()
     w = CrowdWorld(sc, 8)
     rng = np.random.default_rng(1)
+    crossed = []
     for _ in range(5):
         w.reset(rng)
         obs = w.observe()
         for _ in range(sc.decisions):
             w.step(greedy_from_obs(obs))
             obs = w.observe()
-        assert not w.active.any()
+        crossed.append(not w.active.any())
+    assert not all(crossed)
 
 
 def test_kernels_warm_up_and_bad_settings_are_refused():
     assert warm_up() >= 0.0
     with pytest.raises(ValueError, match="max_contacts"):
-        CrowdWorld(room(), 3, max_contacts=0)
+        CrowdWorld(room(), 3, physics={"max_contacts": 0})
     with pytest.raises(ValueError, match="push_depth"):
-        CrowdWorld(room(), 3, push_depth=-1)
+        CrowdWorld(room(), 3, physics={"push_depth": -1})
+    with pytest.raises(ValueError, match=r"unknown physics option\(s\) \['pushing'\]"):
+        CrowdWorld(room(), 3, physics={"pushing": True})
+    with pytest.raises(ValueError, match="keep_right"):
+        CrowdWorld(room(), 3, physics={"keep_right": "yes"})
+    assert CrowdWorld(room(), 3).physics == {"push_depth": 0, "keep_right": False, "max_contacts": 4}
     w = CrowdWorld(room(), 3)
     w.reset(np.random.default_rng(0))
     with pytest.raises(ValueError, match="out must be float32"):
@@ -330,7 +352,7 @@ def test_metrics_on_a_greedy_run_and_weidmann():
     tr = rec.trace()
     m = run_metrics(tr)
     assert m["arrived_fraction"] == np.isfinite(tr.arrival_time).mean()
-    assert m["mean_path_length_m"] > 0 and m["exit_flow_pps"] >= 0
+    assert m["path_length_m"] > 0 and m["overlap_max_m"] == 0.0
     fd = fundamental_diagram(tr, (0, 0, 15, 15), bins=np.arange(0, 0.2, 0.01))
     assert len(fd["density"]) == len(fd["speed"]) == len(fd["weidmann"])
     dm = density_map(tr, sc.bounds, cell=0.5)
@@ -346,4 +368,66 @@ def test_social_force_trace_feeds_the_same_metrics():
     tr = social_force_trace(sf, 40.0, 0.2)
     m = run_metrics(tr)
     assert m["arrived_fraction"] == 1.0 and 26 <= m["evacuation_time_s"] <= 34
-    assert 39.5 <= m["mean_path_length_m"] <= 41.0
+    assert 39.5 <= m["path_length_m"] <= 41.0 and m["path_length_arrived_m"] == m["path_length_m"]
+    assert m["agent_contacts"] == 0 and m["exit_flow_pps"] is None and not m["censored"]
+
+
+def _trace(pos, radius=0.3, walls=None, arrival=None, dt=0.2, door=None, budget=None):
+    pos = np.asarray(pos, dtype=float)
+    T, N = pos.shape[:2]
+    walls = np.array([[[0.0, -5.0], [0.0, 5.0]]]) if walls is None else walls
+    at = np.full(N, np.nan) if arrival is None else np.asarray(arrival, float)
+    return Trace(dt, pos, np.zeros_like(pos), at, np.ones(N), (T - 1) * dt, radius, walls,
+                 (T - 1) * dt if budget is None else budget, door)
+
+
+def test_a_contact_counts_once_until_the_discs_part():
+    # agents 0 and 1 touch for three samples, part, touch again: two contacts;
+    # agent 2 stays far; agent 0 also meets the wall x = 0 once
+    gap = [1.0, 0.6 + CONTACT_MARGIN / 2, 0.6, 0.61, 1.0, 0.6, 1.0]
+    pos = np.zeros((len(gap), 3, 2))
+    pos[:, 0] = [[0.3 if t in (2, 3) else 1.0, 0.0] for t in range(len(gap))]
+    pos[:, 1, 0] = pos[:, 0, 0] + gap
+    pos[:, 2] = [9.0, 9.0]
+    c = contacts(pos, 0.3, np.array([[[0.0, -5.0], [0.0, 5.0]]]))
+    assert c["agent_contacts"] == 2 and c["wall_contacts"] == 1
+    assert c["crashes"].tolist() == [3, 2, 0] and c["overlap_max_m"] == 0.0
+    assert c["in_contact"][:, 2].sum() == 0 and c["in_contact"][1:4, 0].all()
+    # a disc that leaves (NaN) and one present again start a new contact
+    pos2 = pos.copy()
+    pos2[2, 1] = np.nan
+    assert contacts(pos2, 0.3, np.array([[[0.0, -5.0], [0.0, 5.0]]]))["agent_contacts"] == 3
+
+
+def test_overlapping_discs_are_counted_and_reported():
+    pos = np.array([[[1.0, 0.0], [1.5, 0.0]], [[1.0, 0.0], [1.4, 0.0]], [[1.0, 0.0], [3.0, 0.0]]])
+    m = run_metrics(_trace(pos))
+    assert m["agent_contacts"] == 1 and np.isclose(m["overlap_max_m"], 0.2)
+    assert m["crashes_per_agent"] == 1.0
+    # nobody arrived: censored at the budget, not silently capped
+    assert m["censored"] and m["evacuation_time_s"] == 0.4 and m["score"] == 0.0
+    assert m["path_length_arrived_m"] is None
+
+
+def test_score_is_arrived_fraction_times_the_share_out_of_contact():
+    # two agents: one touches the wall in 1 of its 2 present samples, both arrive
+    pos = np.array([[[0.31, 0.0], [5.0, 0.0]], [[2.0, 0.0], [6.0, 0.0]], [[np.nan, np.nan], [np.nan, np.nan]]])
+    m = run_metrics(_trace(pos, arrival=[0.4, 0.4]))
+    assert m["contact_share"] == 0.25 and m["score"] == 0.75 and not m["censored"]
+    assert m["evacuation_time_s"] == 0.4
+
+
+def test_exit_flow_counts_only_while_a_queue_stands_at_the_door():
+    # a queue of 6 at the door for 20 samples (4 s), during which 6 leave; then
+    # nobody near the door while 4 more trickle out
+    T, N = 40, 10
+    door = ((15.0, 7.1), (15.0, 7.9))
+    pos = np.full((T, N, 2), np.nan)
+    for t in range(T):
+        for i in range(N):
+            pos[t, i] = [14.0, 7.5 + 0.01 * i] if t < 20 else [5.0, 1.0 + i]
+    arr = np.r_[np.linspace(0.6, 3.8, 6), [5.0, 6.0, 7.0, 7.8]]
+    flow, secs = queue_flow(_trace(pos, arrival=arr, door=door))
+    assert np.isclose(secs, 4.0) and np.isclose(flow, 6 / 4.0)
+    # no queue long enough: n/a, never 0
+    assert queue_flow(_trace(pos[:5], arrival=arr, door=door))[0] is None

@@ -6,13 +6,15 @@ import pytest
 pytest.importorskip("pettingzoo")
 
 from robomaze.agents.catalog import get_agent  # noqa: E402
-from robomaze.agents.vq import (QConfig, VectorQuantizer, VQQL, feature_weights, invqql, itvqql,  # noqa: E402
-                                learning_metrics, nearest_value_transfer, rollout_states, vqql)
+from robomaze.agents.vq import (INVQQL_ITERATIONS, QConfig, VectorQuantizer, VQQL, feature_weights,  # noqa: E402
+                                invqql, invqql_plan, itvqql, learning_metrics, lloyd_with_fixed,
+                                nearest_value_transfer, rollout_states, vqql)
 from robomaze.bench.run import run_one  # noqa: E402
 from robomaze.envs.pedestrians_v0 import parallel_env  # noqa: E402
 
 ROOM, CORR = "robomaze/PedestrianRoom-v0", "robomaze/PedestrianCorridor-v0"
-REQUIRED = ("arrived_fraction", "evacuation_time_s", "exit_flow_pps", "mean_path_length_m", "crashes",
+REQUIRED = ("score", "arrived_fraction", "evacuation_time_s", "censored", "exit_flow_pps", "path_length_m",
+            "path_length_arrived_m", "crashes_per_agent", "agent_contacts", "wall_contacts", "overlap_max_m",
             "crossing_success")
 
 
@@ -42,31 +44,65 @@ def test_random_walk_states_have_the_observation_layout():
     assert (X[:, 0] >= 0).all() and (X[:, 0] <= 1).all()
 
 
-def test_vqql_learns_on_a_tiny_corridor_and_updates_its_table():
-    cfg = QConfig(episodes=6, max_cycles=40, reuse=0.5)
-    sch = vqql(lambda: parallel_env("corridor", 2, max_cycles=40), n_prototypes=32, cfg=cfg, seed=0,
-               walk_episodes=2)
-    learner = sch.learner
-    assert learner.vq.size == 32 and len(sch.iterations[0]) == 6
-    assert np.abs(learner.q).sum() > 0 and learner.visits.sum() > 0
-    obs = np.zeros((3, parallel_env("corridor", 2).world.dim), dtype=np.float32)
-    a = learner.act(obs)
-    assert a.shape == (3,) and ((0 <= a) & (a < 5)).all()
+def _corridor_learner(shared):
+    cfg = QConfig(episodes=60, max_cycles=60, reuse=0.5, alpha_min=0.02)
+    return vqql(lambda: parallel_env("corridor", 2, max_cycles=60), n_prototypes=64, cfg=cfg, seed=0,
+                walk_episodes=3, shared=shared).learner
+
+
+@pytest.mark.parametrize("shared", [False, True])
+def test_vqql_learns_to_beat_random_on_a_small_corridor(shared):
+    """60 learning episodes of two agents (one per group): the learned greedy
+    policy crosses more of the corridor than random actions on the same starts."""
+    from robomaze.agents.crowd import evaluate
+
+    learner = _corridor_learner(shared)
+    assert learner.n_tables == (1 if shared else 2) and learner.visits.sum() > 0
+    rng = np.random.default_rng(0)
+    kw = dict(seed=0, episodes=4, n_agents=2, env_kwargs={"max_cycles": 60})
+    learned = evaluate(CORR, learner, **kw)
+    rand = evaluate(CORR, lambda o: rng.integers(0, 5, len(o)), **kw)
+    assert rand["arrived_fraction"] == 0.0
+    assert learned["arrived_fraction"] >= 0.25 and learned["score"] > rand["score"]
+
+
+def test_independent_tables_one_per_agent_and_copies_for_a_larger_crowd():
+    X = np.array([[0.0, 0.0], [1.0, 0.0], [10.0, 10.0]])
+    L = VQQL(VectorQuantizer(3, method="kmeans").fit(X), n_tables=3, shared=False)
+    s = L.vq.encode(X)
+    L.update(np.array([0, 1, 2]), s, np.array([1, 2, 3]), np.array([1.0, 2.0, 3.0]), QConfig(alpha=1.0))
+    assert L.q[0, s[0], 1] == 1.0 and L.q[1, s[1], 2] == 2.0 and L.q[2, s[2], 3] == 3.0
+    assert L.q.sum() == 6.0  # each agent's transition went to its own table only
+    env = parallel_env("room", 7)
+    env.reset(seed=5)
+    L.bind(env)
+    first = L.table_of.copy()
+    assert first[:3].tolist() == [0, 1, 2] and len(first) == 7 and set(first[3:]) <= {0, 1, 2}
+    env.reset(seed=5)
+    L.bind(env)
+    assert np.array_equal(L.table_of, first)  # drawn from the env's RNG: same seed, same copies
+    a = L.act(X[[0, 0]], np.array([0, 1]))
+    assert a.tolist() == [1, 2]  # agent 1 never visited s[0]: it acts on its own nearest visited cell, s[1]
+    with pytest.raises(ValueError, match="indices"):
+        L.act(X[:1])
+    with pytest.raises(ValueError, match="independent tables"):
+        L.train(parallel_env("room", 5), QConfig(episodes=1), seed=0)
 
 
 def test_step_size_falls_to_the_running_mean_and_config_is_checked():
     L = VQQL(VectorQuantizer(2, method="kmeans").fit(np.array([[0.0], [1.0]])))
     cfg = QConfig(alpha=1.0, alpha_min=0.01)
+    z = np.array([0])
     for t in (1.0, 2.0, 3.0, 6.0):
-        L.update(np.array([0]), np.array([2]), np.array([t]), cfg)
-    assert L.q[0, 2] == pytest.approx(3.0) and L.sa_visits[0, 2] == 4 and L.visits[0] == 4
-    # two agents in the same cell in one decision: their errors are averaged
-    L.update(np.array([1, 1]), np.array([0, 0]), np.array([1.0, 3.0]), cfg)
-    assert L.q[1, 0] == pytest.approx(2.0) and L.sa_visits[1, 0] == 2
+        L.update(z, np.array([0]), np.array([2]), np.array([t]), cfg)
+    assert L.q[0, 0, 2] == pytest.approx(3.0) and L.sa_visits[0, 0, 2] == 4 and L.visits[0, 0] == 4
+    # two agents in the same cell of the shared table in one decision: their errors are averaged
+    L.update(np.array([0, 0]), np.array([1, 1]), np.array([0, 0]), np.array([1.0, 3.0]), cfg)
+    assert L.q[0, 1, 0] == pytest.approx(2.0) and L.sa_visits[0, 1, 0] == 2
     const = QConfig(alpha=0.5)
-    L.update(np.array([1]), np.array([1]), np.array([4.0]), const)
-    L.update(np.array([1]), np.array([1]), np.array([4.0]), const)
-    assert L.q[1, 1] == pytest.approx(3.0)
+    L.update(z, np.array([1]), np.array([1]), np.array([4.0]), const)
+    L.update(z, np.array([1]), np.array([1]), np.array([4.0]), const)
+    assert L.q[0, 1, 1] == pytest.approx(3.0)
     for bad in (dict(alpha=0.0), dict(alpha=0.2, alpha_min=0.5), dict(gamma=1.5), dict(episodes=0)):
         with pytest.raises(ValueError):
             QConfig(**bad)
@@ -77,33 +113,62 @@ def test_unvisited_prototypes_act_on_the_nearest_visited_values():
     L = VQQL(VectorQuantizer(3, method="kmeans").fit(X))
     far = L.vq.encode(X[2:])[0]
     near = L.vq.encode(X[:1])[0]
-    L.q[near] = [0, 0, 1, 0, 0]
-    L.q[far] = [0, 0, 0, 5, 0]  # never visited: its values must not be used
-    L.visits[near] = 3
-    assert L.act(X[2:])[0] == 2 and L.alias()[far] == near
-    L.update(np.array([far]), np.array([3]), np.array([5.0]), QConfig())
+    L.q[0, near] = [0, 0, 1, 0, 0]
+    L.q[0, far] = [0, 0, 0, 5, 0]  # never visited: its values must not be used
+    L.sa_visits[0, near, 2] = 3
+    assert L.act(X[2:])[0] == 2 and L.alias()[0, far] == near
+    L.update(np.array([0]), np.array([far]), np.array([3]), np.array([5.0]), QConfig())
     assert L.act(X[2:])[0] == 3  # once visited it acts on its own values
 
 
-def test_value_transfer_copies_the_nearest_old_prototype():
+def test_value_transfer_copies_the_nearest_old_prototype_and_only_at_one_dimension():
     X = np.array([[0.0, 0.0], [10.0, 10.0]])
-    old = VQQL(VectorQuantizer(2, method="kmeans").fit(X))
-    old.q[old.vq.encode(X[:1])[0]] = [1, 2, 3, 4, 5]
+    old = VQQL(VectorQuantizer(2, method="kmeans").fit(X), n_tables=2, shared=False)
+    i0 = old.vq.encode(X[:1])[0]
+    old.q[0, i0] = [1, 2, 3, 4, 5]
+    old.q[1, i0] = [5, 4, 3, 2, 1]
     new_vq = VectorQuantizer(2, method="kmeans").fit(X + 0.5)
     q = nearest_value_transfer(old, new_vq)
     near0 = new_vq.encode(np.array([[0.5, 0.5]]))[0]
-    assert np.array_equal(q[near0], [1, 2, 3, 4, 5]) and not q[1 - near0].any()
+    assert q.shape == (2, 2, 5)
+    assert np.array_equal(q[0, near0], [1, 2, 3, 4, 5]) and np.array_equal(q[1, near0], [5, 4, 3, 2, 1])
+    assert not q[:, 1 - near0].any()
+    wider = VectorQuantizer(2, method="kmeans").fit(np.hstack([X, X]))
+    with pytest.raises(ValueError, match="same dimension"):
+        nearest_value_transfer(old, wider)
 
 
-def test_itvqql_and_invqql_iterate_with_transfer():
+def test_lloyd_with_fixed_prototypes_keeps_them_where_they_are():
+    rng = np.random.default_rng(0)
+    X = np.vstack([rng.normal(c, 0.05, (300, 2)) for c in ([0, 0], [3, 3], [0, 3])])
+    fixed = np.array([[0.4, 0.4]])  # off its blob's centre on purpose
+    P = lloyd_with_fixed(X, fixed, 2, weights=np.ones(2), seed=0)
+    assert P.shape == (3, 2) and np.array_equal(P[0], fixed[0])
+    assert min(np.abs(P[1:] - c).sum(1).min() for c in ([3, 3], [0, 3])) < 0.2
+
+
+def test_invqql_plan_keeps_prototypes_and_transfers_only_at_one_dimension():
+    plan = invqql_plan(8, 3)
+    assert len(plan) == INVQQL_ITERATIONS == 9
+    assert plan[0] == (2, 0) and plan[-1] == (8, 3) and [k for _, k in plan] == [0, 1, 2, 3, 3, 3, 3, 3, 3]
+    cfg = QConfig(episodes=2, max_cycles=15)
+    inc = invqql(lambda n: parallel_env("corridor", n, max_cycles=15), n_prototypes=40, cfg=cfg, seed=1,
+                 plan=[(2, 0), (2, 1), (4, 1)], transfer=True, walk_episodes=1)
+    cb = inc.codebooks
+    assert cb[0].shape == (20, 10) and cb[1].shape == (40, 14) and cb[2].shape == (40, 14)
+    # iteration 0's prototypes are in iteration 1's codebook, unmoved, new neighbour absent
+    assert np.array_equal(cb[1][:20, :10], cb[0]) and not cb[1][:20, 10:].any()
+    assert np.array_equal(cb[2][:20], cb[1][:20]) and cb[2].shape == (40, 14)
+    assert [i["transferred"] for i in inc.info] == [False, False, True]
+    assert inc.learner.dim == 14 and inc.learner.n_tables == 4 and inc.name == "invqql+transfer"
+
+
+def test_itvqql_iterates_with_transfer():
     cfg = QConfig(episodes=3, max_cycles=20)
     it = itvqql(lambda: parallel_env("corridor", 2, max_cycles=20), n_prototypes=16, cfg=cfg, seed=1,
                 iterations=2, transfer=True, walk_episodes=1)
     assert len(it.iterations) == 2 and it.name == "itvqql+transfer"
-    inc = invqql(lambda n: parallel_env("corridor", n, max_cycles=20), n_prototypes=16, cfg=cfg, seed=1,
-                 agents=[2, 4], k_max=3, transfer=False, walk_episodes=1)
-    assert inc.learner.dim == 10 + 4 * 2 and inc.learner.vq.prototypes.shape[1] == 18
-    assert inc.name == "invqql"
+    assert [i["transferred"] for i in it.info] == [False, True]
     assert len(feature_weights(18)) == 18
 
 
@@ -131,7 +196,7 @@ def test_baseline_rows_carry_the_metrics(agent, hp):
     for k in REQUIRED:
         assert k in m
     assert 0.0 <= m["arrived_fraction"] <= 1.0 and m["n_agents"] == 4
-    assert m["crossing_success"] in (0.0, 1.0)
+    assert m["crossing_success"] in (0.0, 1.0) and m["eval_starts"] == [1_000_000_000, 1]
 
 
 def test_vq_runner_defaults_give_every_scheme_the_same_episodes():
@@ -139,13 +204,15 @@ def test_vq_runner_defaults_give_every_scheme_the_same_episodes():
 
     for env_id, scen in ((ROOM, "room"), (CORR, "corridor")):
         total = VQ_DEFAULTS[scen]["episodes"]
-        *_, cfg1, k, walks = _vq_setup(env_id, {}, None)
-        *_, cfg3, _, _ = _vq_setup(env_id, {}, None, 3)
+        *_, cfg1, k, walks, shared = _vq_setup(env_id, {}, None)
+        *_, cfg3, _, _, _ = _vq_setup(env_id, {}, None, 3)
         assert cfg1.episodes == total and cfg3.episodes == total // 3 and cfg1.alpha_min == 0.02
         assert k == {"room": 4096, "corridor": 8192}[scen] and walks == VQ_DEFAULTS[scen]["walks"]
-    hp = {"alpha_min": None, "walk_episodes": 0}
+        assert shared is False  # one table per agent, as the source
     with pytest.raises(ValueError, match="walk_episodes"):
-        _vq_setup(ROOM, hp, 5)
+        _vq_setup(ROOM, {"alpha_min": None, "walk_episodes": 0}, 5)
+    with pytest.raises(ValueError, match="shared"):
+        _vq_setup(ROOM, {"shared": "yes"}, 5)
 
 
 def test_vqql_row_through_run_one():
@@ -153,24 +220,34 @@ def test_vqql_row_through_run_one():
                   walk_episodes=1, learn_cycles=20)
     m = row["metrics"]
     assert row["budget_unit"] == "episodes" and row["budget"] == 3
-    assert m["prototypes"] == 32 and all(k in m for k in REQUIRED)
+    assert m["prototypes"] == 32 and m["q_tables"] == 2 and all(k in m for k in REQUIRED)
     with pytest.raises(ValueError, match="unknown hyperparameter"):
         run_one(CORR, "greedy", seed=0, episodes=1, colour="red")
 
 
-def test_greedy_evacuates_a_small_room_and_social_force_flows():
-    g = run_one(ROOM, "greedy", seed=0, episodes=1, n_agents=5)["metrics"]
-    assert g["arrived_fraction"] == 1.0 and g["evacuation_time_s"] < 140.0
-    s = run_one(ROOM, "social-force", seed=0, episodes=2, n_agents=1)["metrics"]
-    assert s["arrived_fraction"] == 1.0 and s["crashes"] == 0 and s["radius"] == 0.25
-    assert s["evacuation_time_s"] < 25.0  # at most ~17 m at 1.34 m/s
+def test_every_agent_is_evaluated_on_the_same_starts_and_social_force_is_measured():
+    from robomaze.agents.crowd import EVAL_SEED_BASE, TRAIN_SEED_MAX, evaluate, social_force_evaluate
+
+    _, g = evaluate(ROOM, lambda o: np.zeros(len(o), int), seed=3, episodes=2, n_agents=30, traces=True)
+    sm, s = social_force_evaluate(ROOM, seed=3, episodes=2, n_agents=30, radius=0.3, traces=True)
+    for a, b in zip(g, s):
+        assert np.array_equal(a.pos[0], b.pos[0])
+    assert not np.array_equal(g[0].pos[0], g[1].pos[0]) and TRAIN_SEED_MAX <= EVAL_SEED_BASE
+    assert sm["radius_m"] == 0.3 and sm["agent_contacts"] >= 0 and "crashes" not in sm
+    # social-force discs may overlap: measured from its own trajectory, never assumed away
+    from robomaze.crowd import corridor
+    from robomaze.crowd.metrics import run_metrics, social_force_trace
+    from robomaze.crowd.social_force import SocialForce
+
+    sf = SocialForce(corridor(), np.array([[5.0, 1.0], [5.5, 1.0]]), radius=0.3)
+    m = run_metrics(social_force_trace(sf, 2.0, 0.2))
+    assert np.isclose(m["overlap_max_m"], 0.1) and m["agent_contacts"] >= 1 and m["crashes_per_agent"] >= 1
 
 
 def test_ppo_shared_policy_smoke():
     pytest.importorskip("stable_baselines3")
-    pytest.importorskip("robomaze.agents.deep")
-    row = run_one(CORR, "ppo", seed=0, budget=512, episodes=1, n_agents=2, train_agents=2, n_steps=256,
-                  batch_size=64, n_envs=1)
+    row = run_one(CORR, "ppo", seed=0, budget=512, episodes=1, n_agents=4, train_agents=4, n_steps=64,
+                  batch_size=64)
     m = row["metrics"]
-    assert row["budget_unit"] == "steps" and row["budget"] == 512
-    assert all(k in m for k in REQUIRED) and m["train_steps_per_s"] > 0
+    assert row["budget_unit"] == "agent decisions" and row["budget"] == 512
+    assert all(k in m for k in REQUIRED) and m["train_steps_per_s"] > 0 and m["train_agents"] == 4

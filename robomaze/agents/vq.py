@@ -38,6 +38,8 @@ from sklearn.cluster import KMeans, MiniBatchKMeans
 
 from robomaze.crowd import greedy_from_obs
 
+TRAIN_SEED_MAX = 1_000_000_000  # training starts are drawn below the evaluation seeds (robomaze.agents.crowd)
+
 N_ACTIONS = 5
 
 
@@ -116,7 +118,7 @@ def rollout_states(env, n_episodes: int, policy=None, *, seed: int, max_cycles: 
     rng = np.random.default_rng(seed)
     out = []
     for ep in range(n_episodes):
-        env.reset(seed=int(rng.integers(2**31 - 1)))
+        env.reset(seed=int(rng.integers(TRAIN_SEED_MAX)))
         obs = env._last_obs
         w = env.world
         for t in range(max_cycles or env.max_cycles):
@@ -163,77 +165,142 @@ class QConfig:
 
 
 class VQQL:
-    """Q-learning over a `VectorQuantizer`'s prototypes, shared by all agents."""
+    """Q-learning over a `VectorQuantizer`'s prototypes.
 
-    def __init__(self, vq: VectorQuantizer, *, dim: int | None = None, q: np.ndarray | None = None):
+    ``n_tables`` Q-tables of shape (prototypes, 5). ``shared=False`` (the
+    source: "each agent learns independently", seeds/000 slide 13): one table
+    per training agent, agent i learns and acts on table i. ``shared=True``:
+    parameter sharing, one table that every agent's transitions update and every
+    agent acts on (``n_tables`` is then 1). The prototypes (the state
+    quantizer) are common to all agents in both forms.
+
+    Run with more agents than tables (`bind`), each extra agent copies the
+    table of a trained agent drawn from the env's RNG; with fewer, agents 0..n-1
+    keep their own."""
+
+    def __init__(self, vq: VectorQuantizer, *, dim: int | None = None, q: np.ndarray | None = None,
+                 n_tables: int = 1, shared: bool = True):
         self.vq = vq
         self.dim = dim  # how many observation features this table uses (INVQQL)
-        self.q = np.zeros((vq.size, N_ACTIONS)) if q is None else np.asarray(q, dtype=np.float64).copy()
-        self.visits = np.zeros(vq.size, dtype=np.int64)
+        self.shared = bool(shared)
+        T = 1 if self.shared else int(n_tables)
+        if T < 1:
+            raise ValueError(f"n_tables must be >= 1, got {n_tables}")
+        if q is None:
+            self.q = np.zeros((T, vq.size, N_ACTIONS))
+        else:
+            q = np.asarray(q, dtype=np.float64)
+            if q.ndim == 2:
+                q = np.broadcast_to(q, (T,) + q.shape)
+            if q.shape != (T, vq.size, N_ACTIONS):
+                raise ValueError(f"q must have shape {(T, vq.size, N_ACTIONS)}, got {q.shape}")
+            self.q = q.copy()
         self.sa_visits = np.zeros(self.q.shape, dtype=np.int64)
+        self.table_of = np.zeros(1 if self.shared else T, dtype=np.int64) if self.shared else np.arange(T)
         self._alias: np.ndarray | None = None
+
+    @property
+    def n_tables(self) -> int:
+        return self.q.shape[0]
+
+    @property
+    def visits(self) -> np.ndarray:
+        """(tables, prototypes) visit counts."""
+        return self.sa_visits.sum(2)
 
     def _cut(self, obs):
         return obs if self.dim is None else obs[:, :self.dim]
 
-    def alias(self) -> np.ndarray:
-        """Prototype -> the prototype whose values it acts on: itself once it was
-        visited in training, else the nearest visited one. A state that lands in
-        a never-visited cell would otherwise act on all-zero values (argmax 0:
-        speed up, never turn); with a dense crowd at test time that happens."""
-        if self._alias is None:
-            seen = np.flatnonzero(self.visits > 0)
-            al = np.arange(self.vq.size)
-            if 0 < len(seen) < self.vq.size:
-                P = self.vq.prototypes * self.vq._w
-                from scipy.spatial import cKDTree
+    def bind(self, crowd) -> None:
+        """Tables for the crowd just reset (``crowd.world.n`` agents): shared, the
+        one table; else agent i < n_tables keeps table i and every further agent
+        copies table ``crowd.np_random.integers(n_tables)``."""
+        n, T = crowd.world.n, self.n_tables
+        if self.shared:
+            self.table_of = np.zeros(n, dtype=np.int64)
+        elif n <= T:
+            self.table_of = np.arange(n)
+        else:
+            self.table_of = np.concatenate([np.arange(T), crowd.np_random.integers(0, T, n - T)])
 
-                un = np.flatnonzero(self.visits == 0)
-                al[un] = seen[cKDTree(P[seen]).query(P[un], k=1)[1]]
+    def alias(self) -> np.ndarray:
+        """(tables, prototypes): the prototype whose values each prototype acts on
+        in each table: itself once that table visited it in training, else the
+        nearest one it visited. A state that lands in a never-visited cell would
+        otherwise act on all-zero values (argmax 0: speed up, never turn)."""
+        if self._alias is None:
+            from scipy.spatial import cKDTree
+
+            P = self.vq.prototypes * self.vq._w
+            vis = self.visits
+            al = np.tile(np.arange(self.vq.size), (self.n_tables, 1))
+            for t in range(self.n_tables):
+                seen = np.flatnonzero(vis[t] > 0)
+                if 0 < len(seen) < self.vq.size:
+                    un = np.flatnonzero(vis[t] == 0)
+                    al[t, un] = seen[cKDTree(P[seen]).query(P[un], k=1)[1]]
             self._alias = al
         return self._alias
 
-    def act(self, obs: np.ndarray) -> np.ndarray:
-        return np.argmax(self.q[self.alias()[self.vq.encode(self._cut(obs))]], axis=1)
+    def tables(self, agents: np.ndarray | None, m: int) -> np.ndarray:
+        if self.shared:
+            return np.zeros(m, dtype=np.int64)
+        if agents is None:
+            raise ValueError("a learner with one table per agent needs the agents' indices (act(obs, agents))")
+        return self.table_of[np.asarray(agents)]
 
-    def update(self, s: np.ndarray, a: np.ndarray, target: np.ndarray, cfg: QConfig) -> None:
-        """One Q-learning step for a batch of transitions (prototype ``s``, action
-        ``a``, ``target`` = r + gamma max Q(s')). Agents sharing a (prototype,
-        action) in one decision average their errors; the step size is ``alpha``,
-        or with ``alpha_min`` the running-mean weight of the batch clipped to
+    def act(self, obs: np.ndarray, agents: np.ndarray | None = None) -> np.ndarray:
+        """Greedy actions of the rows ``obs`` of agents ``agents`` (their indices
+        in the crowd; not needed when shared)."""
+        s = self.vq.encode(self._cut(obs))
+        t = self.tables(agents, len(s))
+        return np.argmax(self.q[t, self.alias()[t, s]], axis=1)
+
+    def update(self, t: np.ndarray, s: np.ndarray, a: np.ndarray, target: np.ndarray, cfg: QConfig) -> None:
+        """One Q-learning step for a batch of transitions (table ``t``, prototype
+        ``s``, action ``a``, ``target`` = r + gamma max Q(s')). Transitions that
+        meet in one (table, prototype, action) in one decision (only in a shared
+        table) average their errors; the step size is ``alpha``, or with
+        ``alpha_min`` the running-mean weight of the batch clipped to
         [alpha_min, alpha]."""
-        flat = s * N_ACTIONS + a
-        delta = target - self.q.ravel()[flat]
-        cnt = np.bincount(flat, minlength=self.q.size)
-        upd = np.bincount(flat, weights=delta, minlength=self.q.size)
-        nz = np.flatnonzero(cnt)
-        sav = self.sa_visits.ravel()
-        sav[nz] += cnt[nz]
-        if cfg.alpha_min is None:
-            lr = cfg.alpha
-        else:
-            lr = np.clip(cnt[nz] / sav[nz], cfg.alpha_min, cfg.alpha)
-        self.q.ravel()[nz] += lr * upd[nz] / cnt[nz]
-        np.add.at(self.visits, s, 1)
+        K = self.q.shape[1]
+        flat = (t * K + s) * N_ACTIONS + a
+        qf, sav = self.q.reshape(-1), self.sa_visits.reshape(-1)
+        delta = target - qf[flat]
+        if self.shared:
+            cnt = np.bincount(flat, minlength=qf.size)
+            upd = np.bincount(flat, weights=delta, minlength=qf.size)
+            nz = np.flatnonzero(cnt)
+            c, u = cnt[nz], upd[nz] / cnt[nz]
+        else:  # one transition per agent and table per decision: no collisions
+            nz, c, u = flat, 1, delta
+        sav[nz] += c
+        lr = cfg.alpha if cfg.alpha_min is None else np.clip(c / sav[nz], cfg.alpha_min, cfg.alpha)
+        qf[nz] += lr * u
         self._alias = None
 
     def train(self, env, cfg: QConfig, *, seed: int) -> list[dict]:
-        """Train on the PettingZoo env; returns one record per episode (mean
-        return per agent and fraction arrived within ``cfg.max_cycles``)."""
+        """Train on the PettingZoo env (agent i on table i unless shared; the env
+        must not have more agents than tables then); one record per episode
+        (mean return per agent and fraction arrived within ``cfg.max_cycles``)."""
+        if not self.shared and env.world.n != self.n_tables:
+            raise ValueError(f"{self.n_tables} independent tables cannot train {env.world.n} agents")
         rng = np.random.default_rng(seed)
         hist = []
         for ep in range(cfg.episodes):
             frac = ep / max(1, cfg.episodes - 1)
             eps = cfg.eps_start + (cfg.eps_end - cfg.eps_start) * frac
             psi = cfg.reuse * (1.0 - frac)
-            env.reset(seed=int(rng.integers(2**31 - 1)))
+            env.reset(seed=int(rng.integers(TRAIN_SEED_MAX)))
             w = env.world
             obs = env._last_obs
             ret = np.zeros(w.n)
             live = np.flatnonzero(w.active)
+            tb = np.zeros(w.n, dtype=np.int64) if self.shared else np.arange(w.n)
             s = self.vq.encode(self._cut(obs[live]))
-            for t in range(cfg.max_cycles):
-                greedy = np.argmax(self.q[s], axis=1)
+            for _ in range(cfg.max_cycles):
+                t = tb[live]
+                greedy = np.argmax(self.q[t, s], axis=1)
                 if psi > 0:
                     advised = rng.random(len(live)) < psi
                     greedy = np.where(advised, greedy_from_obs(obs[live]), greedy)
@@ -246,8 +313,8 @@ class VQQL:
                 ret[live] += r
                 done = arrived[live]
                 s2 = self.vq.encode(self._cut(obs[live]))
-                target = r + cfg.gamma * np.where(done, 0.0, self.q[s2].max(1))
-                self.update(s, a, target, cfg)
+                target = r + cfg.gamma * np.where(done, 0.0, self.q[t, s2].max(1))
+                self.update(t, s, a, target, cfg)
                 keep = ~done
                 live, s = live[keep], s2[keep]
                 if not len(live):
@@ -257,11 +324,55 @@ class VQQL:
         return hist
 
 
-def nearest_value_transfer(old: VQQL, new_vq: VectorQuantizer, dim_old: int | None = None) -> np.ndarray:
-    """Q-table for ``new_vq``: every new prototype takes the values of the nearest
-    old prototype (new prototypes are cut to the old dimension first)."""
-    P = new_vq.prototypes if dim_old is None else new_vq.prototypes[:, :dim_old]
-    return old.q[old.vq.encode(P)].copy()
+def nearest_value_transfer(old: VQQL, new_vq: VectorQuantizer) -> np.ndarray:
+    """Q-tables for ``new_vq``: every new prototype takes the values of the
+    nearest old prototype, table by table. Only between tables of the same
+    dimension (seeds/000 slide 40): a ValueError otherwise."""
+    d_old, d_new = old.vq.prototypes.shape[1], new_vq.prototypes.shape[1]
+    if d_old != d_new:
+        raise ValueError(f"value transfer only between tables of the same dimension, got {d_old} -> {d_new}")
+    return old.q[:, old.vq.encode(new_vq.prototypes)].copy()
+
+
+def lloyd_with_fixed(X: np.ndarray, fixed: np.ndarray, n_free: int, *, weights: np.ndarray, seed: int,
+                     max_iter: int = 20, sample: int = 200_000) -> np.ndarray:
+    """The Generalized Lloyd Algorithm with some prototypes held fixed (INVQQL's
+    prototype transfer: the previous iteration's prototypes are kept, not
+    moved). ``fixed`` (F, D) stay where they are; ``n_free`` new ones start on
+    random data rows and move to the centroid of their Voronoi cells. Returns
+    the (F + n_free, D) codebook, unweighted. scikit-learn's k-means cannot hold
+    centres fixed, hence this loop (SciPy KD-tree for the assignments)."""
+    rng = np.random.default_rng(seed)
+    X = np.asarray(X, dtype=np.float64)
+    if len(X) > sample:
+        X = X[rng.choice(len(X), sample, replace=False)]
+    Xw, Fw = X * weights, np.asarray(fixed, dtype=np.float64) * weights
+    n_free = int(min(n_free, len(np.unique(Xw.round(6), axis=0))))
+    free = Xw[rng.choice(len(Xw), n_free, replace=False)].copy()
+    F = len(Fw)
+    for _ in range(max_iter):
+        lab = cKDTree(np.vstack([Fw, free])).query(Xw, k=1)[1] - F
+        mine = lab >= 0
+        cnt = np.bincount(lab[mine], minlength=n_free)
+        sums = np.zeros_like(free)
+        np.add.at(sums, lab[mine], Xw[mine])
+        moved = cnt > 0
+        new = free.copy()
+        new[moved] = sums[moved] / cnt[moved, None]
+        if np.allclose(new, free):
+            break
+        free = new
+    return np.vstack([Fw, free]) / weights
+
+
+class FixedCodebook(VectorQuantizer):
+    """A `VectorQuantizer` whose prototypes are given (the output of `lloyd_with_fixed`)."""
+
+    def __init__(self, prototypes: np.ndarray, weights: np.ndarray):
+        super().__init__(len(prototypes), weights=weights)
+        self.prototypes = np.asarray(prototypes, dtype=np.float64)
+        self._w = np.asarray(weights, dtype=np.float64)
+        self._tree = cKDTree(self.prototypes * self._w)
 
 
 # ------------------------------------------------------------ the schemes
@@ -270,57 +381,118 @@ class Scheme:
     name: str
     iterations: list = field(default_factory=list)  # per-iteration learning histories
     learner: VQQL | None = None
+    info: list = field(default_factory=list)  # per-iteration facts (agents, dimension, kept prototypes)
+    codebooks: list = field(default_factory=list)  # per-iteration prototypes (INVQQL)
 
 
 def vqql(make_env, *, n_prototypes: int, cfg: QConfig, seed: int, walk_episodes: int = 6,
-         method: str = "minibatch") -> Scheme:
+         method: str = "minibatch", shared: bool = False) -> Scheme:
     env = make_env()
     X = rollout_states(env, walk_episodes, None, seed=seed, max_cycles=cfg.max_cycles)
     vq = VectorQuantizer(n_prototypes, weights=feature_weights(X.shape[1]), method=method, seed=seed).fit(X)
-    learner = VQQL(vq)
+    learner = VQQL(vq, n_tables=env.world.n, shared=shared)
     hist = learner.train(env, cfg, seed=seed + 1)
     return Scheme("vqql", [hist], learner)
 
 
+def _policy_of(learner: VQQL, env):
+    """The learner's greedy policy as ``fn(obs_rows_of_live_agents)`` on ``env``
+    (agents in order of their index, as `rollout_states` passes them)."""
+    if learner.shared:
+        return learner.act
+    learner.bind(env)
+    return lambda o: learner.act(o, np.flatnonzero(env.world.active))
+
+
 def itvqql(make_env, *, n_prototypes: int, cfg: QConfig, seed: int, iterations: int = 3, transfer: bool = True,
-           walk_episodes: int = 6, method: str = "minibatch") -> Scheme:
+           walk_episodes: int = 6, method: str = "minibatch", shared: bool = False) -> Scheme:
+    """Iterations of VQQL on one crowd: iteration j's data set is gathered by
+    iteration j - 1's greedy policy (policy transfer); with ``transfer`` its
+    Q-tables start from the nearest previous prototype's values (value-function
+    transfer, same dimension throughout)."""
     env = make_env()
     sch = Scheme("itvqql" + ("+transfer" if transfer else ""))
     learner = None
     for it in range(iterations):
-        policy = None if learner is None else learner.act
+        policy = None if learner is None else _policy_of(learner, env)
         X = rollout_states(env, walk_episodes, policy, seed=seed + 100 * it, max_cycles=cfg.max_cycles)
         vq = VectorQuantizer(n_prototypes, weights=feature_weights(X.shape[1]), method=method,
                              seed=seed + it).fit(X)
         q0 = nearest_value_transfer(learner, vq) if (transfer and learner is not None) else None
-        learner = VQQL(vq, q=q0)
+        learner = VQQL(vq, q=q0, n_tables=env.world.n, shared=shared)
         sch.iterations.append(learner.train(env, cfg, seed=seed + 100 * it + 1))
+        sch.info.append({"agents": env.world.n, "dim": X.shape[1], "prototypes": vq.size, "transferred": q0 is not None})
     sch.learner = learner
     return sch
 
 
-def invqql(make_env_n, *, n_prototypes: int, cfg: QConfig, seed: int, agents: list[int], k_max: int,
-           transfer: bool = True, walk_episodes: int = 6, method: str = "minibatch") -> Scheme:
+INVQQL_ITERATIONS = 9  # seeds/000 slide 39: dimension grows through the first 8 iterations, then one at full size
+
+
+def invqql_plan(n_final: int, k_max: int, iterations: int = INVQQL_ITERATIONS) -> list[tuple[int, int]]:
+    """(agents, neighbours observed) per INVQQL iteration: agents grow evenly from
+    2 (or 1) to ``n_final``; neighbours observed grow by one per iteration from 0
+    while they can (``k_max``) and stay there. robomaze's reading of slide 39
+    ("prototypes have higher dimensionality through the first 8 iterations"),
+    with the state capped at the scenario's k nearest neighbours."""
+    if iterations < 1 or n_final < 1:
+        raise ValueError(f"iterations and agents must be >= 1, got {iterations}, {n_final}")
+    agents = np.unique(np.round(np.linspace(min(2, n_final), n_final, iterations)).astype(int))
+    agents = np.round(np.linspace(min(2, n_final), n_final, iterations)).astype(int)
+    return [(int(a), min(j, k_max, int(a) - 1)) for j, a in enumerate(agents)]
+
+
+def invqql(make_env_n, *, n_prototypes: int, cfg: QConfig, seed: int, plan: list[tuple[int, int]],
+           transfer: bool = True, walk_episodes: int = 6, method: str = "minibatch", shared: bool = False) -> Scheme:
     """``make_env_n(n_agents)`` builds the env; iteration j trains with
-    ``agents[j]`` agents observing ``min(j + 1, k_max)`` neighbours."""
+    ``plan[j] = (agents, k)``: ``agents`` agents observing ``k`` neighbours
+    (state dimension 10 + 4k). Data for the GLA is gathered by the previous
+    iteration's policy (policy transfer; a lower-dimensional state is its
+    projection, the first features). Prototype transfer: when the dimension
+    grows, the previous prototypes are kept, padded with zeros (an absent
+    neighbour reads 0), unmoved, and ``n_prototypes / distinct dimensions`` new
+    ones are fitted around them (`lloyd_with_fixed`), so the codebook grows to
+    ``n_prototypes`` by the last dimension; at the same dimension the prototypes
+    carried from lower dimensions stay fixed and the others are refitted on the
+    new data. Value transfer
+    (``transfer``) only between tables of the same dimension; after the
+    dimension grows the tables start at zero (seeds/000 slides 38-40). With
+    independent tables, iteration j trains ``plan[j][0]`` tables; a later,
+    larger crowd's new agents copy a trained agent's table drawn from the env's
+    RNG (`VQQL.bind`), their values kept as the next iteration's start."""
     sch = Scheme("invqql" + ("+transfer" if transfer else ""))
     learner = None
-    for it, n in enumerate(agents):
+    dims = sorted({10 + 4 * k for _, k in plan})
+    per_dim = max(1, n_prototypes // len(dims))
+    for it, (n, k) in enumerate(plan):
         env = make_env_n(n)
-        k = min(it + 1, k_max)
         dim = 10 + 4 * k
-        policy = None if learner is None else learner.act
+        policy = None if learner is None else _policy_of(learner, env)
         X = rollout_states(env, walk_episodes, policy, seed=seed + 100 * it, max_cycles=cfg.max_cycles, dim=dim)
-        init = None
-        if learner is not None:
-            P = learner.vq.prototypes
-            init = np.hstack([P, np.zeros((len(P), dim - P.shape[1]))])  # carried over, new neighbours absent
-        vq = VectorQuantizer(n_prototypes, weights=feature_weights(dim), method=method, seed=seed + it).fit(X, init)
+        w = feature_weights(dim)
         q0 = None
-        if transfer and learner is not None:
-            q0 = nearest_value_transfer(learner, vq, dim_old=learner.dim)
-        learner = VQQL(vq, dim=dim, q=q0)
+        if learner is None:
+            vq = VectorQuantizer(per_dim, weights=w, method=method, seed=seed + it).fit(X)
+            kept = 0
+        else:
+            P = learner.vq.prototypes
+            if P.shape[1] < dim:  # the dimension grows: every previous prototype is kept
+                fixed = np.hstack([P, np.zeros((len(P), dim - P.shape[1]))])  # new neighbours absent
+                n_free = min(per_dim * (dims.index(dim) + 1), n_prototypes) - len(fixed)
+            else:  # same dimension: those from lower dimensions stay, the rest are refitted
+                fixed, n_free = P[:kept], len(P) - kept
+            kept = len(fixed)
+            vq = FixedCodebook(lloyd_with_fixed(X, fixed, max(n_free, 0), weights=w, seed=seed + it), w)
+            if transfer and P.shape[1] == dim:
+                q0 = nearest_value_transfer(learner, vq)
+                if not learner.shared and q0.shape[0] < n:
+                    learner.bind(env)
+                    q0 = q0[learner.table_of]
+        learner = VQQL(vq, dim=dim, q=q0, n_tables=n, shared=shared)
         sch.iterations.append(learner.train(env, cfg, seed=seed + 100 * it + 1))
+        sch.info.append({"agents": n, "neighbours": k, "dim": dim, "prototypes": vq.size, "kept": kept,
+                         "transferred": q0 is not None})
+        sch.codebooks.append(vq.prototypes.copy())
     sch.learner = learner
     return sch
 

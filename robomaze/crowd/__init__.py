@@ -4,7 +4,8 @@ NumPy / SciPy only; nothing here knows Gymnasium or any learner.
 """
 
 from robomaze.crowd.geometry import RADIUS, V_MAX, Goal, Group, Scenario, corridor, make_scenario, rimea_test1, room
-from robomaze.crowd.world import ACTIONS, CrowdWorld, Rewards, greedy_from_obs, obs_dim, obs_names
+from robomaze.crowd.world import (ACTIONS, PHYSICS_DEFAULTS, CrowdWorld, Rewards, greedy_from_obs, obs_dim, obs_names,
+                                  physics_options)
 
 __all__ = ["RADIUS", "V_MAX", "Goal", "Group", "Scenario", "corridor", "make_scenario", "rimea_test1", "room",
-           "ACTIONS", "CrowdWorld", "Rewards", "greedy_from_obs", "obs_dim", "obs_names"]
+           "ACTIONS", "PHYSICS_DEFAULTS", "physics_options", "CrowdWorld", "Rewards", "greedy_from_obs", "obs_dim", "obs_names"]

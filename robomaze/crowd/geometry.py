@@ -183,6 +183,22 @@ def pair_min_distance(pos: np.ndarray, disp: np.ndarray) -> np.ndarray:
     return np.sqrt((c * c).sum(-1))
 
 
+def start_capacity(rect, radius: float, gap: float = 0.02) -> int:
+    """How many centres a start area (x0, y0, x1, y1 of the centres) holds at
+    the sampler's spacing ``2 radius + gap``, on the densest (hexagonal) lattice
+    in either orientation: an upper bound; random placement fills far less
+    (about half, random sequential adsorption jams near 55 % of the plane)."""
+    x0, y0, x1, y1 = rect
+    s = 2 * radius + gap
+    best = 0
+    for w, h in ((x1 - x0, y1 - y0), (y1 - y0, x1 - x0)):
+        rows = int(np.floor(h / (s * np.sqrt(3) / 2) + 1e-9)) + 1
+        per = int(np.floor(w / s + 1e-9)) + 1
+        per_odd = int(np.floor((w - s / 2) / s + 1e-9)) + 1 if w >= s / 2 else 0
+        best = max(best, (rows + 1) // 2 * per + rows // 2 * per_odd)
+    return best
+
+
 def sample_positions(rng: np.random.Generator, rects: np.ndarray, radius: float, walls: np.ndarray,
                      max_tries: int = 20000) -> np.ndarray:
     """Non-overlapping centres, agent i uniform in ``rects[i]`` (x0, y0, x1, y1),
@@ -201,6 +217,8 @@ def sample_positions(rng: np.random.Generator, rects: np.ndarray, radius: float,
             out[i] = p
             break
         else:
+            cap = start_capacity(rects[i], radius)
             raise ValueError(f"could not place {n} agents of radius {radius} m in their start areas "
-                             f"(placed {i}); use fewer agents or a larger area")
+                             f"(placed {i}; the area holds at most {cap} by hexagonal packing, random "
+                             f"placement far fewer): use fewer agents or a larger area")
     return out

@@ -4,8 +4,9 @@ density maps, speed against distance to the nearest agent.
 
 Everything works on a `Trace`: positions and velocities sampled at a fixed
 interval (NaN rows for agents no longer in the scene) plus per-agent arrival
-times, path lengths and crash counts. The kinematic world and the social force
-model both produce one, so their numbers are computed by the same code.
+times and path lengths. The kinematic world and the social force model both
+produce one, and every number, crashes included, is computed from it by the
+same code (`run_metrics`): no agent reports its own crash count.
 """
 
 from __future__ import annotations
@@ -23,6 +24,21 @@ def weidmann_speed(rho) -> np.ndarray:
     return np.clip(np.where(rho > 0, v, 1.34), 0.0, None)
 
 
+# Contact distance: two discs are in contact while their surfaces are within
+# CONTACT_MARGIN of each other (a disc and a wall likewise). The kinematic world
+# stops a move 1e-6 m short of contact, so 2 cm counts every touch and no near miss
+# of a walker passing at a normal distance; social-force discs, which may overlap,
+# are measured by the same rule with their own radius.
+CONTACT_MARGIN = 0.02  # m
+# Exit flow is counted while a queue stands at the door: at least QUEUE_MIN
+# agents within QUEUE_RADIUS of the door's centre (a half disc of 3.5 m^2: a
+# density of 1.4 m^-2 or more). That is the bottleneck flow the measurements
+# (Seyfried 2009, Kretz 2006, Nagai 2006) report, not the mean over a run whose
+# start and tail are thin.
+QUEUE_MIN, QUEUE_RADIUS = 5, 1.5  # agents, m
+QUEUE_MIN_S = 2.0  # s of standing queue below which no flow is reported (n/a)
+
+
 @dataclass
 class Trace:
     dt: float  # s between samples
@@ -30,39 +46,142 @@ class Trace:
     vel: np.ndarray  # (T, N, 2)
     arrival_time: np.ndarray  # (N,) s, NaN if never arrived
     path_length: np.ndarray  # (N,) m
-    crashes_wall: np.ndarray  # (N,)
-    crashes_agent: np.ndarray  # (N,)
     duration: float  # s simulated
+    radius: float  # m, the discs' radius (contacts are measured with it)
+    walls: np.ndarray  # (M, 2, 2) wall segments
+    budget_s: float  # s the run was allowed (evacuation time is censored there)
+    door: tuple | None = None  # ((x, y), (x, y)) where the exit flow is counted
     n_groups: int = 1
 
 
-def exit_flow(arrival_time: np.ndarray, lo: float = 0.1, hi: float = 0.9) -> float:
-    """Steady exit flow in persons/s: crossings between the ``lo`` and ``hi``
-    quantiles of the arrivals over the time between them (the start-up and the
-    last stragglers excluded). 0 when fewer than 3 arrived."""
+def contacts(pos: np.ndarray, radius: float, walls: np.ndarray, margin: float = CONTACT_MARGIN) -> dict:
+    """Contacts measured from a trajectory ``pos`` (T, N, 2), NaN for agents gone.
+
+    A contact between two discs starts at the first sample at which their centres
+    are within ``2 radius + margin`` and counts once until they part (are farther
+    apart again, or one leaves); a disc and a wall segment likewise within
+    ``radius + margin``. Returns ``agent_contacts`` and ``wall_contacts`` (event
+    counts), ``crashes`` (N,) (events each agent took part in), ``in_contact``
+    (T, N) bool (in any contact at that sample), ``overlap_max_m`` (deepest
+    overlap of two discs or of a disc into a wall, 0 when none).
+    """
+    from robomaze.crowd.geometry import point_segment
+
+    T, N = pos.shape[:2]
+    walls = np.asarray(walls, dtype=np.float64)
+    lim_a, lim_w = 2 * radius + margin, radius + margin
+    prev_a = np.zeros((N, N), dtype=bool)
+    prev_w = np.zeros((N, len(walls)), dtype=bool)
+    crashes = np.zeros(N, dtype=np.int64)
+    in_contact = np.zeros((T, N), dtype=bool)
+    n_a = n_w = 0
+    over = 0.0
+    iu = np.triu_indices(N, 1)
+    for t in range(T):
+        p = pos[t]
+        ok = np.isfinite(p[:, 0])
+        if not ok.any():
+            prev_a[:] = False
+            prev_w[:] = False
+            continue
+        q = np.where(ok[:, None], p, 0.0)
+        d = np.hypot(q[:, None, 0] - q[None, :, 0], q[:, None, 1] - q[None, :, 1])
+        both = ok[:, None] & ok[None, :]
+        np.fill_diagonal(both, False)
+        cur_a = both & (d <= lim_a)
+        if both.any():
+            over = max(over, float((2 * radius - d[both]).max()))
+        new_a = cur_a & ~prev_a
+        n_a += int(new_a[iu].sum())
+        crashes += new_a.sum(1)
+        wd = np.full((N, len(walls)), np.inf)
+        wd[ok] = point_segment(q[ok], walls)[0]
+        cur_w = wd <= lim_w
+        if ok.any():
+            over = max(over, float((radius - wd[ok]).max()))
+        new_w = cur_w & ~prev_w
+        n_w += int(new_w.sum())
+        crashes += new_w.sum(1)
+        in_contact[t] = cur_a.any(1) | cur_w.any(1)
+        prev_a, prev_w = cur_a, cur_w
+    return {"agent_contacts": n_a, "wall_contacts": n_w, "crashes": crashes, "in_contact": in_contact,
+            "overlap_max_m": over if over > 1e-9 else 0.0}  # rounding of an exact touch is no overlap
+
+
+def queue_flow(tr: Trace, queue_min: int = QUEUE_MIN, queue_radius: float = QUEUE_RADIUS) -> tuple:
+    """(persons/s through the door while a queue stands there, seconds of
+    standing queue): arrivals in the sample intervals that begin with at least
+    ``queue_min`` agents within ``queue_radius`` of the door's centre, over the
+    time of those intervals. (None, s) when the queue stood under `QUEUE_MIN_S`
+    or there is no door."""
+    if tr.door is None:
+        return None, 0.0
+    c = 0.5 * (np.asarray(tr.door[0], float) + np.asarray(tr.door[1], float))
+    d = np.hypot(tr.pos[..., 0] - c[0], tr.pos[..., 1] - c[1])
+    queued = (np.nan_to_num(d, nan=np.inf) <= queue_radius).sum(1) >= queue_min  # (T,)
+    standing = queued[:-1]  # interval [t, t + dt) starts with a queue
+    secs = float(standing.sum() * tr.dt)
+    if secs < QUEUE_MIN_S:
+        return None, secs
+    at = tr.arrival_time[np.isfinite(tr.arrival_time)]
+    k = np.clip(np.ceil(at / tr.dt - 1e-9).astype(np.int64) - 1, 0, len(standing) - 1)
+    return float(standing[k].sum() / secs), secs
+
+
+def exit_flow(arrival_time: np.ndarray, lo: float = 0.1, hi: float = 0.9) -> float | None:
+    """Arrival flow in persons/s between the ``lo`` and ``hi`` quantiles of the
+    arrivals (start-up and last stragglers excluded); None when fewer than 3
+    arrived. The leaderboard's flow is `queue_flow`; this is kept for comparison."""
     t = np.sort(arrival_time[np.isfinite(arrival_time)])
     if len(t) < 3:
-        return 0.0
+        return None
     a, b = int(np.floor(lo * (len(t) - 1))), int(np.ceil(hi * (len(t) - 1)))
     span = t[b] - t[a]
-    return float((b - a) / span) if span > 0 else 0.0
+    return float((b - a) / span) if span > 0 else None
 
 
 def run_metrics(tr: Trace) -> dict:
+    """Every run's metrics, the same function for every agent (learners,
+    baselines, social force).
+
+    ``score`` (the primary one, room and corridor alike) = arrived fraction x
+    (1 - contact share), where the contact share is the fraction of agent-samples
+    (an agent still in the scene, at one sample) spent in contact with another
+    disc or a wall (`contacts`). 1 means everyone arrived without touching
+    anyone; standing still scores 0, and so does a crowd that gets out only by
+    shoving. ``crashes_per_agent`` = contact events each agent took part in,
+    averaged over all agents (an agent-agent contact counts for both).
+    ``evacuation_time_s`` is the last arrival, or the budget with ``censored``
+    True when someone never arrived (then it is a lower bound).
+    ``path_length_m`` averages every agent, ``path_length_arrived_m`` those that
+    arrived (None if none). ``exit_flow_pps`` is `queue_flow` (None without a
+    door or a standing queue)."""
     n = len(tr.arrival_time)
     arrived = np.isfinite(tr.arrival_time)
     frac = float(arrived.mean())
-    pl = tr.path_length[arrived] if arrived.any() else tr.path_length
+    c = contacts(tr.pos, tr.radius, tr.walls)
+    present = np.isfinite(tr.pos[..., 0])
+    share = float(c["in_contact"][present].mean()) if present.any() else 0.0
+    flow, qsecs = queue_flow(tr)
+    censored = not bool(arrived.all())
     return {
+        "score": frac * (1.0 - share),
         "arrived_fraction": frac,
         "all_arrived": bool(arrived.all()),
-        "evacuation_time_s": float(np.nanmax(tr.arrival_time)) if arrived.all() else float(tr.duration),
-        "exit_flow_pps": exit_flow(tr.arrival_time),
-        "mean_path_length_m": float(pl.mean()) if len(pl) else 0.0,
-        "crashes": int(tr.crashes_wall.sum() + tr.crashes_agent.sum()),
-        "crashes_wall": int(tr.crashes_wall.sum()),
-        "crashes_agent": int(tr.crashes_agent.sum()),
+        "evacuation_time_s": float(tr.budget_s) if censored else float(np.max(tr.arrival_time)),
+        "censored": censored,
+        "exit_flow_pps": flow,
+        "queue_s": qsecs,
+        "exit_flow_10_90_pps": exit_flow(tr.arrival_time),
+        "path_length_m": float(tr.path_length.mean()),
+        "path_length_arrived_m": float(tr.path_length[arrived].mean()) if arrived.any() else None,
+        "crashes_per_agent": float(c["crashes"].mean()),
+        "agent_contacts": int(c["agent_contacts"]),
+        "wall_contacts": int(c["wall_contacts"]),
+        "overlap_max_m": float(c["overlap_max_m"]),
+        "contact_share": share,
         "n_agents": int(n),
+        "radius_m": float(tr.radius),
         "simulated_s": float(tr.duration),
     }
 
@@ -144,10 +263,11 @@ def save_heatmap(grid: np.ndarray, path: str, *, scale_px: int = 16, vmax: float
 
 
 class TraceRecorder:
-    """Collects a `Trace` from a `CrowdWorld` sample by sample."""
+    """Collects a `Trace` from a `CrowdWorld` sample by sample (one per decision)."""
 
-    def __init__(self, world):
+    def __init__(self, world, budget_s: float | None = None):
         self.w = world
+        self.budget_s = budget_s
         self.pos, self.vel = [], []
 
     def sample(self) -> None:
@@ -159,14 +279,18 @@ class TraceRecorder:
     def trace(self) -> Trace:
         w = self.w
         at = np.where(w.arrival_step >= 0, w.arrival_step * w.dt, np.nan)
-        return Trace(w.dt, np.array(self.pos), np.array(self.vel), at, w.path_length.copy(),
-                     w.crashes_wall.copy(), w.crashes_agent.copy(), w.time, len(w.scenario.groups))
+        sc = w.scenario
+        return Trace(w.dt, np.array(self.pos), np.array(self.vel), at, w.path_length.copy(), w.time, w.r,
+                     np.asarray(sc.walls), w.time if self.budget_s is None else float(self.budget_s),
+                     sc.door, len(sc.groups))
 
 
 def social_force_trace(sf, duration: float, every: float) -> Trace:
+    """Run ``sf`` for ``duration`` s, sampled every ``every`` s (the kinematic
+    world's decision interval), as a `Trace` measured like any other: its
+    contacts and overlaps come from this trajectory, at its own radius."""
     rec = sf.run(duration, record_every=every)
     pos = np.array([np.where(a[:, None], p, np.nan) for _, p, _, a in rec])
     vel = np.array([np.where(a[:, None], v, np.nan) for _, _, v, a in rec])
-    z = np.zeros(sf.n, dtype=np.int64)
-    return Trace(every, pos, vel, sf.arrival_time.copy(), sf.path_length.copy(), z, z, sf.t,
-                 len(sf.sc.groups))
+    return Trace(every, pos, vel, sf.arrival_time.copy(), sf.path_length.copy(), sf.t, sf.r,
+                 np.asarray(sf.sc.walls), float(duration), sf.sc.door, len(sf.sc.groups))

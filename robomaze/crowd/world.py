@@ -2,18 +2,32 @@
 
 Every decision step each active agent picks one of five actions that change its
 velocity vector; then all agents move at constant velocity for ``dt`` seconds
-unless the move would touch a wall or another agent. A move that would touch is
-resolved without overlap and counted as a crash: the agent stops at the moment
-of contact and slides on with the tangential part of the rest of its move, so
-crowds flow along walls and round each other instead of freezing at the first
-touch. Agents move one after another, nearest to their goal first, each against
-everyone where they stand now, so no two discs ever overlap and no disc ever
-enters a wall. A mover may push discs behind it (farther from their goal, not
-yet moved) out of its way, which breaks the arches rigid discs would otherwise
-form at a narrow door, and passes an oncoming disc on its right. A crash costs
-reward, not speed: ``speed`` and ``heading`` stay what the actions made them,
-``vel`` is the velocity actually achieved. Details in `robomaze.crowd.kernels`
-(compiled with numba).
+("constant velocity unless there is a crash", seeds/000 slide 22).
+
+Physics (agent-neutral by default): the world only keeps discs from
+overlapping. Agents move one after another, nearest to their goal first, each
+against everyone where they stand now, so no two discs ever overlap and no disc
+ever enters a wall. A move that meets a wall or a disc stops at the contact and
+the rest of the move *slides along the contact* (its tangential part; the part
+into the obstacle is lost): a frictionless contact, the same for every agent and
+every policy. Nothing else: nobody is pushed, nobody is steered round anybody.
+Avoiding, queueing and lane forming are the agents' job.
+
+Two helpers that make the world do some of that job are named physics options,
+off by default (``physics={...}``, `PHYSICS_DEFAULTS`):
+
+* ``push_depth`` (0): a mover may push discs behind it (farther from their
+  goal, not yet moved) out of its way, in chains up to this deep; breaks the
+  two-disc arches rigid discs form at a 0.8 m door.
+* ``keep_right`` (False): a walker meeting an oncoming disc goes round it on
+  its right with the whole rest of its move.
+* ``max_contacts`` (4): contacts one move may slide past before it stops.
+
+With both helpers on (the world of issue 7) a greedy walk-to-goal rule that
+ignores everyone evacuates the room; with them off it gets 1-7 % of 90 out
+(issue 15). A crash costs reward, not speed: ``speed`` and ``heading`` stay what
+the actions made them, ``vel`` is the velocity actually achieved. Details in
+`robomaze.crowd.kernels` (compiled with numba).
 
 Numbers the source does not publish are robomaze's choices (documented in
 `robomaze.envs.pedestrians_v0`): ``dt`` = 0.2 s, speed increment 0.3 m/s,
@@ -26,7 +40,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from robomaze.crowd.geometry import V_MAX, Scenario, point_segment, sample_positions
+from robomaze.crowd.geometry import V_MAX, Scenario, point_segment, sample_positions, start_capacity
 from robomaze.crowd.kernels import goal_distances, greedy_kernel, observe_kernel, step_kernel
 
 ACTIONS = ("speed_up", "slow_down", "turn_cw", "turn_ccw", "keep")
@@ -57,6 +71,29 @@ class StepResult:
     terms: dict  # reward terms, each (N,)
 
 
+PHYSICS_DEFAULTS = {"push_depth": 0, "keep_right": False, "max_contacts": 4}
+
+
+def physics_options(physics: dict | None) -> dict:
+    """The full physics options: ``PHYSICS_DEFAULTS`` updated by ``physics``;
+    an unknown key or a bad value is a ValueError."""
+    out = dict(PHYSICS_DEFAULTS)
+    physics = dict(physics or {})
+    unknown = sorted(set(physics) - set(out))
+    if unknown:
+        raise ValueError(f"unknown physics option(s) {unknown}: expected some of {sorted(out)}")
+    out.update(physics)
+    if isinstance(out["push_depth"], bool) or int(out["push_depth"]) != out["push_depth"] or out["push_depth"] < 0:
+        raise ValueError(f"physics push_depth must be an int >= 0, got {out['push_depth']!r}")
+    if isinstance(out["max_contacts"], bool) or int(out["max_contacts"]) != out["max_contacts"] \
+            or out["max_contacts"] < 1:
+        raise ValueError(f"physics max_contacts must be an int >= 1, got {out['max_contacts']!r}")
+    if not isinstance(out["keep_right"], (bool, np.bool_)):
+        raise ValueError(f"physics keep_right must be True or False, got {out['keep_right']!r}")
+    return {"push_depth": int(out["push_depth"]), "keep_right": bool(out["keep_right"]),
+            "max_contacts": int(out["max_contacts"])}
+
+
 def obs_dim(k_neighbours: int) -> int:
     return 6 + 4 + 4 * k_neighbours
 
@@ -79,8 +116,7 @@ class CrowdWorld:
 
     def __init__(self, scenario: Scenario, n_agents: int, *, dt: float = 0.2, dv: float = 0.3,
                  dtheta: float = np.pi / 8, sensing: float = 3.0, v_max: float = V_MAX,
-                 rewards: Rewards | None = None, max_contacts: int = 4, push_depth: int = 8,
-                 keep_right: bool = True):
+                 rewards: Rewards | None = None, physics: dict | None = None):
         if n_agents < 1:
             raise ValueError(f"n_agents must be >= 1, got {n_agents}")
         for name, val in (("dt", dt), ("dv", dv), ("dtheta", dtheta), ("sensing", sensing), ("v_max", v_max)):
@@ -92,14 +128,20 @@ class CrowdWorld:
         self.r = scenario.radius
         self.k = scenario.k_neighbours
         self.rewards = rewards or Rewards()
-        if max_contacts < 1 or push_depth < 0:
-            raise ValueError(f"max_contacts must be >= 1 and push_depth >= 0, got {max_contacts}, {push_depth}")
         # contacts a move may slide past; how deep a chain of pushes may go
-        # (0: nobody is pushed, movers only slide)
-        self.max_contacts, self.push_depth = int(max_contacts), int(push_depth)
-        # an oncoming disc is passed on the right (see robomaze.crowd.kernels)
-        self.keep_right = bool(keep_right)
+        # (0: nobody is pushed, movers only slide); whether an oncoming disc is
+        # passed on the right (see robomaze.crowd.kernels)
+        self.physics = physics_options(physics)
+        self.max_contacts = self.physics["max_contacts"]
+        self.push_depth = self.physics["push_depth"]
+        self.keep_right = self.physics["keep_right"]
         self.group = scenario.group_of(self.n)
+        for g, grp in enumerate(scenario.groups):
+            cap = start_capacity(grp.spawn, self.r)
+            want = int((self.group == g).sum())
+            if want > cap:
+                raise ValueError(f"{want} agents do not fit the start area of group {grp.name!r} "
+                                 f"({scenario.name}): it holds at most {cap} discs of radius {self.r} m")
         goals = [scenario.groups[g].goal for g in self.group]
         self._target = np.array([g.target for g in goals], dtype=np.float64)  # (N, 2, 2)
         self._axis = np.array([g.axis for g in goals], dtype=np.int64)
@@ -148,15 +190,18 @@ class CrowdWorld:
         self.steps = 0
 
     def _check_valid(self, what: str) -> None:
-        idx = np.flatnonzero(self.active) if self.active.any() else np.arange(self.n)
-        p = self.pos[idx]
+        p = self.pos
         if len(p) > 1:
             d = np.hypot(*(p[:, None] - p[None]).transpose(2, 0, 1))
             np.fill_diagonal(d, np.inf)
             if d.min() < 2 * self.r:
-                raise ValueError(f"{what}: two agents overlap (centre distance {d.min():.3f} m < {2 * self.r} m)")
-        if point_segment(p, self._walls)[0].min() < self.r:
-            raise ValueError(f"{what}: an agent overlaps a wall")
+                i, j = np.unravel_index(np.argmin(d), d.shape)
+                raise ValueError(f"{what}: agents {i} and {j} overlap (centre distance {d.min():.3f} m < "
+                                 f"{2 * self.r} m)")
+        wd = point_segment(p, self._walls)[0].min(1)
+        if wd.min() < self.r:
+            raise ValueError(f"{what}: agent {int(np.argmin(wd))} lies in a wall (centre {wd.min():.3f} m from it, "
+                             f"radius {self.r} m)")
 
     # ---------------------------------------------------------------- dynamics
     def step(self, actions: np.ndarray) -> StepResult:

@@ -61,7 +61,10 @@ class PedestrianGymEnv(gym.Env):
     ``scenario`` ("room" / "corridor", set by the id), ``n_agents`` (90 room, 8
     corridor), ``max_cycles``, ``render_mode`` (None; "rgb_array" draws the top view) and every keyword of
     `PedestrianParallelEnv` (``dt``, ``dv``, ``dtheta``, ``sensing``,
-    ``rewards``, ``scenario_kwargs``). ``reset(options=...)`` accepts
+    ``rewards``, ``physics``, ``scenario_kwargs``). The physics is
+    agent-neutral by default (no pushing, no keep-right: see the PettingZoo
+    env). ``env.unwrapped.env_options`` is every option it runs with, defaults
+    filled in. ``reset(options=...)`` accepts
     ``positions`` and ``headings``. ``env.unwrapped.crowd`` is the PettingZoo env
     underneath (its ``step_array`` moves every agent at once, for batched
     evaluation of the same policy).
@@ -79,6 +82,7 @@ class PedestrianGymEnv(gym.Env):
             raise ValueError(f"unknown render_mode {render_mode!r}: expected one of {self.metadata['render_modes']}")
         self.crowd = PedestrianParallelEnv(scenario, n_agents, render_mode=render_mode, **kwargs)
         self.render_mode = render_mode
+        self.env_options = self.crowd.env_options
         self.observation_space = self.crowd.observation_space(self.crowd.possible_agents[0])
         self.action_space = self.crowd.action_space(self.crowd.possible_agents[0])
         n = self.crowd.world.n

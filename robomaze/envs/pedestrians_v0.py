@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import warnings
 
@@ -37,12 +38,24 @@ class PedestrianParallelEnv(ParallelEnv):
     start area (the first 3 m of the far end). Agents are discs of radius 0.3 m,
     speed 0..1.8 m/s. The world is `robomaze.crowd.CrowdWorld`: every decision
     each agent's action changes its velocity, then everyone moves at constant
-    velocity for ``dt``, one after another (nearest to its goal first): a move
-    that would touch a wall or another disc stops at the contact and slides on
-    with the tangential rest of the move; a mover may push discs behind it
-    (farther from their goal, not yet moved) out of its way and passes an
-    oncoming disc on its right. Every contact is a crash; speed and heading stay
-    as the actions set them. Discs never overlap each other or a wall.
+    velocity for ``dt``, one after another (nearest to its goal first).
+
+    The physics is agent-neutral: the world only keeps discs from overlapping.
+    A move that would touch a wall or another disc stops at the contact and the
+    rest of the move slides along it (its tangential part; the part into the
+    obstacle is lost), for every agent alike. Nobody is pushed and nobody is
+    steered round anyone: avoiding, queueing at the door and forming lanes are
+    the agents' job. Two helpers that do part of that job are named options,
+    off by default: ``physics={"push_depth": 8}`` lets a mover push discs
+    behind it out of its way, ``physics={"keep_right": True}`` sends a walker
+    meeting an oncoming disc round it on its right (`robomaze.crowd.PHYSICS_DEFAULTS`;
+    an unknown key is an error). Speed and heading stay as the actions set them.
+    Discs never overlap each other or a wall.
+
+    How low walking blind scores here: the greedy rule (turn to the goal, walk
+    at 1.34 m/s, ignore everyone) gets 1-7 % of the 90 agents out of the room in
+    700 decisions (two discs wedge in the 0.8 m door and nobody gives way); with
+    both helpers on it gets 100 % out, which is why they are off.
 
     ## Action Space
 
@@ -78,7 +91,9 @@ class PedestrianParallelEnv(ParallelEnv):
     Room: positions uniform inside the room without overlap, headings uniform.
     Corridor: positions uniform in each group's start area, headings within
     pi/4 of the corridor axis towards the goal. Speeds 0. ``reset(options=...)``
-    accepts ``positions`` (N, 2) and ``headings`` (N,) to fix the start.
+    accepts ``positions`` (N, 2) and ``headings`` (N,) to fix the start
+    (overlapping positions, or one inside a wall, are a ValueError). More
+    agents than a start area holds is a ValueError naming how many fit.
 
     ## Episode End
 
@@ -91,9 +106,12 @@ class PedestrianParallelEnv(ParallelEnv):
 
     ``scenario`` ("room", "corridor", "rimea1"), ``n_agents`` (90 room, 8
     corridor), ``max_cycles``, ``dt`` (0.2 s), ``dv``, ``dtheta``, ``sensing``
-    (3 m), ``rewards`` (a `Rewards`), ``render_mode`` (None; or "rgb_array"),
+    (3 m), ``rewards`` (a `Rewards`), ``physics`` (None: push_depth 0,
+    keep_right False, max_contacts 4), ``render_mode`` (None; or "rgb_array"),
     ``trail`` (20 decisions of trail in the picture), scenario keyword
     arguments through ``scenario_kwargs`` (e.g. ``{"door_width": 1.2}``).
+    ``env.env_options`` is every option the env runs with, defaults filled in
+    (what a leaderboard row records).
 
     ## Version History
 
@@ -104,8 +122,8 @@ class PedestrianParallelEnv(ParallelEnv):
 
     def __init__(self, scenario: str = "room", n_agents: int | None = None, *, max_cycles: int | None = None,
                  dt: float = 0.2, dv: float = 0.3, dtheta: float = np.pi / 8, sensing: float = 3.0,
-                 rewards: Rewards | None = None, render_mode: str | None = None, trail: int = 20,
-                 scenario_kwargs: dict | None = None):
+                 rewards: Rewards | None = None, physics: dict | None = None, render_mode: str | None = None,
+                 trail: int = 20, scenario_kwargs: dict | None = None):
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"unknown render_mode {render_mode!r}: expected one of {self.metadata['render_modes']}")
         if scenario not in DEFAULT_AGENTS:
@@ -113,8 +131,14 @@ class PedestrianParallelEnv(ParallelEnv):
         self.scenario_name = scenario
         self.scenario = make_scenario(scenario, **dict(scenario_kwargs or {}))
         n = DEFAULT_AGENTS[scenario] if n_agents is None else int(n_agents)
-        self.world = CrowdWorld(self.scenario, n, dt=dt, dv=dv, dtheta=dtheta, sensing=sensing, rewards=rewards)
+        self.world = CrowdWorld(self.scenario, n, dt=dt, dv=dv, dtheta=dtheta, sensing=sensing, rewards=rewards,
+                                physics=physics)
         self.max_cycles = self.scenario.decisions if max_cycles is None else int(max_cycles)
+        w = self.world
+        self.env_options = {"scenario": scenario, "n_agents": n, "max_cycles": self.max_cycles, "dt": w.dt,
+                            "dv": w.dv, "dtheta": w.dtheta, "sensing": w.sensing, "physics": dict(w.physics),
+                            "rewards": dataclasses.asdict(w.rewards),
+                            "scenario_kwargs": dict(scenario_kwargs or {})}
         if self.max_cycles < 1:
             raise ValueError(f"max_cycles must be >= 1, got {self.max_cycles}")
         if trail < 0:
