@@ -1,6 +1,9 @@
 """Speed of one crowd step, side by side in one run: robomaze's pedestrian env
-(90 agents, kinematic step + every agent's observation), pysocialforce's step
-and JuPedSim's iteration for the same 90 starting positions in the same room.
+through its two interfaces (``step_array``: arrays in and out, kinematic step +
+every agent's observation; PettingZoo ``step``: dicts in and out, infos
+included), pysocialforce's step and JuPedSim's iteration for the same 90
+starting positions in the same room. The physics is the env's default
+(agent-neutral: no pushing, no keep-right).
 
     pip install pysocialforce jupedsim      # by hand; the tests never need them
     python scripts/bench_crowd.py [--steps 300] [--repeats 3]
@@ -10,8 +13,9 @@ engine, so neither robomaze's nor pysocialforce's numba compile is counted),
 simulated seconds per step, simulated seconds per wall-clock second, and how
 long robomaze's kernels take to compile (empty cache) and to load (cached). robomaze's decision is dt = 0.2 s;
 pysocialforce's default step is its config's step_width (1.0 s); JuPedSim's
-is the dt given (0.01 s, its usual). Speed goals of issue 7: <= 0.3 ms per env
-step (>= 50x pysocialforce) and more simulated seconds per second than JuPedSim.
+is the dt given (0.01 s, its usual). Speed goals of issue 15: ``step_array``
+<= 0.25 ms per 90-agent step with observations (>= 50x pysocialforce), PettingZoo
+``step`` <= 0.5 ms.
 """
 
 from __future__ import annotations
@@ -59,6 +63,31 @@ def bench_robomaze(pos0, steps, repeats, policy):
 
     t = _best(fn, steps, repeats)
     return t, env.world.dt
+
+
+def bench_pettingzoo(pos0, steps, repeats):
+    """The PettingZoo ``step`` alone: a dict of actions in, five dicts out (infos
+    with every reward term). The greedy actions are computed between the timed
+    calls (a user's policy), and only ``env.step`` is timed."""
+    from robomaze.crowd import greedy_from_obs
+    from robomaze.envs.pedestrians_v0 import parallel_env
+
+    env = parallel_env("room", len(pos0))
+    best = np.inf
+    for rep in range(repeats + 1):  # the first pass warms up, untimed
+        obs, _ = env.reset(seed=0, options={"positions": pos0})
+        spent = 0.0
+        for _ in range(steps):
+            if not env.agents:
+                obs, _ = env.reset(seed=0, options={"positions": pos0})
+            names = env.agents
+            act = dict(zip(names, greedy_from_obs(np.stack([obs[k] for k in names])).tolist()))
+            t0 = time.perf_counter()
+            obs, *_ = env.step(act)
+            spent += time.perf_counter() - t0
+        if rep:
+            best = min(best, spent / steps)
+    return best, env.world.dt
 
 
 def bench_pysocialforce(pos0, steps, repeats):
@@ -140,8 +169,9 @@ def main():
     env.reset(seed=0)
     pos0 = env.world.pos.copy()
     rows = []
-    for name, fn in (("robomaze pedestrians_v0 (random actions)", lambda: bench_robomaze(pos0, args.steps, args.repeats, "random")),
-                     ("robomaze pedestrians_v0 (greedy actions)", lambda: bench_robomaze(pos0, args.steps, args.repeats, "greedy")),
+    for name, fn in (("robomaze step_array (random actions)", lambda: bench_robomaze(pos0, args.steps, args.repeats, "random")),
+                     ("robomaze step_array (greedy actions)", lambda: bench_robomaze(pos0, args.steps, args.repeats, "greedy")),
+                     ("robomaze PettingZoo step (greedy, dicts)", lambda: bench_pettingzoo(pos0, args.steps, args.repeats)),
                      ("pysocialforce Simulator.step", lambda: bench_pysocialforce(pos0, max(20, args.steps // 10), args.repeats)),
                      ("JuPedSim CollisionFreeSpeedModel.iterate", lambda: bench_jupedsim(pos0, args.steps, args.repeats))):
         try:
@@ -154,7 +184,8 @@ def main():
     if args.json:
         import json
 
-        out = {"agents": args.agents, "goal_ms_per_step": 0.3, "engines": {}, "robomaze_jit": jit}
+        out = {"agents": args.agents, "goal_ms_per_step": {"step_array": 0.25, "PettingZoo step": 0.5},
+               "engines": {}, "robomaze_jit": jit}
         for name, t, dt, note in rows:
             out["engines"][name] = ({"missing": note} if t is None else
                                     {"ms_per_step": t * 1e3, "sim_s_per_step": dt, "sim_s_per_s": dt / t,

@@ -54,6 +54,56 @@ class Trace:
     n_groups: int = 1
 
 
+class ContactCounter:
+    """The contact rule of `contacts`, one sample at a time (a frame's running
+    count uses it too, so pictures and tables count alike)."""
+
+    def __init__(self, n: int, radius: float, walls: np.ndarray, margin: float = CONTACT_MARGIN):
+        self.r, self.walls = float(radius), np.asarray(walls, dtype=np.float64)
+        self.lim_a, self.lim_w = 2 * self.r + margin, self.r + margin
+        self.prev_a = np.zeros((n, n), dtype=bool)
+        self.prev_w = np.zeros((n, len(self.walls)), dtype=bool)
+        self.crashes = np.zeros(n, dtype=np.int64)
+        self.agent_contacts = self.wall_contacts = 0
+        self.overlap_max = 0.0
+        self._iu = np.triu_indices(n, 1)
+
+    def update(self, p: np.ndarray) -> np.ndarray:
+        """Take one sample ``p`` (N, 2), NaN for agents gone; returns which agents
+        are in a contact now (N,)."""
+        from robomaze.crowd.geometry import point_segment
+
+        ok = np.isfinite(p[:, 0])
+        n = len(p)
+        if not ok.any():
+            self.prev_a[:] = False
+            self.prev_w[:] = False
+            return np.zeros(n, dtype=bool)
+        q = np.where(ok[:, None], p, 0.0)
+        d = np.hypot(q[:, None, 0] - q[None, :, 0], q[:, None, 1] - q[None, :, 1])
+        both = ok[:, None] & ok[None, :]
+        np.fill_diagonal(both, False)
+        cur_a = both & (d <= self.lim_a)
+        if both.any():
+            self.overlap_max = max(self.overlap_max, float((2 * self.r - d[both]).max()))
+        new_a = cur_a & ~self.prev_a
+        self.agent_contacts += int(new_a[self._iu].sum())
+        self.crashes += new_a.sum(1)
+        wd = np.full((n, len(self.walls)), np.inf)
+        wd[ok] = point_segment(q[ok], self.walls)[0]
+        cur_w = wd <= self.lim_w
+        self.overlap_max = max(self.overlap_max, float((self.r - wd[ok]).max()))
+        new_w = cur_w & ~self.prev_w
+        self.wall_contacts += int(new_w.sum())
+        self.crashes += new_w.sum(1)
+        self.prev_a, self.prev_w = cur_a, cur_w
+        return cur_a.any(1) | cur_w.any(1)
+
+    @property
+    def total(self) -> int:
+        return self.agent_contacts + self.wall_contacts
+
+
 def contacts(pos: np.ndarray, radius: float, walls: np.ndarray, margin: float = CONTACT_MARGIN) -> dict:
     """Contacts measured from a trajectory ``pos`` (T, N, 2), NaN for agents gone.
 
@@ -65,46 +115,14 @@ def contacts(pos: np.ndarray, radius: float, walls: np.ndarray, margin: float = 
     (T, N) bool (in any contact at that sample), ``overlap_max_m`` (deepest
     overlap of two discs or of a disc into a wall, 0 when none).
     """
-    from robomaze.crowd.geometry import point_segment
-
     T, N = pos.shape[:2]
-    walls = np.asarray(walls, dtype=np.float64)
-    lim_a, lim_w = 2 * radius + margin, radius + margin
-    prev_a = np.zeros((N, N), dtype=bool)
-    prev_w = np.zeros((N, len(walls)), dtype=bool)
-    crashes = np.zeros(N, dtype=np.int64)
+    cc = ContactCounter(N, radius, walls, margin)
     in_contact = np.zeros((T, N), dtype=bool)
-    n_a = n_w = 0
-    over = 0.0
-    iu = np.triu_indices(N, 1)
     for t in range(T):
-        p = pos[t]
-        ok = np.isfinite(p[:, 0])
-        if not ok.any():
-            prev_a[:] = False
-            prev_w[:] = False
-            continue
-        q = np.where(ok[:, None], p, 0.0)
-        d = np.hypot(q[:, None, 0] - q[None, :, 0], q[:, None, 1] - q[None, :, 1])
-        both = ok[:, None] & ok[None, :]
-        np.fill_diagonal(both, False)
-        cur_a = both & (d <= lim_a)
-        if both.any():
-            over = max(over, float((2 * radius - d[both]).max()))
-        new_a = cur_a & ~prev_a
-        n_a += int(new_a[iu].sum())
-        crashes += new_a.sum(1)
-        wd = np.full((N, len(walls)), np.inf)
-        wd[ok] = point_segment(q[ok], walls)[0]
-        cur_w = wd <= lim_w
-        if ok.any():
-            over = max(over, float((radius - wd[ok]).max()))
-        new_w = cur_w & ~prev_w
-        n_w += int(new_w.sum())
-        crashes += new_w.sum(1)
-        in_contact[t] = cur_a.any(1) | cur_w.any(1)
-        prev_a, prev_w = cur_a, cur_w
-    return {"agent_contacts": n_a, "wall_contacts": n_w, "crashes": crashes, "in_contact": in_contact,
+        in_contact[t] = cc.update(pos[t])
+    over = cc.overlap_max
+    return {"agent_contacts": cc.agent_contacts, "wall_contacts": cc.wall_contacts, "crashes": cc.crashes,
+            "in_contact": in_contact,
             "overlap_max_m": over if over > 1e-9 else 0.0}  # rounding of an exact touch is no overlap
 
 

@@ -12,7 +12,8 @@ from gymnasium.utils import seeding
 from pettingzoo import ParallelEnv
 
 from robomaze.crowd import ACTIONS, CrowdWorld, Rewards, make_scenario, obs_names
-from robomaze.crowd.draw import draw_scene
+from robomaze.crowd.draw import draw_scene, goal_areas
+from robomaze.crowd.metrics import ContactCounter
 
 DEFAULT_AGENTS = {"room": 90, "corridor": 8, "rimea1": 1}
 _RESET_OPTIONS = {"positions", "headings"}
@@ -177,8 +178,13 @@ class PedestrianParallelEnv(ParallelEnv):
                           f"{sorted(_RESET_OPTIONS)}", stacklevel=2)
         self.world.reset(self.np_random, positions=options.get("positions"), headings=options.get("headings"))
         self.agents = list(self.possible_agents)
+        self._live_idx = np.arange(len(self.possible_agents))
         self.cycles = 0
         self._trail = [self.world.pos.copy()]
+        self._contacts = None
+        if self.render_mode is not None:  # the frame's running count: the metrics' rule, sample by sample
+            self._contacts = ContactCounter(self.world.n, self.world.r, self.scenario.walls)
+            self._contacts.update(self.world.pos)
         self._last_obs = self.world.observe(bounds=self._bounds)
         return ({a: self._last_obs[i] for i, a in enumerate(self.possible_agents)},
                 {a: {} for a in self.agents})
@@ -190,47 +196,70 @@ class PedestrianParallelEnv(ParallelEnv):
         res = self.world.step(np.asarray(actions, dtype=np.int64))
         self.cycles += 1
         self._last_obs = self.world.observe(bounds=self._bounds)
-        if self.trail and self.render_mode is not None:  # trails are only ever drawn
-            self._trail.append(np.where(self.world.active[:, None], self.world.pos, np.nan))
-            del self._trail[:-self.trail]
+        if self.render_mode is not None:  # trails and contacts are only ever drawn
+            now = np.where(self.world.active[:, None], self.world.pos, np.nan)
+            if self._contacts is not None:
+                self._contacts.update(now)
+            if self.trail:
+                self._trail.append(now)
+                del self._trail[:-self.trail]
         trunc = self.cycles >= self.max_cycles
         return self._last_obs, res.rewards, res.arrived, trunc, res
 
     def step(self, actions: dict):
         if not self.agents:
             raise RuntimeError("all agents are done: call reset()")
-        missing = [a for a in self.agents if a not in actions]
-        if missing:
-            raise ValueError(f"actions missing for live agents {missing[:5]}{'...' if len(missing) > 5 else ''}")
+        index = self.agent_index
+        try:
+            idx = np.fromiter((index[a] for a in actions), dtype=np.int64, count=len(actions))
+        except KeyError as e:
+            raise ValueError(f"unknown agent {e.args[0]!r}") from None
+        if len(actions) < len(self.agents) or not self.world.active[idx].sum() == len(self.agents):
+            missing = [a for a in self.agents if a not in actions]
+            if missing:
+                raise ValueError(f"actions missing for live agents {missing[:5]}{'...' if len(missing) > 5 else ''}")
+        vals = np.asarray(list(actions.values()))
+        if vals.dtype.kind not in "iu" or vals.ndim != 1 or (len(vals) and (vals.min() < 0 or vals.max() > 4)):
+            for a, v in actions.items():  # find the culprit for the message
+                if not self._act_space.contains(v):
+                    raise ValueError(f"invalid action {v!r} for {a}: expected an int in 0..{len(ACTIONS) - 1}")
+            vals = vals.astype(np.int64)
         act = np.full(self.world.n, 4, dtype=np.int64)
-        for a, v in actions.items():
-            if a not in self.agent_index:
-                raise ValueError(f"unknown agent {a!r}")
-            if a not in self.agents:
-                continue
-            if not self._act_space.contains(v):
-                raise ValueError(f"invalid action {v!r} for {a}: expected an int in 0..{len(ACTIONS) - 1}")
-            act[self.agent_index[a]] = int(v)
-        live = list(self.agents)
+        act[idx] = vals  # entries of departed agents are ignored by the world
+        live = self.agents
+        li = self._live_idx
         obs_all, rew, arrived, trunc, res = self.step_array(act)
-        obs, rews, terms, truncs, infos = {}, {}, {}, {}, {}
-        for a in live:
-            i = self.agent_index[a]
-            obs[a] = obs_all[i]
-            rews[a] = float(rew[i])
-            terms[a] = bool(arrived[i])
-            truncs[a] = bool(trunc and not arrived[i])
-            infos[a] = {"crash_wall": bool(res.crash_wall[i]), "crash_agent": bool(res.crash_agent[i]),
-                        **{f"reward_{k}": float(v[i]) for k, v in res.terms.items()}}
-        self.agents = [a for a in live if not (terms[a] or truncs[a])]
+        arr = arrived[li]
+        term_l = arr.tolist()
+        trunc_l = (~arr & trunc).tolist()
+        obs = dict(zip(live, obs_all[li]))
+        rews = dict(zip(live, rew[li].tolist()))
+        terms = dict(zip(live, term_l))
+        truncs = dict(zip(live, trunc_l))
+        t = res.terms
+        cols = [res.crash_wall[li].tolist(), res.crash_agent[li].tolist()] + [t[k][li].tolist() for k in t]
+        keys = ["crash_wall", "crash_agent"] + [f"reward_{k}" for k in t]
+        infos = dict(zip(live, (dict(zip(keys, row)) for row in zip(*cols))))
+        if trunc:
+            keep = np.zeros(len(li), dtype=bool)
+        else:
+            keep = ~arr
+        self._live_idx = li[keep]
+        self.agents = [a for a, k in zip(live, keep.tolist()) if k]
         return obs, rews, terms, truncs, infos
 
     def render(self):
         if self.render_mode != "rgb_array":
             return None
         w = self.world
+        out = int((w.arrival_step >= 0).sum())
+        cc = self._contacts
+        status = (f"t = {w.time:5.1f} s   out {out}/{w.n}   contacts so far "
+                  f"{'n/a' if cc is None else cc.total} (agent {0 if cc is None else cc.agent_contacts}, "
+                  f"wall {0 if cc is None else cc.wall_contacts})")
         return draw_scene(self.scenario.walls, self.scenario.bounds, w.pos, w.heading, w.active, w.group,
-                          w.r, trails=self._trail, px_per_m=40.0 if self.scenario_name != "rimea1" else 20.0)
+                          w.r, trails=self._trail, px_per_m=40.0 if self.scenario_name != "rimea1" else 20.0,
+                          door=self.scenario.door, goals=goal_areas(self.scenario), status=status)
 
     def close(self):
         return None
