@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import functools
+import operator
 import warnings
 
 import numpy as np
@@ -14,6 +15,15 @@ from pettingzoo import ParallelEnv
 from robomaze.crowd import ACTIONS, CrowdWorld, Rewards, make_scenario, obs_names
 from robomaze.crowd.draw import draw_scene, goal_areas
 from robomaze.crowd.metrics import ContactCounter
+
+_TERM_KEYS = ("goal", "crash_wall", "crash_agent", "step", "progress")
+
+
+def _info(cw, ca, goal, rcw, rca, step, progress):
+    # a dict literal per agent: the fastest way CPython builds 90 of them
+    return {"crash_wall": cw, "crash_agent": ca, "reward_goal": goal, "reward_crash_wall": rcw,
+            "reward_crash_agent": rca, "reward_step": step, "reward_progress": progress}
+
 
 DEFAULT_AGENTS = {"room": 90, "corridor": 8, "rimea1": 1}
 _RESET_OPTIONS = {"positions", "headings"}
@@ -209,9 +219,9 @@ class PedestrianParallelEnv(ParallelEnv):
     def step(self, actions: dict):
         if not self.agents:
             raise RuntimeError("all agents are done: call reset()")
-        index = self.agent_index
         try:
-            idx = np.fromiter((index[a] for a in actions), dtype=np.int64, count=len(actions))
+            idx = np.array(operator.itemgetter(*actions)(self.agent_index) if len(actions) > 1 else
+                           [self.agent_index[a] for a in actions], dtype=np.int64).reshape(-1)
         except KeyError as e:
             raise ValueError(f"unknown agent {e.args[0]!r}") from None
         if len(actions) < len(self.agents) or not self.world.active[idx].sum() == len(self.agents):
@@ -237,9 +247,8 @@ class PedestrianParallelEnv(ParallelEnv):
         terms = dict(zip(live, term_l))
         truncs = dict(zip(live, trunc_l))
         t = res.terms
-        cols = [res.crash_wall[li].tolist(), res.crash_agent[li].tolist()] + [t[k][li].tolist() for k in t]
-        keys = ["crash_wall", "crash_agent"] + [f"reward_{k}" for k in t]
-        infos = dict(zip(live, (dict(zip(keys, row)) for row in zip(*cols))))
+        infos = dict(zip(live, map(_info, res.crash_wall[li].tolist(), res.crash_agent[li].tolist(),
+                                   *(t[k][li].tolist() for k in _TERM_KEYS))))
         if trunc:
             keep = np.zeros(len(li), dtype=bool)
         else:
