@@ -3,7 +3,9 @@
     python scripts/crowd_figures.py
 
 Writes room.png and corridor.png (top views with trails after 60 / 25 greedy
-decisions) and social_force.md: RiMEA test 1 and the exit flow through the
+decisions, agent-neutral physics: the door gap in green, goal areas shaded, a
+status line with the time, agents out and contacts so far) and, with
+``--social-force``, social_force.md: RiMEA test 1 and the exit flow through the
 0.8 m door of the HFV baseline for a few radius / desired-speed settings, with
 the measured range of REFERENCES.md (1.0-1.8 persons/s).
 """
@@ -61,6 +63,9 @@ def social_force_table(duration: float = 90.0, seeds=(0,)):
 
 
 if __name__ == "__main__":
+    import sys
+
     os.makedirs(OUT, exist_ok=True)
     pictures()
-    social_force_table()
+    if "--social-force" in sys.argv:
+        social_force_table()

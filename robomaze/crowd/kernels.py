@@ -19,7 +19,10 @@ move that floating point would let through. Every contact is a crash. Moving
 the front of the queue first lets the crowd behind follow into the space it
 leaves within the same decision (as a forward-sweep cellular automaton does).
 
-Pushing: a mover that meets a disc that has not moved yet and is farther from
+The default (agent-neutral) physics is that and nothing more. The two helpers
+below are physics options, off by default (`robomaze.crowd.world.PHYSICS_DEFAULTS`).
+
+Pushing (``push_depth`` > 0): a mover that meets a disc that has not moved yet and is farther from
 its goal pushes it along the contact normal by what it still wants to gain
 there; the pushed disc slides in turn and may push the next one, down to
 ``push_depth`` levels (each disc is pushed at most `_MAX_PUSHES` times and by
@@ -28,7 +31,7 @@ neighbour lists). Frictionless rigid discs pressing on a door 1.33 diameters
 wide otherwise form two-disc arches that never break (as grains jam a silo);
 pushes break them the way a pressing crowd does.
 
-Keep right: a walker whose own move meets an oncoming disc (heading more than
+Keep right (``keep_right``): a walker whose own move meets an oncoming disc (heading more than
 90 degrees off) goes round it on its right with the whole rest of its move and
 does not push it; once it has so dodged, it may also push a disc walking its
 way that is in front of it (already moved or nearer its goal). Without this,
