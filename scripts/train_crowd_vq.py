@@ -239,6 +239,7 @@ def main():
                     help="schemes also trained at the further --train-agents sizes")
     ap.add_argument("--eval-episodes", type=int, default=3, help="evaluation episodes per seed and crowd size")
     ap.add_argument("--schemes", default=",".join(SCHEMES))
+    ap.add_argument("--baselines", default=",".join(BASELINES))
     ap.add_argument("--jobs", type=int, default=1, help="worker processes")
     ap.add_argument("--out", default=None, help="output folder (default envs/pedestrians)")
     ap.add_argument("--cache", default=None, help="folder keeping each finished run; a rerun reuses them")
@@ -260,7 +261,7 @@ def main():
     scale = set(args.scale_schemes.split(","))
     tasks = []
     for seed in seeds:
-        tasks += [(scen, seed, b, None, a) for b in BASELINES]
+        tasks += [(scen, seed, b, None, a) for b in BASELINES if b in args.baselines.split(",")]
         tasks += [(scen, seed, s, sizes[0], a) for s in schemes]
         tasks += [(scen, seed, s, n, a) for n in sizes[1:] for s in schemes if s in scale]
     t0 = time.perf_counter()

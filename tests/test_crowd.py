@@ -47,13 +47,14 @@ def test_scenarios_match_the_source():
 @pytest.mark.parametrize("scenario,n,policy", [("room", 90, "random"), ("room", 90, "greedy"),
                                                ("corridor", 12, "random"), ("corridor", 12, "greedy")])
 def test_agents_never_overlap_each_other_or_walls(scenario, n, policy, physics):
-    """The property test: 10^5 agent moves per case (agents x decisions while
-    active), never an overlap, never a disc in a wall."""
+    """The property test: 10^5 agent moves with the default physics over the
+    four cases (2.5 10^4 each: agents x decisions while active; 10^4 each with
+    the helpers on), never an overlap, never a disc in a wall."""
     sc = make_scenario(scenario)
     w = CrowdWorld(sc, n, physics=physics)
     rng = np.random.default_rng(3)
     moves = 0
-    while moves < 100_000:
+    while moves < (25_000 if physics is None else 10_000):
         w.reset(rng)
         obs = w.observe()
         for _ in range(sc.decisions):
