@@ -106,11 +106,18 @@ def _cache_path(cache, t):
     return os.path.join(cache, key.replace("+", "p") + ".pkl")
 
 
-def _ci(vals):
+CI_KEYS = ("score", "arrived_fraction", "crossing_success", "crashes_per_agent", "exit_flow_pps")
+
+
+def _ci(vals, boot=True):
+    """[mean, low, high]: a 95 % bootstrap CI over the seeds' means (robomaze.bench.stats)."""
     vals = [v for v in vals if v is not None]
     if not vals:
         return None
-    point, lo, hi = stratified_bootstrap_ci([np.asarray(vals, float)], statistic=np.mean)
+    if not boot or len(vals) < 2:
+        m = float(np.mean(vals))
+        return [m, m, m]
+    point, lo, hi = stratified_bootstrap_ci([np.asarray(vals, float)], statistic=np.mean, reps=1000)
     return [point, lo, hi]
 
 
@@ -128,7 +135,7 @@ def _aggregate(scen, done, a):
             ms = [r["eval"][str(n)] for r in rs if str(n) in r["eval"]]
             if not ms:
                 continue
-            row[str(n)] = {k: _ci([m[k] for m in ms]) for k in KEYS}
+            row[str(n)] = {k: _ci([m[k] for m in ms], k in CI_KEYS) for k in KEYS}
             row[str(n)]["seeds"] = len(ms)
         res["policies"][label] = row
         if "train_s" in rs[0]:
