@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import dataclasses
 import functools
+import operator
 import warnings
 
 import numpy as np
@@ -11,7 +13,17 @@ from gymnasium.utils import seeding
 from pettingzoo import ParallelEnv
 
 from robomaze.crowd import ACTIONS, CrowdWorld, Rewards, make_scenario, obs_names
-from robomaze.crowd.draw import draw_scene
+from robomaze.crowd.draw import draw_scene, goal_areas
+from robomaze.crowd.metrics import ContactCounter
+
+_TERM_KEYS = ("goal", "crash_wall", "crash_agent", "step", "progress")
+
+
+def _info(cw, ca, goal, rcw, rca, step, progress):
+    # a dict literal per agent: the fastest way CPython builds 90 of them
+    return {"crash_wall": cw, "crash_agent": ca, "reward_goal": goal, "reward_crash_wall": rcw,
+            "reward_crash_agent": rca, "reward_step": step, "reward_progress": progress}
+
 
 DEFAULT_AGENTS = {"room": 90, "corridor": 8, "rimea1": 1}
 _RESET_OPTIONS = {"positions", "headings"}
@@ -37,12 +49,24 @@ class PedestrianParallelEnv(ParallelEnv):
     start area (the first 3 m of the far end). Agents are discs of radius 0.3 m,
     speed 0..1.8 m/s. The world is `robomaze.crowd.CrowdWorld`: every decision
     each agent's action changes its velocity, then everyone moves at constant
-    velocity for ``dt``, one after another (nearest to its goal first): a move
-    that would touch a wall or another disc stops at the contact and slides on
-    with the tangential rest of the move; a mover may push discs behind it
-    (farther from their goal, not yet moved) out of its way and passes an
-    oncoming disc on its right. Every contact is a crash; speed and heading stay
-    as the actions set them. Discs never overlap each other or a wall.
+    velocity for ``dt``, one after another (nearest to its goal first).
+
+    The physics is agent-neutral: the world only keeps discs from overlapping.
+    A move that would touch a wall or another disc stops at the contact and the
+    rest of the move slides along it (its tangential part; the part into the
+    obstacle is lost), for every agent alike. Nobody is pushed and nobody is
+    steered round anyone: avoiding, queueing at the door and forming lanes are
+    the agents' job. Two helpers that do part of that job are named options,
+    off by default: ``physics={"push_depth": 8}`` lets a mover push discs
+    behind it out of its way, ``physics={"keep_right": True}`` sends a walker
+    meeting an oncoming disc round it on its right (`robomaze.crowd.PHYSICS_DEFAULTS`;
+    an unknown key is an error). Speed and heading stay as the actions set them.
+    Discs never overlap each other or a wall.
+
+    How low walking blind scores here: the greedy rule (turn to the goal, walk
+    at 1.34 m/s, ignore everyone) gets 1-7 % of the 90 agents out of the room in
+    700 decisions (two discs wedge in the 0.8 m door and nobody gives way); with
+    both helpers on it gets 100 % out, which is why they are off.
 
     ## Action Space
 
@@ -78,7 +102,9 @@ class PedestrianParallelEnv(ParallelEnv):
     Room: positions uniform inside the room without overlap, headings uniform.
     Corridor: positions uniform in each group's start area, headings within
     pi/4 of the corridor axis towards the goal. Speeds 0. ``reset(options=...)``
-    accepts ``positions`` (N, 2) and ``headings`` (N,) to fix the start.
+    accepts ``positions`` (N, 2) and ``headings`` (N,) to fix the start
+    (overlapping positions, or one inside a wall, are a ValueError). More
+    agents than a start area holds is a ValueError naming how many fit.
 
     ## Episode End
 
@@ -91,9 +117,12 @@ class PedestrianParallelEnv(ParallelEnv):
 
     ``scenario`` ("room", "corridor", "rimea1"), ``n_agents`` (90 room, 8
     corridor), ``max_cycles``, ``dt`` (0.2 s), ``dv``, ``dtheta``, ``sensing``
-    (3 m), ``rewards`` (a `Rewards`), ``render_mode`` (None; or "rgb_array"),
+    (3 m), ``rewards`` (a `Rewards`), ``physics`` (None: push_depth 0,
+    keep_right False, max_contacts 4), ``render_mode`` (None; or "rgb_array"),
     ``trail`` (20 decisions of trail in the picture), scenario keyword
     arguments through ``scenario_kwargs`` (e.g. ``{"door_width": 1.2}``).
+    ``env.env_options`` is every option the env runs with, defaults filled in
+    (what a leaderboard row records).
 
     ## Version History
 
@@ -104,8 +133,8 @@ class PedestrianParallelEnv(ParallelEnv):
 
     def __init__(self, scenario: str = "room", n_agents: int | None = None, *, max_cycles: int | None = None,
                  dt: float = 0.2, dv: float = 0.3, dtheta: float = np.pi / 8, sensing: float = 3.0,
-                 rewards: Rewards | None = None, render_mode: str | None = None, trail: int = 20,
-                 scenario_kwargs: dict | None = None):
+                 rewards: Rewards | None = None, physics: dict | None = None, render_mode: str | None = None,
+                 trail: int = 20, scenario_kwargs: dict | None = None):
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"unknown render_mode {render_mode!r}: expected one of {self.metadata['render_modes']}")
         if scenario not in DEFAULT_AGENTS:
@@ -113,8 +142,14 @@ class PedestrianParallelEnv(ParallelEnv):
         self.scenario_name = scenario
         self.scenario = make_scenario(scenario, **dict(scenario_kwargs or {}))
         n = DEFAULT_AGENTS[scenario] if n_agents is None else int(n_agents)
-        self.world = CrowdWorld(self.scenario, n, dt=dt, dv=dv, dtheta=dtheta, sensing=sensing, rewards=rewards)
+        self.world = CrowdWorld(self.scenario, n, dt=dt, dv=dv, dtheta=dtheta, sensing=sensing, rewards=rewards,
+                                physics=physics)
         self.max_cycles = self.scenario.decisions if max_cycles is None else int(max_cycles)
+        w = self.world
+        self.env_options = {"scenario": scenario, "n_agents": n, "max_cycles": self.max_cycles, "dt": w.dt,
+                            "dv": w.dv, "dtheta": w.dtheta, "sensing": w.sensing, "physics": dict(w.physics),
+                            "rewards": dataclasses.asdict(w.rewards),
+                            "scenario_kwargs": dict(scenario_kwargs or {})}
         if self.max_cycles < 1:
             raise ValueError(f"max_cycles must be >= 1, got {self.max_cycles}")
         if trail < 0:
@@ -153,8 +188,13 @@ class PedestrianParallelEnv(ParallelEnv):
                           f"{sorted(_RESET_OPTIONS)}", stacklevel=2)
         self.world.reset(self.np_random, positions=options.get("positions"), headings=options.get("headings"))
         self.agents = list(self.possible_agents)
+        self._live_idx = np.arange(len(self.possible_agents))
         self.cycles = 0
         self._trail = [self.world.pos.copy()]
+        self._contacts = None
+        if self.render_mode is not None:  # the frame's running count: the metrics' rule, sample by sample
+            self._contacts = ContactCounter(self.world.n, self.world.r, self.scenario.walls)
+            self._contacts.update(self.world.pos)
         self._last_obs = self.world.observe(bounds=self._bounds)
         return ({a: self._last_obs[i] for i, a in enumerate(self.possible_agents)},
                 {a: {} for a in self.agents})
@@ -166,47 +206,69 @@ class PedestrianParallelEnv(ParallelEnv):
         res = self.world.step(np.asarray(actions, dtype=np.int64))
         self.cycles += 1
         self._last_obs = self.world.observe(bounds=self._bounds)
-        if self.trail and self.render_mode is not None:  # trails are only ever drawn
-            self._trail.append(np.where(self.world.active[:, None], self.world.pos, np.nan))
-            del self._trail[:-self.trail]
+        if self.render_mode is not None:  # trails and contacts are only ever drawn
+            now = np.where(self.world.active[:, None], self.world.pos, np.nan)
+            if self._contacts is not None:
+                self._contacts.update(now)
+            if self.trail:
+                self._trail.append(now)
+                del self._trail[:-self.trail]
         trunc = self.cycles >= self.max_cycles
         return self._last_obs, res.rewards, res.arrived, trunc, res
 
     def step(self, actions: dict):
         if not self.agents:
             raise RuntimeError("all agents are done: call reset()")
-        missing = [a for a in self.agents if a not in actions]
-        if missing:
-            raise ValueError(f"actions missing for live agents {missing[:5]}{'...' if len(missing) > 5 else ''}")
+        try:
+            idx = np.array(operator.itemgetter(*actions)(self.agent_index) if len(actions) > 1 else
+                           [self.agent_index[a] for a in actions], dtype=np.int64).reshape(-1)
+        except KeyError as e:
+            raise ValueError(f"unknown agent {e.args[0]!r}") from None
+        if len(actions) < len(self.agents) or not self.world.active[idx].sum() == len(self.agents):
+            missing = [a for a in self.agents if a not in actions]
+            if missing:
+                raise ValueError(f"actions missing for live agents {missing[:5]}{'...' if len(missing) > 5 else ''}")
+        vals = np.asarray(list(actions.values()))
+        if vals.dtype.kind not in "iu" or vals.ndim != 1 or (len(vals) and (vals.min() < 0 or vals.max() > 4)):
+            for a, v in actions.items():  # find the culprit for the message
+                if not self._act_space.contains(v):
+                    raise ValueError(f"invalid action {v!r} for {a}: expected an int in 0..{len(ACTIONS) - 1}")
+            vals = vals.astype(np.int64)
         act = np.full(self.world.n, 4, dtype=np.int64)
-        for a, v in actions.items():
-            if a not in self.agent_index:
-                raise ValueError(f"unknown agent {a!r}")
-            if a not in self.agents:
-                continue
-            if not self._act_space.contains(v):
-                raise ValueError(f"invalid action {v!r} for {a}: expected an int in 0..{len(ACTIONS) - 1}")
-            act[self.agent_index[a]] = int(v)
-        live = list(self.agents)
+        act[idx] = vals  # entries of departed agents are ignored by the world
+        live = self.agents
+        li = self._live_idx
         obs_all, rew, arrived, trunc, res = self.step_array(act)
-        obs, rews, terms, truncs, infos = {}, {}, {}, {}, {}
-        for a in live:
-            i = self.agent_index[a]
-            obs[a] = obs_all[i]
-            rews[a] = float(rew[i])
-            terms[a] = bool(arrived[i])
-            truncs[a] = bool(trunc and not arrived[i])
-            infos[a] = {"crash_wall": bool(res.crash_wall[i]), "crash_agent": bool(res.crash_agent[i]),
-                        **{f"reward_{k}": float(v[i]) for k, v in res.terms.items()}}
-        self.agents = [a for a in live if not (terms[a] or truncs[a])]
+        arr = arrived[li]
+        term_l = arr.tolist()
+        trunc_l = (~arr & trunc).tolist()
+        obs = dict(zip(live, obs_all[li]))
+        rews = dict(zip(live, rew[li].tolist()))
+        terms = dict(zip(live, term_l))
+        truncs = dict(zip(live, trunc_l))
+        t = res.terms
+        infos = dict(zip(live, map(_info, res.crash_wall[li].tolist(), res.crash_agent[li].tolist(),
+                                   *(t[k][li].tolist() for k in _TERM_KEYS))))
+        if trunc:
+            keep = np.zeros(len(li), dtype=bool)
+        else:
+            keep = ~arr
+        self._live_idx = li[keep]
+        self.agents = [a for a, k in zip(live, keep.tolist()) if k]
         return obs, rews, terms, truncs, infos
 
     def render(self):
         if self.render_mode != "rgb_array":
             return None
         w = self.world
+        out = int((w.arrival_step >= 0).sum())
+        cc = self._contacts
+        status = (f"t = {w.time:5.1f} s   out {out}/{w.n}   contacts so far "
+                  f"{'n/a' if cc is None else cc.total} (agent {0 if cc is None else cc.agent_contacts}, "
+                  f"wall {0 if cc is None else cc.wall_contacts})")
         return draw_scene(self.scenario.walls, self.scenario.bounds, w.pos, w.heading, w.active, w.group,
-                          w.r, trails=self._trail, px_per_m=40.0 if self.scenario_name != "rimea1" else 20.0)
+                          w.r, trails=self._trail, px_per_m=40.0 if self.scenario_name != "rimea1" else 20.0,
+                          door=self.scenario.door, goals=goal_areas(self.scenario), status=status)
 
     def close(self):
         return None
