@@ -35,10 +35,12 @@ ENVS: tuple[EnvEntry, ...] = (
              kwargs={"scenario": "room"}, family="pedestrians"),
     EnvEntry("robomaze/PedestrianCorridor-v0", "robomaze.envs.pedestrian_gym:PedestrianGymEnv",
              kwargs={"scenario": "corridor"}, family="pedestrians"),
+    EnvEntry("robomaze/GridNav-v0", "robomaze.envs.gridnav:GridNavEnv", family="gridnav"),
 )
 
 # PettingZoo environments: module path -> family. Each module exposes parallel_env().
-PARALLEL_ENVS: dict[str, str] = {"robomaze.envs.pedestrians_v0": "pedestrians"}
+PARALLEL_ENVS: dict[str, str] = {"robomaze.envs.pedestrians_v0": "pedestrians",
+                                 "robomaze.envs.gridnav_v0": "gridnav"}
 
 
 def register_all() -> None:
