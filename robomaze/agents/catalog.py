@@ -49,6 +49,8 @@ _MAZE_POLICY = "robomaze.agents.maze:make_policy"
 _CROWD_POLICY = "robomaze.agents.crowd:make_policy"
 
 _PEDESTRIANS = ("robomaze/PedestrianRoom-v0", "robomaze/PedestrianCorridor-v0")
+_GRIDNAV = ("robomaze/GridNav-v0",)
+_GRIDNAV_POLICY = "robomaze.agents.gridnav:make_policy"
 
 AGENTS: tuple[AgentEntry, ...] = (
     AgentEntry("value-iteration", "robomaze.agents.maze:run_value_iteration", _MAZE_GRID,
@@ -92,6 +94,34 @@ AGENTS: tuple[AgentEntry, ...] = (
                policy=_CROWD_POLICY),
     AgentEntry("ppo", "robomaze.agents.crowd:run_ppo", _PEDESTRIANS, extra="deep",
                summary="stable-baselines3 PPO shared policy, CPU torch (budget: agent decisions)"),
+    AgentEntry("astar", "robomaze.agents.gridnav:run_astar", _GRIDNAV,
+               summary="A* once on the static map, wait while the next cell is taken (no learning)",
+               policy=_GRIDNAV_POLICY),
+    AgentEntry("global-replan", "robomaze.agents.gridnav:run_global_replan", _GRIDNAV,
+               summary="G2RL's global re-planning: A* from here to the goal around obstacles in view when blocked",
+               policy=_GRIDNAV_POLICY),
+    AgentEntry("local-replan", "robomaze.agents.gridnav:run_local_replan", _GRIDNAV,
+               summary="G2RL's local re-planning: A* in the view to the farthest guidance cell when blocked",
+               policy=_GRIDNAV_POLICY),
+    AgentEntry("dstar-lite", "robomaze.agents.gridnav:run_dstar_lite", _GRIDNAV,
+               summary="D* Lite (hand-written) on the static map plus obstacles seen in view",
+               policy=_GRIDNAV_POLICY),
+    AgentEntry("random", "robomaze.agents.gridnav:run_random", _GRIDNAV,
+               summary="uniformly random moves (a floor)", policy=_GRIDNAV_POLICY),
+    AgentEntry("g2rl", "robomaze.agents.gridnav_g2rl:run_g2rl", _GRIDNAV, extra="deep",
+               summary="G2RL: Double DQN + prioritised replay, CNN + LSTM(512) + 2xFC(512), torch (env steps)",
+               policy="robomaze.agents.gridnav_g2rl:make_policy"),
+    AgentEntry("g2rl-naive", "robomaze.agents.gridnav_g2rl:run_g2rl_naive", _GRIDNAV, extra="deep",
+               summary="G2RL's ablation: the same learner on the naive reward (no guidance term) (env steps)",
+               policy="robomaze.agents.gridnav_g2rl:make_policy"),
+    AgentEntry("ppo", "robomaze.agents.gridnav_sb3:run_ppo", _GRIDNAV, extra="deep",
+               summary="stable-baselines3 PPO on the same view, MlpPolicy, CPU torch (env steps)"),
+    AgentEntry("dqn", "robomaze.agents.gridnav_sb3:run_dqn", _GRIDNAV, extra="deep",
+               summary="stable-baselines3 DQN on the same view, MlpPolicy, CPU torch (env steps)"),
+    AgentEntry("prioritised", "robomaze.agents.gridnav:run_prioritised", _GRIDNAV,
+               summary="multi-robot (gridnav_v0): HCA* space-time A* with a reservation table; centralised"),
+    AgentEntry("cbs", "robomaze.agents.gridnav:run_cbs", _GRIDNAV,
+               summary="multi-robot (gridnav_v0): Conflict-Based Search, centralised reference (30 s cap)"),
 )
 
 

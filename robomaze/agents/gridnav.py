@@ -233,3 +233,75 @@ def make_policy(env, agent: str, *, seed: int, budget: int | None = None, **hype
     if agent in PLANNERS:
         return planner_actor(agent)(env)
     raise ValueError(f"no video policy for gridnav agent {agent!r}")
+
+
+# -- multi-robot teams -------------------------------------------------------------------------------
+def plan_team(kind: str, **kw) -> Callable:
+    """A centralised team: ``kind`` "prioritised" (HCA*) or "cbs" plans every robot's path at reset
+    (horizon ``max_steps``); each robot then walks its path (waiting when blocked, which only a
+    failed plan causes). A CBS that gives up leaves every robot waiting: the instance fails."""
+    from robomaze.gridnav.mapf import cbs, prioritised
+
+    def make(env):
+        w = env.world
+        if kind == "prioritised":
+            paths, failed = prioritised(w.static, w.start, w.goal, env.max_steps)
+            n_failed = int(failed.sum())
+        else:
+            paths = cbs(w.static, w.start, w.goal, env.max_steps, **kw)
+            n_failed = 0 if paths is not None else w.R
+            if paths is None:
+                paths = [np.array([s]) for s in w.start]
+        k = np.zeros(w.R, np.int64)
+
+        def act(obs, infos):
+            out = {}
+            for a in env.agents:
+                i = env.agent_index[a]
+                p, pos = paths[i], int(w.rpos[i])
+                if k[i] + 1 < p.size and p[k[i] + 1] == pos:
+                    k[i] += 1
+                nxt = int(p[k[i] + 1]) if k[i] + 1 < p.size else pos
+                d = abs(nxt // w.W - pos // w.W) + abs(nxt % w.W - pos % w.W)
+                out[a] = 0 if d != 1 else {-w.W: 1, w.W: 2, -1: 3, 1: 4}[nxt - pos]
+            return out
+
+        act.failed = n_failed / w.R
+        return act
+
+    return make
+
+
+def random_team(seed: int) -> Callable:
+    rng = np.random.default_rng(seed + 17)
+
+    def make(env):
+        return lambda obs, infos: {a: int(rng.integers(5)) for a in env.agents}
+
+    return make
+
+
+def _pop_multi(hp: dict) -> dict:
+    out = {"n_agents": int(hp.pop("n_agents", 64)), "map_kind": hp.pop("map_kind", "random"),
+           "instances": int(hp.pop("instances", 10)), "size": int(hp.pop("size", 40))}
+    return out
+
+
+def _run_team(make_team, seed, hp) -> dict:
+    hp = dict(hp)
+    c = _pop_multi(hp)
+    if hp:
+        raise ValueError(f"unknown hyperparameters {sorted(hp)}")
+    m = evaluate_multi(make_team, n_agents=c["n_agents"], map_kind=c["map_kind"], instances=c["instances"],
+                       seed=seed, size=c["size"])
+    return {"metrics": m, "budget": 0, "budget_unit": "instances"}
+
+
+def run_prioritised(env_id: str, *, seed: int, budget: int | None = None, **hp) -> dict:
+    return _run_team(plan_team("prioritised"), seed, hp)
+
+
+def run_cbs(env_id: str, *, seed: int, budget: int | None = None, **hp) -> dict:
+    hp = dict(hp)
+    kw = {k: hp.pop(k) for k in ("max_nodes", "time_limit_s") if k in hp}
+    return _run_team(plan_team("cbs", **kw), seed, hp)
