@@ -41,6 +41,7 @@ def _torch():
 
 
 def build_net(frames: int = 4, fov: int = 15, hidden: int = 512):
+    """The paper's net; ``hidden`` (512) is the LSTM and FC width (tests shrink it)."""
     torch = _torch()
     nn = torch.nn
 
@@ -52,8 +53,8 @@ def build_net(frames: int = 4, fov: int = 15, hidden: int = 512):
                 nn.Conv2d(32, 64, 3, padding=1), nn.ReLU(), nn.MaxPool2d(2),
                 nn.Conv2d(64, 128, 3, padding=1), nn.ReLU(), nn.AdaptiveMaxPool2d(1), nn.Flatten())
             self.lstm = nn.LSTM(128, hidden, batch_first=True)
-            self.head = nn.Sequential(nn.Linear(hidden, 512), nn.ReLU(), nn.Linear(512, 512), nn.ReLU(),
-                                      nn.Linear(512, 5))
+            self.head = nn.Sequential(nn.Linear(hidden, hidden), nn.ReLU(), nn.Linear(hidden, hidden), nn.ReLU(),
+                                      nn.Linear(hidden, 5))
 
         def forward(self, x):  # x: (B, T, 4, F, F) uint8 or float
             x = x.float()
@@ -134,7 +135,7 @@ def train_g2rl(*, steps: int, seed: int = 0, naive: bool = False, lr: float = PA
                train_every: int = 4, target_every: int = 2000, train_kinds=("random", "regular", "free"),
                size: int = 100, distance: int | None = None, nm_cap: bool = True, stop_no_guidance: bool = True,
                log_every: int = 2000, log=None, threads: int = 1, time_limit_s: float | None = None,
-               on_log=None) -> dict:
+               on_log=None, hidden: int = 512) -> dict:
     """Train for ``steps`` env steps; returns {"net", "curve" [(step, mean return, success)], ...}."""
     torch = _torch()
     from robomaze.envs.gridnav import GridNavEnv
@@ -143,8 +144,8 @@ def train_g2rl(*, steps: int, seed: int = 0, naive: bool = False, lr: float = PA
     torch.manual_seed(seed)
     rng = np.random.default_rng(seed)
     envs = {k: GridNavEnv(map_kind=k, size=size, distance=distance) for k in train_kinds}
-    net = build_net(envs[train_kinds[0]].frames, envs[train_kinds[0]].fov)
-    tgt = build_net(envs[train_kinds[0]].frames, envs[train_kinds[0]].fov)
+    net = build_net(envs[train_kinds[0]].frames, envs[train_kinds[0]].fov, hidden)
+    tgt = build_net(envs[train_kinds[0]].frames, envs[train_kinds[0]].fov, hidden)
     tgt.load_state_dict(net.state_dict())
     opt = torch.optim.RMSprop(net.parameters(), lr=lr)
     obs_shape = envs[train_kinds[0]].observation_space.shape
