@@ -304,9 +304,14 @@ def run_g2rl_naive(env_id: str, *, seed: int, budget: int | None = None, **hp) -
 
 
 def make_policy(env, agent: str, *, seed: int, budget: int | None = None, **hyperparameters):
-    """Video hook: a checkpoint (``checkpoint=...``) or a net trained for ``budget`` steps."""
+    """Video hook: a checkpoint (``checkpoint=...``, else the ``ROBOMAZE_GRIDNAV_CHECKPOINT``
+    environment variable, as written by scripts/train_gridnav_g2rl.py) or a net trained for
+    ``budget`` steps (default 2000)."""
+    import os
+
     hp = dict(hyperparameters)
     train, checkpoint = _split(hp)
+    checkpoint = checkpoint or os.environ.get("ROBOMAZE_GRIDNAV_CHECKPOINT")
     if checkpoint:
         net, _ = load(checkpoint)
     else:

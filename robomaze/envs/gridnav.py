@@ -192,7 +192,7 @@ class GridNavEnv(gym.Env):
         self.collisions = 0
         self._density = float(static.mean())
         self._astar_len = int(world.paths[0].size - 1)
-        return world.stack[0].copy(), self._info(0, 0.0, 0.0)
+        return world.view(0), self._info(0, 0.0, 0.0)
 
     def _info(self, conflict: int, r_conf: float, r_guide: float) -> dict:
         w = self.world
@@ -221,7 +221,7 @@ class GridNavEnv(gym.Env):
         reward = R_STEP + r_conf + r_guide
         terminated = bool(w.reached[0])
         truncated = not terminated and w.t >= self.time_limit
-        return w.stack[0].copy(), float(reward), terminated, truncated, self._info(code, r_conf, r_guide)
+        return w.view(0), float(reward), terminated, truncated, self._info(code, r_conf, r_guide)
 
     def render(self):
         if self.render_mode != "rgb_array" or self.world is None:

@@ -148,12 +148,12 @@ class GridNavParallelEnv(ParallelEnv):
         self.arrival = np.full(R, -1, np.int64)
         self.arrival[~world.active] = 0
         self.agents = [a for a, act in zip(self.possible_agents, world.active) if act]
-        return ({a: world.stack[self.agent_index[a]].copy() for a in self.agents},
+        return ({a: world.view(self.agent_index[a]) for a in self.agents},
                 {a: {"pos": world.cell(world.rpos[self.agent_index[a]])} for a in self.agents})
 
     def step_array(self, actions: np.ndarray) -> None:
         """Step the world with ``actions`` over all possible robots (entries of departed robots
-        ignored); the results stay in ``self.world`` (code, gain, reached, stack)."""
+        ignored); the results stay in ``self.world`` (code, gain, reached, ring)."""
         w = self.world
         was = w.active.copy()
         w.step(np.asarray(actions, np.int64), self._world_rng)
@@ -167,28 +167,36 @@ class GridNavParallelEnv(ParallelEnv):
         missing = [a for a in self.agents if a not in actions]
         if missing:
             raise ValueError(f"actions missing for live robots {missing[:5]}{'...' if len(missing) > 5 else ''}")
+        idx = self.agent_index
         act = np.zeros(self.n_agents, np.int64)
-        for a, v in actions.items():
-            i = self.agent_index.get(a)
-            if i is None:
-                raise ValueError(f"unknown agent {a!r}")
-            if not (isinstance(v, (int, np.integer)) and not isinstance(v, bool) and 0 <= v < 5):
-                raise ValueError(f"invalid action {v!r} for {a}: expected an integer in 0..4")
-            act[i] = int(v)
+        try:
+            ii = [idx[a] for a in actions]
+        except KeyError as exc:
+            raise ValueError(f"unknown agent {exc.args[0]!r}") from None
+        vals = np.asarray(list(actions.values()))
+        if vals.size and vals.dtype.kind not in "iu":  # floats, bools, strings: not actions
+            raise ValueError(f"invalid actions {vals[:5]!r}: expected integers in 0..4")
+        act[ii] = vals
+        if ((act < 0) | (act > 4)).any():
+            raise ValueError(f"invalid action {int(act[(act < 0) | (act > 4)][0])}: expected an integer in 0..4")
         live = self.agents
         self.step_array(act)
         w = self.world
         trunc = self.steps >= self.max_steps
-        obs, rews, terms, truncs, infos = {}, {}, {}, {}, {}
-        for a in live:
-            i = self.agent_index[a]
-            code = int(w.code[i])
-            obs[a] = w.stack[i].copy()
-            rews[a] = R_STEP + (R_CONFLICT if code else 0.0) + R_GUIDE * int(w.gain[i])
-            terms[a] = bool(w.reached[i])
-            truncs[a] = trunc and not terms[a]
-            infos[a] = {"conflict": code, "pos": divmod(int(w.rpos[i]), self.W)}
-        self.agents = [a for a in live if not (terms[a] or truncs[a])]
+        li = [idx[a] for a in live]
+        stack = w.views(li)  # a fresh copy: each robot's entry is a view into it
+        code = w.code[li]
+        rew = (R_STEP + np.where(code > 0, R_CONFLICT, 0.0) + R_GUIDE * w.gain[li]).tolist()
+        reached = w.reached[li].astype(bool).tolist()
+        codes = code.tolist()
+        pos = w.rpos[li].tolist()
+        W = self.W
+        obs = dict(zip(live, stack))
+        rews = dict(zip(live, rew))
+        terms = dict(zip(live, reached))
+        truncs = {a: trunc and not r for a, r in zip(live, reached)}
+        infos = {a: {"conflict": c, "pos": divmod(p, W)} for a, c, p in zip(live, codes, pos)}
+        self.agents = [a for a, r in zip(live, reached) if not (r or trunc)]
         return obs, rews, terms, truncs, infos
 
     def render(self):

@@ -17,8 +17,9 @@ robomaze's, POGEMA's generators are not reproduced:
 * ``maze`` -- labmaze corridor mazes, 21 x 21 cells (corridors 1 wide) with a
   little extra openness (``extra_connection_probability`` 0.3, so that robots can
   pass each other), walls as obstacles;
-* ``warehouse`` -- 33 x 46: shelf rows 1 x 10 cells, two shelf rows per block
-  separated by a 1-cell aisle... laid out in ``warehouse_map``.
+* ``warehouse`` -- 33 x 46 (`warehouse_map`): shelves 1 x 10 on every other row
+  (1-row aisles), 2-column aisles between shelf columns, free margins of 2 rows
+  and at least 4 columns for the robots' stations.
 
 Text maps (``parse_map``): robomaze's maze layout format (``#``/``*`` wall,
 ``.``/space free, ``S``/``G`` ignored as free; `robomaze.maze.layout`) and the
@@ -97,8 +98,7 @@ def largest_component(blocked: np.ndarray) -> np.ndarray:
 
 
 def warehouse_map(height: int = 33, width: int = 46) -> np.ndarray:
-    """Shelves 1 x 10 in columns of blocks; 3-cell free border on the sides for stations,
-    1-cell aisles between shelf rows, 2-cell aisles between shelf columns."""
+    """Shelves 1 x 10 on every other row, 2-column aisles between shelf columns, free margins."""
     grid = np.zeros((height, width), bool)
     shelf_len, gap_c = 10, 2
     c0 = 4

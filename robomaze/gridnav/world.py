@@ -38,35 +38,53 @@ CONFLICT_NONE, CONFLICT_STATIC, CONFLICT_OBSTACLE, CONFLICT_ROBOT = 0, 1, 2, 3
 
 
 @njit(cache=True)
-def _render(static, H, W, occ_o, occ_r, rpos, active, path_idx, ptr, F, out):
-    """Write each active robot's view into ``out[i]`` (4, F, F)."""
+def _render(static, H, W, occ_o, occ_r, rpos, active, path_idx, ptr, F, ring, slot):
+    """Write each active robot's view into ``ring[i, slot]`` (4, F, F). Views wholly inside the
+    map take a branch-free path, one channel at a time along contiguous rows (vectorised)."""
     half = F // 2
     for i in range(rpos.shape[0]):
         if not active[i]:
             continue
         pr = rpos[i] // W
         pc = rpos[i] % W
+        out = ring[i, slot]
+        me = i + 1
+        pi = path_idx[i]
+        pt = ptr[i]
+        if pr - half >= 0 and pr + half < H and pc - half >= 0 and pc + half < W:
+            for a in range(F):
+                base = (pr - half + a) * W + pc - half
+                for b in range(F):
+                    out[0, a, b] = static[base + b]
+                for b in range(F):
+                    out[1, a, b] = occ_o[base + b] > 0
+                for b in range(F):
+                    v = occ_r[base + b]
+                    out[2, a, b] = (v != 0) & (v != me)
+                for b in range(F):
+                    out[3, a, b] = pi[base + b] >= pt
+            continue
         for a in range(F):
             r = pr - half + a
             for b in range(F):
                 c = pc - half + b
                 if r < 0 or r >= H or c < 0 or c >= W:
-                    out[i, 0, a, b] = 1
-                    out[i, 1, a, b] = 0
-                    out[i, 2, a, b] = 0
-                    out[i, 3, a, b] = 0
+                    out[0, a, b] = 1
+                    out[1, a, b] = 0
+                    out[2, a, b] = 0
+                    out[3, a, b] = 0
                     continue
                 cell = r * W + c
-                out[i, 0, a, b] = static[cell]
-                out[i, 1, a, b] = 1 if occ_o[cell] else 0
-                out[i, 2, a, b] = 1 if (occ_r[cell] and occ_r[cell] != i + 1) else 0
-                out[i, 3, a, b] = 1 if path_idx[i, cell] >= ptr[i] else 0
+                out[0, a, b] = static[cell]
+                out[1, a, b] = 1 if occ_o[cell] else 0
+                out[2, a, b] = 1 if (occ_r[cell] and occ_r[cell] != me) else 0
+                out[3, a, b] = 1 if pi[cell] >= pt else 0
 
 
 @njit(cache=True)
 def _world_step(static, H, W, opath, olen, ok, odir, opos, occ_o, u, p_wait,
                 rpos, rgoal, active, actions, occ_r, tgt, code, cnt, path_idx, ptr, gain, reached, leave,
-                F, view, stack):
+                F, ring, slot):
     # 1. obstacles
     for i in range(opos.shape[0]):
         L = olen[i]
@@ -158,15 +176,8 @@ def _world_step(static, H, W, opath, olen, ok, odir, opos, occ_o, u, p_wait,
             if active[i] and reached[i]:
                 active[i] = False
                 occ_r[rpos[i]] = 0
-    # 4. views: shift the stacks, render the newest frame
-    _render(static, H, W, occ_o, occ_r, rpos, active, path_idx, ptr, F, view)
-    T = stack.shape[1]
-    for i in range(R):
-        if not active[i]:
-            continue
-        for k in range(T - 1):
-            stack[i, k] = stack[i, k + 1]
-        stack[i, T - 1] = view[i]
+    # 4. views: the newest frame overwrites the oldest slot of each robot's ring
+    _render(static, H, W, occ_o, occ_r, rpos, active, path_idx, ptr, F, ring, slot)
 
 
 class GridWorld:
@@ -229,10 +240,13 @@ class GridWorld:
         self.gain = np.zeros(R, np.int64)
         self.reached = np.zeros(R, np.int64)
         self._cnt = np.zeros(self.N, np.int64)
-        self.stack = np.zeros((R, self.frames, 4, self.fov, self.fov), np.uint8)
-        self._view = np.zeros((R, 4, self.fov, self.fov), np.uint8)
-        self._render()
-        self.stack[:] = self._view[:, None]
+        # frames in a ring: slot ``head`` holds the newest; `stack` / `views` read them oldest first
+        self.ring = np.zeros((R, self.frames, 4, self.fov, self.fov), np.uint8)
+        self.head = 0
+        self._order = np.arange(1, self.frames + 1) % self.frames
+        _render(self.static_flat, self.H, self.W, self.occ_o, self.occ_r, self.rpos, self.active,
+                self.path_idx, self.ptr, self.fov, self.ring, 0)
+        self.ring[:] = self.ring[:, :1]
         if self.leave_at_goal:  # a robot that starts on its goal has arrived
             at = self.rpos == self.goal
             self.active[at] = False
@@ -276,12 +290,22 @@ class GridWorld:
         _world_step(self.static_flat, self.H, self.W, self.opath, self.olen, self.ok, self.odir, self.opos,
                     self.occ_o, u, self.p_wait, self.rpos, self.goal, self.active, acts, self.occ_r, self._tgt,
                     self.code, self._cnt, self.path_idx, self.ptr, self.gain, self.reached, self.leave_at_goal,
-                    self.fov, self._view, self.stack)
+                    self.fov, self.ring, (self.head + 1) % self.frames)
+        self.head = (self.head + 1) % self.frames
+        self._order = (np.arange(1, self.frames + 1) + self.head) % self.frames
         self.t += 1
 
-    def _render(self) -> None:
-        _render(self.static_flat, self.H, self.W, self.occ_o, self.occ_r, self.rpos, self.active,
-                self.path_idx, self.ptr, self.fov, self._view)
+    @property
+    def stack(self) -> np.ndarray:
+        """Every robot's frames, oldest first: a fresh (R, frames, 4, fov, fov) array."""
+        return self.ring[:, self._order]
+
+    def views(self, robots) -> np.ndarray:
+        """The frames of ``robots`` (index list), oldest first, as one fresh array."""
+        return self.ring[np.asarray(robots)[:, None], self._order[None, :]]
+
+    def view(self, i: int) -> np.ndarray:
+        return self.ring[i, self._order]
 
     # -- helpers -------------------------------------------------------------------------------
     def cell(self, flat) -> tuple[int, int]:
