@@ -133,3 +133,10 @@ def test_g2rl_smoke():
     assert res["steps_done"] == 40 and len(res["curve"]) == 2
     m = evaluate_single(greedy_actor(res["net"]), map_kind="free", distances=(8,), pairs=1, size=20)
     assert m["episodes_d8"] == 1 and m["step_ms"] > 0
+
+
+def test_video_hook_films_a_planner(tmp_path):
+    from robomaze.bench.video import record_agent_video
+
+    info = record_agent_video("robomaze/GridNav-v0", "global-replan", 0, str(tmp_path / "g.mp4"), max_steps=30)
+    assert info["frames"] >= 30 and (tmp_path / "g.mp4").stat().st_size > 0
