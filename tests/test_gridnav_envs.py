@@ -92,6 +92,12 @@ def test_robots_leave_at_goal_and_metrics():
     assert m["makespan"] < 100 and m["flowtime"] <= 8 * m["makespan"]
 
 
+def test_planned_waits_are_executed_on_time():
+    # dense enough that HCA* plans waits: walking its plans must cause no conflict at all
+    m = evaluate_multi(plan_team("prioritised"), n_agents=30, map_kind="free", size=15, instances=2)
+    assert m["failed_plan"] == 0.0 and m["collisions"] == 0.0 and m["csr"] == 1.0
+
+
 def test_planners_on_an_empty_map_are_optimal():
     kw = {"dynamic_density": 0.0}
     for name in ("astar", "global-replan", "local-replan", "dstar-lite"):

@@ -252,16 +252,15 @@ def plan_team(kind: str, **kw) -> Callable:
             n_failed = 0 if paths is not None else w.R
             if paths is None:
                 paths = [np.array([s]) for s in w.start]
-        k = np.zeros(w.R, np.int64)
-
         def act(obs, infos):
+            # time-indexed: at step t a robot on its plan's cell p[t] moves to p[t + 1] (a wait
+            # when they are equal); a robot held up off its plan tries the cell it should be in
+            t = env.steps
             out = {}
             for a in env.agents:
                 i = env.agent_index[a]
                 p, pos = paths[i], int(w.rpos[i])
-                if k[i] + 1 < p.size and p[k[i] + 1] == pos:
-                    k[i] += 1
-                nxt = int(p[k[i] + 1]) if k[i] + 1 < p.size else pos
+                nxt = int(p[min(t + 1, p.size - 1)])
                 d = abs(nxt // w.W - pos // w.W) + abs(nxt % w.W - pos % w.W)
                 out[a] = 0 if d != 1 else {-w.W: 1, w.W: 2, -1: 3, 1: 4}[nxt - pos]
             return out

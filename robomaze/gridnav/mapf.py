@@ -68,14 +68,30 @@ def reserve(vres: np.ndarray, eres: np.ndarray, path: np.ndarray, W: int) -> Non
             eres[k, b, OPPOSITE[move_index(a, b, W)]] = 1
 
 
-def prioritised(static: np.ndarray, starts, goals, T: int, order=None) -> tuple[list[np.ndarray], np.ndarray]:
-    """HCA*: (paths, failed mask). A failed robot's path is its start alone."""
+def prioritised(static: np.ndarray, starts, goals, T: int, order=None, restarts: int = 5
+                ) -> tuple[list[np.ndarray], np.ndarray]:
+    """HCA*: (paths, failed mask). A failed robot's path is its start alone; while some fail,
+    up to ``restarts`` more rounds plan the failed robots first (prioritised planning with
+    restarts), keeping the round with the fewest failures."""
+    order = list(range(len(starts))) if order is None else list(order)
+    best = None
+    for _ in range(restarts + 1):
+        paths, failed = _prioritised_once(static, starts, goals, T, order)
+        if best is None or failed.sum() < best[1].sum():
+            best = (paths, failed)
+        if not failed.any():
+            break
+        order = [i for i in order if failed[i]] + [i for i in order if not failed[i]]
+    return best
+
+
+def _prioritised_once(static, starts, goals, T, order):
     st = SpaceTime(static, T)
     vres, eres = st.empty()
     R = len(starts)
     paths: list = [None] * R
     failed = np.zeros(R, bool)
-    for i in (range(R) if order is None else order):
+    for i in order:
         p = st.plan(starts[i], goals[i], vres, eres)
         if p is None:
             failed[i] = True
