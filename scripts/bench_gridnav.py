@@ -197,7 +197,8 @@ def main(argv=None) -> int:
     else:
         print(f"  POGEMA: missing ({res['pogema'].get('missing')})")
     if p:
-        print(f"  ratio (dict API / POGEMA): {res['ours_multi_dict']['agent_steps_per_s'] / p:.2f}x  (target >= 5x)")
+        print(f"  ratio to POGEMA: dict API {res['ours_multi_dict']['agent_steps_per_s'] / p:.2f}x, step_array "
+              f"{res['ours_multi_array']['agent_steps_per_s'] / p:.2f}x  (target >= 5x)")
     s = res["ours_single"]
     print(f"single robot, 100x100 random, {s['obstacles']} moving obstacles (3 %): "
           f"{s['with_resets']:,.0f} steps per CPU-s with resets ({s['resets']} resets), "
