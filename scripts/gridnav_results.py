@@ -119,16 +119,26 @@ def run_multi(args) -> None:
 
 
 # -- page ---------------------------------------------------------------------------------------------
-def _ci(rows, key, by="seed"):
-    from robomaze.bench.stats import stratified_bootstrap_ci
-
+def _ci(rows, key, by="seed", reps=2000):
+    """Mean and 95 % percentile CI by a stratified bootstrap (strata = seeds): the procedure of
+    robomaze.bench.stats.stratified_bootstrap_ci with statistic = mean, vectorised over the
+    resamples (the generic one loops in Python and takes minutes for these tables)."""
     vals = [r for r in rows if r.get(key) is not None]
     if not vals:
         return None
     strata = {}
     for r in vals:
         strata.setdefault(r[by], []).append(float(r[key]))
-    return stratified_bootstrap_ci([np.array(v) for v in strata.values()], statistic=np.mean, reps=1000)
+    rng = np.random.default_rng(0)
+    total = np.zeros(reps)
+    n = 0
+    for v in strata.values():
+        a = np.asarray(v)
+        total += a[rng.integers(a.size, size=(reps, a.size))].sum(axis=1)
+        n += a.size
+    allv = np.concatenate([np.asarray(v) for v in strata.values()])
+    lo, hi = np.quantile(total / n, [0.025, 0.975])
+    return float(allv.mean()), float(lo), float(hi)
 
 
 def _fmt(ci, digits=2, pct=False):
