@@ -35,6 +35,7 @@ ENVS: tuple[EnvEntry, ...] = (
              kwargs={"scenario": "room"}, family="pedestrians"),
     EnvEntry("robomaze/PedestrianCorridor-v0", "robomaze.envs.pedestrian_gym:PedestrianGymEnv",
              kwargs={"scenario": "corridor"}, family="pedestrians"),
+    EnvEntry("robomaze/Explore-v0", "robomaze.envs.explore:ExploreEnv", family="explore"),
 )
 
 # PettingZoo environments: module path -> family. Each module exposes parallel_env().

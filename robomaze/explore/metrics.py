@@ -1,0 +1,46 @@
+"""Episode metrics of an exploration run (Explore-Bench's and the lecture's)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+AUC_PATH_M = 400.0  # the coverage-path curve is integrated over [0, 400] m of path
+PREMATURE = 0.95
+
+
+def path_to(path_m: np.ndarray, cov: np.ndarray, level: float) -> float | None:
+    """Path length (m) at which coverage first reaches ``level``; None if it never does."""
+    hit = np.nonzero(cov >= level)[0]
+    return float(path_m[hit[0]]) if hit.size else None
+
+
+def auc(path_m: np.ndarray, cov: np.ndarray, horizon: float = AUC_PATH_M) -> float:
+    """Mean coverage over path lengths [0, horizon] (1 = everything seen at once); the
+    coverage at the stop holds for the rest of the horizon."""
+    grid = np.linspace(0.0, horizon, 401)
+    idx = np.searchsorted(path_m, grid, side="right") - 1
+    return float(np.asarray(cov)[np.clip(idx, 0, len(cov) - 1)].mean())
+
+
+def episode_metrics(world, stop_reason: str | None, decisions: int) -> dict:
+    p = np.asarray(world.curve_path)
+    c = np.asarray(world.curve_cov)
+    cov = float(c[-1])
+    t90, t99 = path_to(p, c, 0.90), path_to(p, c, 0.99)
+    stopped = stop_reason in ("saturated", "ric", "no_frontier")
+    return {
+        "coverage": cov,
+        "t90_m": t90 if t90 is not None else math.nan,
+        "t99_m": t99 if t99 is not None else math.nan,
+        "auc": auc(p, c),
+        "map_accuracy": float(world.map_accuracy()),
+        "path_m": float(world.path_m),
+        "premature_stop": bool(stopped and cov < PREMATURE),
+        "stop_reason": stop_reason or "budget",
+        "decisions": int(decisions),
+        "scans": int(world.scans),
+        "bumps": int(world.bumps),
+        "mean_observable_entropy": float(world.mean_observable_entropy()),
+    }
