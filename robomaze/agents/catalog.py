@@ -49,6 +49,8 @@ _MAZE_POLICY = "robomaze.agents.maze:make_policy"
 _CROWD_POLICY = "robomaze.agents.crowd:make_policy"
 
 _PEDESTRIANS = ("robomaze/PedestrianRoom-v0", "robomaze/PedestrianCorridor-v0")
+_EXPLORE = ("robomaze/Explore-v0",)
+_EXPLORE_POLICY = "robomaze.agents.explore:make_policy"
 
 AGENTS: tuple[AgentEntry, ...] = (
     AgentEntry("value-iteration", "robomaze.agents.maze:run_value_iteration", _MAZE_GRID,
@@ -92,6 +94,20 @@ AGENTS: tuple[AgentEntry, ...] = (
                policy=_CROWD_POLICY),
     AgentEntry("ppo", "robomaze.agents.crowd:run_ppo", _PEDESTRIANS, extra="deep",
                summary="stable-baselines3 PPO shared policy, CPU torch (budget: agent decisions)"),
+    AgentEntry("nearest-frontier", "robomaze.agents.explore:run_nearest_frontier", _EXPLORE,
+               summary="Yamauchi 1997: the frontier with the shortest path on the known map (no learning)",
+               policy=_EXPLORE_POLICY),
+    AgentEntry("information-gain", "robomaze.agents.explore:run_information_gain", _EXPLORE,
+               summary="the frontier whose scan has the largest expected entropy reduction (ray cast on the belief)",
+               policy=_EXPLORE_POLICY),
+    AgentEntry("cost-utility", "robomaze.agents.explore:run_cost_utility", _EXPLORE,
+               summary="the frontier maximising gain - lambda * path length (lambda = 2 bits/m)",
+               policy=_EXPLORE_POLICY),
+    AgentEntry("random-frontier", "robomaze.agents.explore:run_random_frontier", _EXPLORE,
+               summary="a uniformly random reachable frontier (a floor)", policy=_EXPLORE_POLICY),
+    AgentEntry("ppo", "robomaze.agents.explore_ppo:run_ppo", _EXPLORE, extra="deep",
+               summary="stable-baselines3 PPO, step mode (8 headings), CNN on the map crop (budget: env steps)",
+               policy="robomaze.agents.explore_ppo:make_policy"),
 )
 
 

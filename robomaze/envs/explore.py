@@ -9,7 +9,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from robomaze.explore import KINDS, MOVES, ExploreWorld, SensorModel, generate, load_map
+from robomaze.explore import KINDS, L_FREE, L_OCC, MOVES, ExploreWorld, SensorModel, generate, load_map
 from robomaze.explore.metrics import episode_metrics
 
 MODES = ("goal", "step")
@@ -58,7 +58,8 @@ class ExploreEnv(gym.Env):
     cell is known; outside the map reads as known wall); ``pose``
     ``Box(-1, 1, (4,), float32)``: x and y over the map size scaled to [-1, 1],
     cos and sin of the heading; ``candidates`` ``Box(-1e4, 1e4,
-    (n_candidates, 4), float32)``: for each frontier target, nearest first, its
+    (n_candidates, 4), float32)``: for each frontier target (clusters of at least
+    ``min_frontier`` cells first, each group nearest first) its
     offset from the robot (rows, columns, m), its path length (m) and its
     cluster's size (cells); ``mask`` ``MultiBinary(n_candidates)``, 1 where a
     candidate exists. ``info["belief"]`` is the robot's log-odds map (a copy)
@@ -91,7 +92,7 @@ class ExploreEnv(gym.Env):
     ("covered") or, in goal mode, when no frontier is reachable
     ("no_frontier"). Truncated after ``max_steps`` actions or ``max_moves`` cell
     moves. ``info["stop_reason"]`` names the end and the final ``info`` holds
-    ``episode`` (coverage, t90_m, t99_m, auc, map_accuracy, path_m,
+    ``metrics`` (coverage, t90_m, t99_m, auc, map_accuracy, path_m,
     premature_stop, ...) and ``curve`` (path length and coverage at every scan).
 
     ## Arguments
@@ -104,7 +105,8 @@ class ExploreEnv(gym.Env):
     ``sigma_hit`` (0.05) m; ``z_hit`` (0.7), ``z_short`` (0.2), ``z_rand``
     (0.05), ``z_fail`` (0.05): beam-model weights (only z_hit and sigma_hit are
     the reference's); ``p_sat`` (0.05); ``ric_window`` (30); ``ric_threshold``
-    (0.005); ``mode`` ("goal"; or "step"); ``n_candidates`` (16); ``crop`` (64)
+    (0.005); ``mode`` ("goal"; or "step"); ``n_candidates`` (32); ``min_frontier`` (10)
+    cells: smaller frontier clusters are listed after the larger ones; ``crop`` (64)
     cells; ``path_cost`` (1.0) bits per metre; ``max_steps`` (4000) actions;
     ``max_moves`` (4000) cell moves; ``max_macro_moves`` (400); ``start``
     (None; a (row, col) cell); ``render_mode`` (None, or "rgb_array").
@@ -120,7 +122,7 @@ class ExploreEnv(gym.Env):
                  cell_size: float = 0.2, beams: int = 10, fov: float = 2 * math.pi, z_max: float = 5.0,
                  sigma_hit: float = 0.05, z_hit: float = 0.7, z_short: float = 0.2, z_rand: float = 0.05,
                  z_fail: float = 0.05, p_sat: float = 0.05, ric_window: int = 30, ric_threshold: float = 5e-3,
-                 mode: str = "goal", n_candidates: int = 16, crop: int = 64, path_cost: float = 1.0,
+                 mode: str = "goal", n_candidates: int = 32, min_frontier: int = 10, crop: int = 64, path_cost: float = 1.0,
                  max_steps: int = 4000, max_moves: int = 4000, max_macro_moves: int = 400,
                  start: tuple[int, int] | None = None, render_mode: str | None = None):
         if map is None and map_kind not in KINDS:
@@ -131,7 +133,7 @@ class ExploreEnv(gym.Env):
             raise ValueError(f"render_mode must be None or one of {self.metadata['render_modes']}, got {render_mode!r}")
         if not cell_size > 0:
             raise ValueError(f"cell_size must be positive, got {cell_size!r}")
-        for name, v in (("n_candidates", n_candidates), ("crop", crop), ("max_steps", max_steps),
+        for name, v in (("n_candidates", n_candidates), ("min_frontier", min_frontier), ("crop", crop), ("max_steps", max_steps),
                         ("max_moves", max_moves), ("max_macro_moves", max_macro_moves)):
             if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 1:
                 raise ValueError(f"{name} must be a positive integer, got {v!r}")
@@ -145,6 +147,7 @@ class ExploreEnv(gym.Env):
         self.map_kind, self.cell_size, self.p_sat = map_kind, float(cell_size), float(p_sat)
         self.ric_window, self.ric_threshold = ric_window, float(ric_threshold)
         self.mode, self.n_candidates, self.crop = mode, int(n_candidates), int(crop)
+        self.min_frontier = int(min_frontier)
         self.path_cost = float(path_cost)
         self.max_steps, self.max_moves, self.max_macro_moves = int(max_steps), int(max_moves), int(max_macro_moves)
         self.render_mode = render_mode
@@ -179,18 +182,21 @@ class ExploreEnv(gym.Env):
     # ------------------------------------------------------------------ helpers
     def _refresh(self) -> None:
         w = self.world
-        targets, cost, size, _, parent = w.candidates(self.n_candidates)
+        targets, cost, size, _, parent = w.candidates(self.n_candidates, min_size=self.min_frontier)
         self._targets, self._cost, self._size, self._parent = targets, cost, size, parent
 
     def _obs(self) -> dict:
         w = self.world
-        half = self.crop // 2
-        p = np.pad(w.probability(), half, constant_values=1.0)
-        known = np.pad(~w.unknown, half, constant_values=True)
+        half, k = self.crop // 2, self.crop
         r, c = w.pos
-        win = (slice(r, r + self.crop), slice(c, c + self.crop))
-        crop = np.stack([np.round(255 * p[win]), 255 * known[win]]).astype(np.uint8)
         n_r, n_c = w.walls.shape
+        crop = np.full((2, k, k), 255, np.uint8)  # outside the map: known wall
+        r0, c0 = r - half, c - half
+        a0, b0 = max(r0, 0), max(c0, 0)
+        a1, b1 = min(r0 + k, n_r), min(c0 + k, n_c)
+        win = w.logodds[a0:a1, b0:b1]
+        crop[0, a0 - r0:a1 - r0, b0 - c0:b1 - c0] = np.round(255.0 / (1.0 + np.exp(-win)))
+        crop[1, a0 - r0:a1 - r0, b0 - c0:b1 - c0] = 255 * ((win < L_FREE) | (win > L_OCC))
         pose = np.array([2 * (c + 0.5) / n_c - 1, 2 * (r + 0.5) / n_r - 1, math.cos(w.heading), math.sin(w.heading)],
                         np.float32)
         cands = np.zeros((self.n_candidates, 4), np.float32)
@@ -267,7 +273,7 @@ class ExploreEnv(gym.Env):
         info = self._info()
         info.update(info_extra, reward_info=r_info, reward_path=r_path, stop_reason=reason)
         if terminated or truncated:
-            info["episode"] = episode_metrics(w, reason, self._steps)
+            info["metrics"] = episode_metrics(w, reason, self._steps)
             info["curve"] = {"path_m": list(map(float, w.curve_path)), "coverage": list(map(float, w.curve_cov))}
         return self._obs(), float(r_info + r_path), terminated, truncated, info
 

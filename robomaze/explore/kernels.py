@@ -58,10 +58,28 @@ def cast_true(walls, x, y, angles, z_max, cell):
 
 
 @nb.njit(cache=True)
-def integrate_scan(logodds, delta, x, y, angles, ranges, z_max, cell, l_free, l_occ, l_min, l_max):
+def beam_readings(true, u, g, z_max, sigma_hit, z_hit, z_short, z_rand, lam):
+    """The beam model's readings from the true ranges: ``u`` (3, n) uniforms (component,
+    short, random), ``g`` (n,) standard normals."""
+    out = np.empty(true.shape[0])
+    for b in range(true.shape[0]):
+        if u[0, b] < z_hit:
+            out[b] = min(max(true[b] + sigma_hit * g[b], 0.0), z_max)
+        elif u[0, b] < z_hit + z_short:  # exponential truncated at the true range
+            out[b] = -math.log1p(-u[1, b] * -math.expm1(-lam * true[b])) / lam
+        elif u[0, b] < z_hit + z_short + z_rand:
+            out[b] = z_max * u[2, b]
+        else:
+            out[b] = z_max
+    return out
+
+
+@nb.njit(cache=True)
+def integrate_scan(logodds, delta, x, y, angles, ranges, z_max, cell, l_free, l_occ, l_min, l_max, hgrid):
     """Add one scan's inverse-sensor-model update to ``logodds`` (in place), clamped to
-    [l_min, l_max] once per scan; ``delta`` is a zeroed scratch grid, left zeroed.
-    Returns (entropy change in nats, cells touched)."""
+    [l_min, l_max] once per scan; ``delta`` is a zeroed scratch grid, left zeroed;
+    ``hgrid`` (each cell's entropy) is kept up to date. Returns (entropy change in nats,
+    cells touched)."""
     n_r, n_c = logodds.shape
     ds = cell / 4.0
     touched = np.empty(angles.shape[0] * (int(z_max / ds) + 2), np.int64)
@@ -103,7 +121,9 @@ def integrate_scan(logodds, delta, x, y, angles, ranges, z_max, cell, l_free, l_
         new = min(max(old + delta[r, c], l_min), l_max)
         logodds[r, c] = new
         delta[r, c] = 0.0
-        dh += _h(new) - _h(old)
+        h = _h(new)
+        dh += h - hgrid[r, c]
+        hgrid[r, c] = h
     return dh, n_t
 
 

@@ -14,7 +14,8 @@ def _entropy(l):
 
 
 def integrate_scan_numpy(logodds, x, y, angles, ranges, z_max, cell, l_free, l_occ, l_min, l_max):
-    """Same cells, same deltas, same once-per-scan clamp as the kernel; returns the entropy change."""
+    """Same cells, same deltas, same once-per-scan clamp as the kernel; returns the entropy change.
+    (The kernel also keeps a per-cell entropy grid; this baseline recomputes the touched cells'.)"""
     n_r, n_c = logodds.shape
     ds = cell / 4.0
     free_idx, occ_idx = [], []

@@ -67,7 +67,7 @@ class SensorModel:
     z_fail: float = 0.05
     lambda_short: float = 1.0
     p_free: float = 0.3
-    p_occ: float = 0.7
+    p_occ: float = 0.9
     p_min: float = 0.01
 
     def check(self, cell_size: float) -> None:
@@ -100,14 +100,8 @@ class SensorModel:
 
     def readings(self, true_ranges: np.ndarray, rng: np.random.Generator) -> np.ndarray:
         n = true_ranges.shape[0]
-        u = rng.random(n)
-        hit = np.clip(true_ranges + self.sigma_hit * rng.standard_normal(n), 0.0, self.z_max)
-        lam = self.lambda_short
-        short = -np.log1p(-rng.random(n) * -np.expm1(-lam * true_ranges)) / lam
-        rand = self.z_max * rng.random(n)
-        c1, c2 = self.z_hit, self.z_hit + self.z_short
-        c3 = c2 + self.z_rand
-        return np.where(u < c1, hit, np.where(u < c2, short, np.where(u < c3, rand, self.z_max)))
+        return K.beam_readings(true_ranges, rng.random((3, n)), rng.standard_normal(n), self.z_max,
+                               self.sigma_hit, self.z_hit, self.z_short, self.z_rand, self.lambda_short)
 
 
 class ExploreWorld:
@@ -157,6 +151,7 @@ class ExploreWorld:
         near = cv2.dilate(self.true_free.astype(np.uint8), np.ones((3, 3), np.uint8)).astype(bool)
         self.judged = near
         self.logodds = np.zeros(self.walls.shape)
+        self.hgrid = np.full(self.walls.shape, math.log(2.0))  # each cell's entropy, kept with the map
         self._delta = np.zeros(self.walls.shape)
         self._stamp = np.zeros(self.walls.shape, np.int64)
         self._mark = 0
@@ -195,7 +190,7 @@ class ExploreWorld:
         true = K.cast_true(self.walls, x, y, angles, s.z_max, self.cell)
         z = s.readings(true, self.rng)
         dh, _ = K.integrate_scan(self.logodds, self._delta, x, y, angles, z, s.z_max, self.cell,
-                                 self.l_free, self.l_occ, self.l_min, self.l_max)
+                                 self.l_free, self.l_occ, self.l_min, self.l_max, self.hgrid)
         self.h_total += dh
         self.scans += 1
         self.curve_path.append(self.path_m)
@@ -237,12 +232,20 @@ class ExploreWorld:
         free = self.free
         if not (0 <= rr < free.shape[0] and 0 <= cc < free.shape[1]) or not free[rr, cc]:
             return "unknown"
-        if dr and dc and not (free[r + dr, c] and free[r, c + dc]
-                              and self.true_free[r + dr, c] and self.true_free[r, c + dc]):
+        if dr and dc and not (free[r + dr, c] and free[r, c + dc]):
             return "corner"
         self.heading = math.atan2(dr, dc)
-        if self.walls[rr, cc]:
-            self.logodds[rr, cc] = self.l_max  # the bumper: the robot felt the wall
+        # the bumper: a true wall in the way (the target cell, or a corner a diagonal grazes)
+        # stops the robot, and the robot's map marks the wall it felt
+        felt = [(rr, cc)] if self.walls[rr, cc] else []
+        if dr and dc:
+            felt += [q for q in ((r + dr, c), (r, c + dc)) if self.walls[q]]
+        if felt:
+            for q in felt:
+                self.logodds[q] = self.l_max
+                h = float(entropy(1.0 / (1.0 + math.exp(-self.l_max))))
+                self.h_total += h - self.hgrid[q]
+                self.hgrid[q] = h
             self.bumps += 1
             return "bump"
         self.pos = (rr, cc)
@@ -273,8 +276,6 @@ class ExploreWorld:
         """Drive along ``cells`` (a planned path); stop early where a move fails (the map
         changed under the path). Returns the moves made."""
         done = 0
-        if not cells:  # already there: look again (a spinning sensor sees between last scan's beams)
-            self.scan()
         for cell in cells:
             if done >= max_moves:
                 break
@@ -284,18 +285,22 @@ class ExploreWorld:
             if self.move(MOVES.index((dr, dc))) != "moved":
                 break
             done += 1
+        if done == 0:  # there already, or stopped at once: look again (the sensor spins)
+            self.scan()
         return done
 
     # ---------------------------------------------------------------- frontiers
     def frontier_mask(self) -> np.ndarray:
         return K.frontier_mask(self.logodds, L_FREE, L_OCC).astype(bool)
 
-    def candidates(self, k: int, dist=None):
-        """Up to ``k`` frontier targets reachable on the known map, nearest first.
+    def candidates(self, k: int, dist=None, min_size: int = 1):
+        """Up to ``k`` frontier targets reachable on the known map.
 
         Frontier cells are grouped into 8-connected clusters; each cluster's target is its
-        cell nearest the cluster centroid. Returns (targets (n, 2) int, cost_m (n,),
-        size (n,) cells, dist, parent).
+        cell nearest the cluster centroid. Clusters of at least ``min_size`` cells come
+        first (Yamauchi's frontier regions "larger than the robot"), nearest first, then the
+        smaller ones, nearest first. Returns (targets (n, 2) int, cost_m (n,), size (n,)
+        cells, dist, parent).
         """
         fm = K.frontier_mask(self.logodds, L_FREE, L_OCC)
         if dist is None:
@@ -303,28 +308,22 @@ class ExploreWorld:
         else:
             dist, parent = dist
         n, labels, stats, cents = cv2.connectedComponentsWithStats(fm, connectivity=8)
-        targets, costs, sizes = [], [], []
+        targets = np.zeros((0, 2), np.int64)
+        costs = np.zeros(0)
+        sizes = np.zeros(0, np.int64)
         if n > 1:
             rr, cc = np.nonzero(fm)
             lab = labels[rr, cc]
-            for i in range(1, n):
-                sel = lab == i
-                r_i, c_i = rr[sel], cc[sel]
-                cx, cy = cents[i]
-                j = int(np.argmin((c_i - cx) ** 2 + (r_i - cy) ** 2))
-                t = (int(r_i[j]), int(c_i[j]))
-                if not np.isfinite(dist[t]):
-                    reach = np.isfinite(dist[r_i, c_i])  # the centroid cell is cut off: nearest reachable
-                    if not reach.any():
-                        continue
-                    j = int(np.argmin(np.where(reach, (c_i - cx) ** 2 + (r_i - cy) ** 2, np.inf)))
-                    t = (int(r_i[j]), int(c_i[j]))
-                targets.append(t)
-                costs.append(float(dist[t]))
-                sizes.append(int(stats[i, cv2.CC_STAT_AREA]))
-        order = np.argsort(costs, kind="stable")[:k]
-        targets = np.array(targets, np.int64).reshape(-1, 2)[order]
-        return targets, np.array(costs)[order], np.array(sizes, np.int64)[order], dist, parent
+            d2 = (cc - cents[lab, 0]) ** 2 + (rr - cents[lab, 1]) ** 2
+            d2[~np.isfinite(dist[rr, cc])] = np.inf  # a cut-off cell: take the nearest reachable one
+            order = np.lexsort((d2, lab))
+            first = order[np.r_[0, np.nonzero(np.diff(lab[order]))[0] + 1]]
+            first = first[np.isfinite(d2[first])]
+            targets = np.stack([rr[first], cc[first]], axis=1).astype(np.int64)
+            costs = dist[rr[first], cc[first]].astype(float)
+            sizes = stats[lab[first], cv2.CC_STAT_AREA].astype(np.int64)
+        order = np.lexsort((costs, sizes < min_size))[:k]
+        return targets[order], costs[order], sizes[order], dist, parent
 
     def expected_gain(self, cell, n_rays: int = 36) -> float:
         """Expected entropy reduction (nats) of a full-circle scan at ``cell``, ray cast on the map."""
@@ -353,8 +352,7 @@ class ExploreWorld:
 
     def mean_observable_entropy(self) -> float:
         obs = self.observable()
-        p = 1.0 / (1.0 + np.exp(-self.logodds[obs]))
-        return float(entropy(p).mean()) if p.size else 0.0
+        return float(self.hgrid[obs].mean()) if obs.any() else 0.0
 
     def end_decision(self) -> str | None:
         """Close one decision (an env step): log its relative information contribution, the
