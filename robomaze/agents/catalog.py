@@ -101,7 +101,7 @@ AGENTS: tuple[AgentEntry, ...] = (
                summary="the frontier whose scan has the largest expected entropy reduction (ray cast on the belief)",
                policy=_EXPLORE_POLICY),
     AgentEntry("cost-utility", "robomaze.agents.explore:run_cost_utility", _EXPLORE,
-               summary="the frontier maximising gain - lambda * path length (lambda = 2 bits/m)",
+               summary="the frontier maximising gain - lambda * path length (lambda = 1 bit/m)",
                policy=_EXPLORE_POLICY),
     AgentEntry("random-frontier", "robomaze.agents.explore:run_random_frontier", _EXPLORE,
                summary="a uniformly random reachable frontier (a floor)", policy=_EXPLORE_POLICY),

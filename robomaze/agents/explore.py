@@ -8,9 +8,11 @@ planner drives there. None of them sees the true map.
 * `NearestFrontier` (Yamauchi 1997): the candidate with the shortest path.
 * `InformationGain`: the candidate whose full-circle scan has the largest
   expected entropy reduction, by ray casting on the belief
-  (`robomaze.explore.kernels.expected_gain`, 36 rays).
+  (`robomaze.explore.kernels.expected_gain`, 36 rays; an unknown cell blocks a
+  ray with the share of known cells that are occupied, not the prior 0.5, which
+  would make unknown space nearly opaque).
 * `CostUtility`: u = gain - lambda * cost, gain in bits, cost in metres of path;
-  ``lam`` (bits per metre, default 2.0) is swept by scripts/explore_results.py.
+  ``lam`` (bits per metre, default 1.0) is swept by scripts/explore_results.py.
 * `RandomFrontier`: a uniformly random candidate (a floor).
 
 Following Yamauchi, frontier clusters smaller than ``min_size`` cells (10 cells,
@@ -31,8 +33,9 @@ from typing import Callable
 import gymnasium as gym
 import numpy as np
 
-from robomaze.explore import KINDS, SensorModel, logit
+from robomaze.explore import KINDS, L_FREE, L_OCC, SensorModel, logit
 from robomaze.explore import kernels as K
+from robomaze.explore.world import occupied_fraction
 
 TEST_MAP_SEED = 1_000_000  # test maps are map seeds TEST_MAP_SEED + i; training maps are drawn below it
 ENV_ID = "robomaze/Explore-v0"
@@ -56,11 +59,13 @@ class _Explorer:
         belief = info["belief"]
         stamp = np.zeros(belief.shape, np.int64)
         cell = float(info["cell_size"])
+        pu = occupied_fraction(belief)
         out = np.empty(len(idx))
         for j, i in enumerate(idx):
             r, c = info["targets"][i]
             out[j] = K.expected_gain(belief, stamp, j + 1, (c + 0.5) * cell, (r + 0.5) * cell, self.n_rays,
-                                     float(info["z_max"]), cell, self.l_free, self.l_occ, self.l_min, self.l_max)
+                                     float(info["z_max"]), cell, self.l_free, self.l_occ, self.l_min, self.l_max,
+                                     L_FREE, L_OCC, pu)
         return out / math.log(2.0)
 
     def __call__(self, obs, info) -> int:
@@ -81,7 +86,7 @@ class InformationGain(_Explorer):
 
 
 class CostUtility(_Explorer):
-    def __init__(self, *, lam: float = 2.0, **kw):
+    def __init__(self, *, lam: float = 1.0, **kw):
         super().__init__(**kw)
         if not lam >= 0:
             raise ValueError(f"lam must be >= 0, got {lam!r}")

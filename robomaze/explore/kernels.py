@@ -181,11 +181,14 @@ def dijkstra(free, sr, sc):
 
 
 @nb.njit(cache=True)
-def expected_gain(logodds, stamp, mark, x, y, n_rays, z_max, cell, l_free, l_occ, l_min, l_max):
+def expected_gain(logodds, stamp, mark, x, y, n_rays, z_max, cell, l_free, l_occ, l_min, l_max, l_lo, l_hi,
+                  p_unknown):
     """Expected entropy reduction (nats) of a full-circle scan of ``n_rays`` rays from (x, y),
     by ray casting on the belief: a ray reaches a cell with the probability that every cell
     before it is free, and there reduces the cell's entropy by H(p) - E[H(posterior)], the
     posterior taking the occupied update with probability p and the free one otherwise.
+    For reaching, an unknown cell (log-odds in [l_lo, l_hi]) is occupied with probability
+    ``p_unknown`` instead of its p (the prior 0.5 would make unknown space nearly opaque).
     Every cell counts once (``stamp`` == ``mark`` marks cells already counted)."""
     n_r, n_c = logodds.shape
     ds = cell / 4.0
@@ -212,7 +215,7 @@ def expected_gain(logodds, stamp, mark, x, y, n_rays, z_max, cell, l_free, l_occ
                 stamp[r, c] = mark
                 post = p * _h(min(l + l_occ, l_max)) + (1.0 - p) * _h(max(l + l_free, l_min))
                 gain += reach * (_h(l) - post)
-            reach *= 1.0 - p
+            reach *= 1.0 - (p_unknown if l_lo <= l <= l_hi else p)
             if reach < 1e-3:
                 break
     return gain

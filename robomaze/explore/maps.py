@@ -196,6 +196,8 @@ def load_map(spec: str, *, scale: int = 1) -> tuple[np.ndarray, tuple[int, int] 
     if isinstance(scale, bool) or not isinstance(scale, (int, np.integer)) or scale < 1:
         raise ValueError(f"map_scale must be a positive integer, got {scale!r}")
     start = None
+    if not str(spec).strip():
+        raise MapFormatError("the map is empty")
     if "\n" not in spec and spec.lower().endswith(".png"):
         if not os.path.isfile(spec):
             raise MapFormatError(f"{spec}: no such map file")

@@ -38,6 +38,14 @@ P_FREE, P_OCC = 0.35, 0.65  # classification thresholds of the lecture's referen
 L_FREE, L_OCC = logit(P_FREE), logit(P_OCC)
 
 
+def occupied_fraction(logodds: np.ndarray) -> float:
+    """The share of known cells that are occupied: an explorer's estimate of how likely an
+    unknown cell is to block a beam (0.5 before anything is known)."""
+    occ = int(np.count_nonzero(logodds > L_OCC))
+    known = occ + int(np.count_nonzero(logodds < L_FREE))
+    return occ / known if known else 0.5
+
+
 @dataclass(frozen=True)
 class SensorModel:
     """A range finder with the beam model's noise (Thrun et al., Probabilistic Robotics 6.3).
@@ -325,12 +333,14 @@ class ExploreWorld:
         order = np.lexsort((costs, sizes < min_size))[:k]
         return targets[order], costs[order], sizes[order], dist, parent
 
-    def expected_gain(self, cell, n_rays: int = 36) -> float:
-        """Expected entropy reduction (nats) of a full-circle scan at ``cell``, ray cast on the map."""
+    def expected_gain(self, cell, n_rays: int = 36, p_unknown: float | None = None) -> float:
+        """Expected entropy reduction (nats) of a full-circle scan at ``cell``, ray cast on the map;
+        unknown cells block a ray with ``p_unknown`` (default: `occupied_fraction`)."""
         self._mark += 1
         x, y = self.xy(cell)
+        pu = occupied_fraction(self.logodds) if p_unknown is None else float(p_unknown)
         return float(K.expected_gain(self.logodds, self._stamp, self._mark, x, y, n_rays, self.sensor.z_max,
-                                     self.cell, self.l_free, self.l_occ, self.l_min, self.l_max))
+                                     self.cell, self.l_free, self.l_occ, self.l_min, self.l_max, L_FREE, L_OCC, pu))
 
     # ---------------------------------------------------------------- the stop rule
     def observable(self) -> np.ndarray:
