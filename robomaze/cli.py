@@ -100,6 +100,9 @@ def build_parser() -> argparse.ArgumentParser:
     from robomaze.bench.vision_cli import add_parsers as add_vision_parsers
 
     add_vision_parsers(sub)
+    from robomaze.bench.explore_cli import add_parser as add_explore_parser
+
+    add_explore_parser(sub)
     return parser
 
 
@@ -144,6 +147,10 @@ def _run(args) -> int:
         from robomaze.bench import vision_cli
 
         return vision_cli.image_command(args) if args.command == "vision" else vision_cli.eval_command(args)
+    if args.command == "explore":
+        from robomaze.bench.explore_cli import explore
+
+        return explore(args)
     if args.command == "list":
         import robomaze  # noqa: F401  (registers the envs)
         from robomaze.agents.catalog import agents_for

@@ -1,0 +1,114 @@
+"""robomaze/Explore-v0, the explorers, the CLI and the video hook."""
+
+import math
+import subprocess
+import sys
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import robomaze  # noqa: F401
+from robomaze.agents.explore import EXPLORERS, NearestFrontier, RandomFrontier, run_episode, summarise
+
+ROOM = "\n".join(["#" * 40] + ["#" + "." * 38 + "#"] * 8 + ["#" * 20 + "." * 4 + "#" * 16]
+                 + ["#" + "." * 38 + "#"] * 8 + ["#" * 40])
+
+
+def _env(**kw):
+    return gym.make("robomaze/Explore-v0", map=ROOM, **kw)
+
+
+@pytest.mark.parametrize("name", sorted(EXPLORERS))
+def test_every_explorer_maps_a_small_map(name):
+    env = _env(start=(4, 4))
+    policy = EXPLORERS[name](seed=0) if EXPLORERS[name] is RandomFrontier else EXPLORERS[name]()
+    row = run_episode(policy, env, seed=0, map_seed=0)
+    assert row["stop_reason"] in ("saturated", "ric", "covered", "no_frontier")
+    # the robot crossed the door into the far half: it explores, it is not handed the map
+    assert row["coverage"] > 0.8 and row["path_m"] > 2.0
+    assert 0 < row["auc"] <= 1 and 0 < row["map_accuracy"] <= 1
+    assert row["premature_stop"] == (row["coverage"] < 0.95 and row["stop_reason"] != "covered")
+    m = summarise([dict(row, kind="room")])
+    assert m["coverage"] == row["coverage"] and "auc_room" in m
+
+
+def test_observation_reward_and_truth_hidden():
+    env = _env(start=(4, 4))
+    obs, info = env.reset(seed=1)
+    assert env.observation_space.contains(obs)
+    crop = obs["crop"]
+    assert crop.shape == (2, 64, 64) and crop[1, 32, 32] == 255  # the robot's own cell is known
+    assert crop[0, 0, 0] == 255 and crop[1, 0, 0] == 255  # outside the map reads as known wall
+    obs, r, term, trunc, info = env.step(0)
+    assert math.isclose(r, info["reward_info"] + info["reward_path"])
+    assert info["reward_path"] <= 0 and "walls" not in info
+    u = env.unwrapped
+    assert np.array_equal(info["belief"], u.world.logodds) and info["belief"] is not u.world.logodds
+
+
+def test_step_mode_moves_only_through_known_free_cells():
+    env = _env(mode="step", start=(4, 4))
+    env.reset(seed=0)
+    env.action_space.seed(0)
+    w = env.unwrapped.world
+    for _ in range(300):
+        before = w.pos
+        _, _, term, trunc, info = env.step(env.action_space.sample())
+        assert not w.walls[w.pos]
+        if info["move"] == "moved":
+            assert max(abs(w.pos[0] - before[0]), abs(w.pos[1] - before[1])) == 1
+        else:
+            assert w.pos == before
+        if term or trunc:
+            break
+
+
+def test_map_seed_option_fixes_the_map_and_seed_the_rest():
+    env = gym.make("robomaze/Explore-v0", map_kind="office")
+    env.reset(seed=0, options={"map_seed": 5})
+    a = env.unwrapped.world.walls.copy()
+    env.reset(seed=1, options={"map_seed": 5})
+    assert np.array_equal(a, env.unwrapped.world.walls)
+    env.reset(seed=1, options={"map_seed": 6})
+    assert not np.array_equal(a, env.unwrapped.world.walls)
+    with pytest.raises(ValueError, match="unknown reset options"):
+        env.reset(options={"maps": 1})
+
+
+@pytest.mark.parametrize("kw, match", [({"beams": 0}, "beams"), ({"z_max": 0.2}, "z_max"), ({"p_sat": 0.5}, "p_sat"),
+                                       ({"p_sat": 0.0}, "p_sat"), ({"map": "#####\n#.x.#\n#####"}, "unknown character"),
+                                       ({"map": ROOM, "start": (0, 0)}, "inside a wall"), ({"mode": "fly"}, "mode"),
+                                       ({"map_kind": "maze"}, "map_kind")])
+def test_bad_arguments_raise_one_clear_error(kw, match):
+    with pytest.raises(ValueError, match=match):
+        gym.make("robomaze/Explore-v0", **kw)
+
+
+def test_cli_bad_input_exits_2_with_one_line(tmp_path):
+    bad = tmp_path / "bad.txt"
+    bad.write_text("#####\n#.x.#\n#####\n")
+    for args in (["--beams", "0"], ["--z-max", "0.1"], ["--p-sat", "0.5"], ["--map", str(bad)]):
+        out = subprocess.run([sys.executable, "-m", "robomaze.cli", "explore", *args], capture_output=True, text=True)
+        assert out.returncode == 2, args
+        assert len(out.stderr.strip().splitlines()) == 1 and "error" in out.stderr
+
+
+def test_render_and_video(tmp_path):
+    from robomaze.bench.video import record_agent_video
+
+    env = _env(render_mode="rgb_array", start=(4, 4))
+    env.reset(seed=0)
+    frame = env.render()
+    assert frame.ndim == 3 and frame.shape[2] == 3 and frame.dtype == np.uint8
+    assert frame.shape[1] > 2 * frame.shape[0] - 100  # truth and belief side by side
+    info = record_agent_video("robomaze/Explore-v0", "nearest-frontier", 0, str(tmp_path / "e.mp4"), max_steps=20)
+    assert info["frames"] >= 2 and (tmp_path / "e.mp4").stat().st_size > 1000
+
+
+def test_nearest_frontier_picks_the_nearest_large_cluster():
+    obs = {"mask": np.array([1, 1, 1, 0]), "candidates": np.array([[0, 0, 1.0, 3], [0, 0, 2.0, 12], [0, 0, 0.5, 20],
+                                                                    [0, 0, 0, 0]], np.float32)}
+    assert NearestFrontier(min_size=10)(obs, {}) == 2
+    obs["candidates"][:, 3] = 1
+    assert NearestFrontier(min_size=10)(obs, {}) == 0  # only small ones: the first (the env's nearest)
