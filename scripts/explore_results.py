@@ -118,6 +118,25 @@ def cmd_ppo(args):
     print(f"ppo: {len(rows)} episodes after {args.budget} steps ({train_s:.0f} s of training)")
 
 
+def cmd_randomstep(args):
+    """The step-mode floor beside PPO: a uniformly random heading every step."""
+    from robomaze.agents.explore import evaluate
+
+    class RandomStep:
+        def __init__(self):
+            self.rng = np.random.default_rng(0)
+
+        def __call__(self, obs, info):
+            return int(self.rng.integers(8))
+
+    rows = evaluate(RandomStep, seed=0, n_maps=args.maps, env_kwargs={"mode": "step"}, keep_curve=True)
+    with open(RUNS, "a") as fh:
+        for r in rows:
+            kind, i = r.pop("kind"), r["map_seed"] - 1_000_000
+            fh.write(json.dumps(_row(r, "random-step", None, kind, i, 0)) + "\n")
+    print(f"random-step: {len(rows)} episodes")
+
+
 # ------------------------------------------------------------------ the page
 def _ci_mean(values_by_map):
     from robomaze.bench.stats import stratified_bootstrap_ci
@@ -182,12 +201,133 @@ def _plot(rows, kind, agents, path):
     plt.close(fig)
 
 
+INTRO = """# Exploration (`robomaze/Explore-v0`)
+
+![truth (left) and the robot's belief (right): frontiers green, candidate targets orange, the chosen one magenta, the path blue](frame.png)
+
+Autonomous exploration of an unknown map after the robotic-exploration lecture
+of seeds/002 (NAVARCH/EECS 568, Ghaffari): occupancy-grid mapping with a range
+sensor, nearest-frontier exploration (Yamauchi 1997), information-gain
+exploration, the cost-utility trade-off, and stopping when the map's entropy
+saturates. Reference settings (REFERENCES.md, "Exploration"; Ghaffari Jadidi et
+al., IJRR 2019): 20 x 20 m, 0.2 m cells, 10 beams, z_max 5 m, z_hit 0.7,
+sigma_hit 0.05 m; prior 0.5, free < 0.35, occupied > 0.65; p_sat 0.05
+(h_sat = 0.199 nats); relative information contribution over a window of 30
+below 5e-3. No maintained occupancy-grid exploration env for Gymnasium exists
+on PyPI.
+
+## The world (`robomaze.explore`, NumPy + OpenCV + numba, no Gymnasium)
+
+* **Maps** (`maps.py`), 100 x 100 cells, seeded: `cave` (the 4-5 cellular
+  automaton at 0.4 m, upsampled), `rooms` (labmaze's `RandomMaze`, 21 x 21,
+  scaled to cells, walls thinned to ~0.6 m), `office` (a horizontal and a
+  vertical 1.6 m corridor, rows of 3-6 m rooms with 0.2 m walls and 1 m doors,
+  some doors between rooms), `open` (a hall with 6-12 boxes and pillars). Free
+  pockets cut off from the largest region are filled, so the true free area is
+  what the robot can reach. `map=` takes a PNG (dark = wall) or a text map
+  (`#` wall, `.` free, `S` start: the maze layout characters), `map_scale`
+  cells per character or pixel.
+* **Sensor**: `beams` beams over `fov` (full circle by default: the reference
+  gives no field of view; a full-circle sensor spins, each scan starting at a
+  random phase of the beam spacing) up to `z_max`, the beam model of
+  Probabilistic Robotics 6.3: z_hit 0.7 (true range + N(0, 0.05 m)),
+  z_short 0.2 (an exponential, 1/m, truncated at the true range), z_rand 0.05
+  (uniform), z_fail 0.05 (a max-range reading). Only z_hit and sigma_hit are the
+  reference's; the other weights are this world's choice.
+* **Mapping**: log-odds occupancy with an inverse sensor model: logit(0.3) on
+  the cells a beam crosses, logit(0.9) on its end cell (none for a max-range
+  reading, which clears up to z_max: a mapper cannot tell a missed return from
+  open space); one clamp per scan to p in [0.01, 0.99]. The numba update equals
+  the plain NumPy one (`robomaze.explore.reference`, tested).
+* **Entropy and the stop rule** (the same for every explorer, so when to stop is
+  part of the score): binary entropy per cell, kept with the map. Stop when the
+  mean entropy over the cells the robot can still observe -- within z_max of
+  known free space, less interior rock (unknown regions that touch no known
+  free cell) -- falls to H(p_sat) ("saturated"), or when the mean relative
+  information contribution over the last 30 actions (each action's entropy
+  reduction over all the information gathered before it, the lecture's
+  RIC = I_new / I_near - 1) falls below 5e-3 ("ric"). Also ends at 99 %
+  coverage ("covered") or when no frontier is reachable ("no_frontier").
+* **Motion**: one 8-connected cell per move, a scan after every move, only into
+  cells the robot's own map holds free, no corner cutting; a move into a true
+  wall the map wrongly holds free is stopped by a bumper that marks the wall
+  (tested: the robot never enters a wall).
+
+**Simplifications**, where the world is easier than a robot: the pose is known
+exactly (no SLAM, unlike the lecture's IIG with pose uncertainty); the robot is
+a point on the grid; the sensor spins. **Departures**: the RIC window counts
+*actions* (decisions: a macro-action to a frontier in goal mode, one move in step
+mode), not single scans: with 10 beams one 0.2 m move adds far less than 0.5 %
+of the map's information, so a 30-scan window stops every explorer on its first
+walk through known space; REFERENCES.md's reference counts "additions".
+
+## The env
+
+`gym.make("robomaze/Explore-v0", map_kind="cave")`. `mode="goal"` (default):
+`Discrete(32)`, the index of a frontier target (8-connected frontier clusters,
+each's cell nearest its centroid; clusters of >= 10 cells, 2 m, first, each
+group nearest first); a Dijkstra planner on the known map drives there.
+`mode="step"`: `Discrete(8)` headings. Observation: `crop` (2 x 64 x 64 uint8,
+occupancy probability and known, robot-centred), `pose`, `candidates` (offset,
+path length, cluster size) and `mask`; `info["belief"]` is the robot's log-odds
+map. Reward: the entropy reduction in bits minus 1 bit per metre. The class
+docstring is the full reference.
+
+## The explorers (`robomaze.agents.explore`)
+
+| name | rule |
+|---|---|
+| `nearest-frontier` | Yamauchi 1997: the frontier with the shortest path on the known map (Dijkstra) |
+| `information-gain` | the frontier whose scan (36 rays) has the largest expected entropy reduction, by ray casting on the belief: a ray reaches a cell with the probability that the cells before it are free; an unknown cell blocks with the share of known cells that are occupied (the prior 0.5 would make unknown space opaque) |
+| `cost-utility` | u = gain (bits) - lambda * path (m), lambda = 1 bit/m (swept below) |
+| `random-frontier` | a uniformly random reachable frontier (the floor) |
+| `ppo` | stable-baselines3 PPO in step mode, NatureCNN on the crop + MLP on the pose, trained on maps apart from the test maps |
+
+Frontier clusters under 10 cells are passed over while larger ones exist
+(Yamauchi's "larger than the robot"); most are sensor noise in mapped space.
+
+## Metrics
+
+`coverage` (known free area / true free area, at the stop), `t90_m` / `t99_m`
+(path length to 90 % / 99 % coverage; n/a when never reached), `auc` (mean
+coverage over path lengths 0-400 m, the stop's coverage held after it),
+`map_accuracy` (free cells held free and wall faces held occupied, over the free
+cells and the walls next to them), `path_m`, `premature_stop` (a stop-rule end
+below 95 % coverage). Coverage against time is coverage against path here: the
+robot drives at constant speed and every move takes one scan.
+
+## Results
+"""
+
+
+def _targets(rows):
+    out = ["## The issue's targets", "", "| check | target | measured | met |", "|---|---|---|---|"]
+    for kind in ("cave", "office"):
+        nf = [r for r in rows if r["agent"] == "nearest-frontier" and r["kind"] == kind]
+        for a in ("information-gain", "cost-utility"):
+            rs = [r for r in rows if r["agent"] == a and r["kind"] == kind]
+            ratio, n = _ratio_ci(rs, nf)
+            if ratio is None:
+                out.append(f"| {a} T90 on {kind} | <= 0.85x nearest-frontier's | n/a ({n} pairs reach 90 %) | no |")
+            else:
+                out.append(f"| {a} T90 on {kind} | <= 0.85x nearest-frontier's | {_fmt(ratio, False, 2)} "
+                           f"({n} pairs) | {'yes' if ratio[0] <= 0.85 else 'no'} |")
+    for a in (*EXPLORERS, "ppo", "random-step"):
+        rs = [r for r in rows if r["agent"] == a]
+        if rs:
+            frac = np.mean([r["coverage"] >= 0.95 for r in rs])
+            prem = np.mean([r["premature_stop"] for r in rs])
+            out.append(f"| {a}: ends with >= 95 % coverage | on >= 95 % of episodes | {100 * frac:.0f} % of "
+                       f"{len(rs)} (premature stops {100 * prem:.0f} %) | {'yes' if frac >= 0.95 else 'no'} |")
+    return out
+
+
 def cmd_page(args):
     from robomaze.explore import KINDS
 
     rows = [r for r in _existing() if r.get("lam") is None]
     sweep = [r for r in _existing() if r.get("lam") is not None]
-    agents = [a for a in (*EXPLORERS, "ppo") if any(r["agent"] == a for r in rows)]
+    agents = [a for a in (*EXPLORERS, "ppo", "random-step") if any(r["agent"] == a for r in rows)]
     lines = []
     for kind in KINDS:
         _plot(rows, kind, agents, os.path.join(OUT, f"coverage_{kind}.png"))
@@ -236,16 +376,67 @@ def cmd_page(args):
                                  f"{_fmt(_ci_mean(_by_map(rs, 'auc')), True)} |")
         lines.append("")
     n_maps = len({r["map"] for r in rows}) if rows else 0
-    n_seeds = len({r["seed"] for r in rows if r["agent"] != "ppo"}) if rows else 0
+    n_seeds = len({r["seed"] for r in rows if r["agent"] in EXPLORERS}) if rows else 0
     ppo = [r for r in rows if r["agent"] == "ppo"]
     header = (f"Generated by `python scripts/explore_results.py page` from {len(rows)} episodes in runs.jsonl: "
               f"{n_maps} test maps per kind x {n_seeds} seeds for the classical explorers"
               + (f"; PPO {len(ppo)} episodes after {ppo[0]['budget']} training steps ({ppo[0]['train_s']} s)"
                  if ppo else "; PPO not run") + ".")
+    speed = _speed()
+    body = header + "\n\n" + "\n".join(_targets(rows) + [speed, ""] + lines)
     with open(os.path.join(OUT, "results.md"), "w") as fh:
-        fh.write("<!-- generated by scripts/explore_results.py page; do not edit -->\n\n" + header + "\n\n"
-                 + "\n".join(lines))
-    print(f"wrote {os.path.join(OUT, 'results.md')} ({len(rows)} episodes)")
+        fh.write("<!-- generated by scripts/explore_results.py page; do not edit -->\n\n" + body)
+    with open(os.path.join(OUT, "README.md"), "w") as fh:
+        fh.write("<!-- generated by scripts/explore_results.py page; edit the script, not this file -->\n\n"
+                 + INTRO + "\n" + body + REPRODUCE)
+    _frame(os.path.join(OUT, "frame.png"))
+    print(f"wrote {os.path.join(OUT, 'README.md')} ({len(rows)} episodes)")
+
+
+REPRODUCE = """
+## Reproduce
+
+    python scripts/explore_results.py run --maps 20 --seeds 5   # classical explorers -> runs.jsonl (resumable)
+    python scripts/explore_results.py sweep                     # the lambda sweep
+    python scripts/explore_results.py ppo --budget 20000        # PPO
+    python scripts/explore_results.py randomstep                # the step-mode floor
+    python scripts/explore_results.py page                      # this page
+    python scripts/bench_explore.py                             # speed, beside NumPy
+    robomaze video --env robomaze/Explore-v0 --agent information-gain --out explore.mp4
+    robomaze explore --agent cost-utility --kind office         # one episode
+"""
+
+
+def _speed():
+    import subprocess
+
+    here = os.path.dirname(os.path.abspath(__file__))
+    out = subprocess.run([sys.executable, os.path.join(here, "bench_explore.py"), "--json"], capture_output=True,
+                         text=True, check=True)
+    r = json.loads(out.stdout.strip().splitlines()[-1])
+    return ("\nSpeed (`python scripts/bench_explore.py`, process CPU time, best of 5; numba | plain NumPy): "
+            f"a 100 x 100 step (scan + map update) {r['step_numba_ms']:.3f} ms | {r['step_numpy_ms']:.3f} ms "
+            f"(target <= 0.2: {'met' if r['step_numba_ms'] <= 0.2 else 'not met'}); frontier extraction "
+            f"{r['frontiers_numba_ms']:.3f} ms | {r['frontiers_numpy_ms']:.3f} ms (target <= 1: "
+            f"{'met' if r['frontiers_numba_ms'] <= 1 else 'not met'}); Dijkstra on the known map "
+            f"{r['dijkstra_numba_ms']:.3f} ms.")
+
+
+def _frame(path):
+    import cv2
+    import gymnasium as gym
+
+    import robomaze  # noqa: F401
+    from robomaze.agents.explore import InformationGain, TEST_MAP_SEED
+
+    env = gym.make("robomaze/Explore-v0", map_kind="office", render_mode="rgb_array")
+    obs, info = env.reset(seed=0, options={"map_seed": TEST_MAP_SEED})
+    pol = InformationGain()
+    for _ in range(25):
+        obs, _, term, trunc, info = env.step(pol(obs, info))
+        if term or trunc:
+            break
+    cv2.imwrite(path, env.render()[..., ::-1])
 
 
 def main(argv=None):
@@ -259,9 +450,11 @@ def main(argv=None):
     q = sub.add_parser("ppo")
     q.add_argument("--budget", type=int, default=20_000)
     q.add_argument("--maps", type=int, default=5)
+    q = sub.add_parser("randomstep")
+    q.add_argument("--maps", type=int, default=5)
     sub.add_parser("page")
     args = p.parse_args(argv)
-    {"run": cmd_run, "sweep": cmd_sweep, "ppo": cmd_ppo, "page": cmd_page}[args.cmd](args)
+    {"run": cmd_run, "sweep": cmd_sweep, "ppo": cmd_ppo, "randomstep": cmd_randomstep, "page": cmd_page}[args.cmd](args)
 
 
 if __name__ == "__main__":
