@@ -1,8 +1,6 @@
 """robomaze/Explore-v0, the explorers, the CLI and the video hook."""
 
 import math
-import subprocess
-import sys
 
 import gymnasium as gym
 import numpy as np
@@ -85,13 +83,18 @@ def test_bad_arguments_raise_one_clear_error(kw, match):
         gym.make("robomaze/Explore-v0", **kw)
 
 
-def test_cli_bad_input_exits_2_with_one_line(tmp_path):
+def test_cli_bad_input_exits_2_with_one_line(tmp_path, capsys):
+    from robomaze.cli import main
+
     bad = tmp_path / "bad.txt"
     bad.write_text("#####\n#.x.#\n#####\n")
-    for args in (["--beams", "0"], ["--z-max", "0.1"], ["--p-sat", "0.5"], ["--map", str(bad)]):
-        out = subprocess.run([sys.executable, "-m", "robomaze.cli", "explore", *args], capture_output=True, text=True)
-        assert out.returncode == 2, args
-        assert len(out.stderr.strip().splitlines()) == 1 and "error" in out.stderr
+    room = tmp_path / "room.txt"
+    room.write_text(ROOM + "\n")
+    for args in (["--beams", "0"], ["--z-max", "0.1"], ["--p-sat", "0.5"], ["--map", str(bad)],
+                 ["--map", str(room), "--start", "0,3"]):
+        assert main(["explore", *args]) == 2, args
+        err = capsys.readouterr().err
+        assert len(err.strip().splitlines()) == 1 and "error" in err
 
 
 def test_render_and_video(tmp_path):
