@@ -115,3 +115,11 @@ def test_nearest_frontier_picks_the_nearest_large_cluster():
     assert NearestFrontier(min_size=10)(obs, {}) == 2
     obs["candidates"][:, 3] = 1
     assert NearestFrontier(min_size=10)(obs, {}) == 0  # only small ones: the first (the env's nearest)
+
+
+def test_run_one_row_through_the_catalog():
+    from robomaze.bench.run import run_one
+
+    row = run_one("robomaze/Explore-v0", "nearest-frontier", 0, None, n_maps=1, kinds=("open",))
+    m = row["metrics"]
+    assert m["episodes"] == 1 and 0.5 < m["coverage"] <= 1 and "auc_open" in m and row["budget"] == 0
