@@ -36,6 +36,7 @@ ENVS: tuple[EnvEntry, ...] = (
     EnvEntry("robomaze/PedestrianCorridor-v0", "robomaze.envs.pedestrian_gym:PedestrianGymEnv",
              kwargs={"scenario": "corridor"}, family="pedestrians"),
     EnvEntry("robomaze/GridNav-v0", "robomaze.envs.gridnav:GridNavEnv", family="gridnav"),
+    EnvEntry("robomaze/Explore-v0", "robomaze.envs.explore:ExploreEnv", family="explore"),
 )
 
 # PettingZoo environments: module path -> family. Each module exposes parallel_env().
