@@ -37,7 +37,11 @@ class _TrainMaps(gym.Wrapper):
         return {k: obs[k] for k in _KEYS}, r, term, trunc, info
 
 
-def train(*, seed: int = 0, budget: int = DEFAULT_BUDGET, n_steps: int = 256, **hp):
+def train(*, seed: int = 0, budget: int = DEFAULT_BUDGET, n_steps: int = 256, n_envs: int = len(KINDS), **hp):
+    # One training env per map kind: n_envs is stated (for the leaderboard's warm-up check),
+    # not free.
+    if int(n_envs) != len(KINDS):
+        raise ValueError(f"ppo on Explore-v0 trains one env per map kind: n_envs must be {len(KINDS)}, got {n_envs}")
     import torch
     from stable_baselines3 import PPO
     from stable_baselines3.common.vec_env import DummyVecEnv

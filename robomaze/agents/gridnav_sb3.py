@@ -14,7 +14,24 @@ import numpy as np
 from robomaze.agents.gridnav import _pop_common, evaluate_single
 
 
-def _train(algo: str, seed: int, budget, hp: dict):
+# The SB3 settings a preset may state; the leaderboard checks its budget against the
+# warm-up they imply (PPO: two rollouts of n_steps x n_envs; DQN: learning_starts + train_freq).
+# One env, so n_envs is 1 and is accepted only as that.
+_SB3_KEYS = {"ppo": ("n_steps", "batch_size", "learning_rate", "gamma"),
+             "dqn": ("learning_starts", "train_freq", "buffer_size", "learning_rate", "gamma")}
+
+
+def _sb3_kwargs(algo: str, hp: dict) -> dict:
+    n_envs = hp.pop("n_envs", 1)
+    if int(n_envs) != 1:
+        raise ValueError(f"{algo} on GridNav-v0 trains on one env: n_envs must be 1, got {n_envs}")
+    kw = {k: hp.pop(k) for k in _SB3_KEYS[algo] if k in hp}
+    if algo == "dqn":
+        kw.setdefault("buffer_size", 50_000)
+    return kw
+
+
+def _train(algo: str, seed: int, budget, hp: dict, sb3_kw: dict):
     import stable_baselines3 as sb3
 
     from robomaze.envs.gridnav import GridNavEnv
@@ -24,8 +41,7 @@ def _train(algo: str, seed: int, budget, hp: dict):
     env = GridNavEnv(map_kind=kind, size=int(hp.get("size", 100)))
     env.reset(seed=int(seed))
     cls = {"ppo": sb3.PPO, "dqn": sb3.DQN}[algo]
-    kw = {"learning_starts": min(1000, steps // 2), "buffer_size": 50_000} if algo == "dqn" else {}
-    model = cls("MlpPolicy", env, seed=int(seed), device="cpu", verbose=0, **kw)
+    model = cls("MlpPolicy", env, seed=int(seed), device="cpu", verbose=0, **sb3_kw)
     model.learn(total_timesteps=steps)
     return model, steps
 
@@ -38,8 +54,10 @@ def _actor(model):
 
 
 def _run(algo, env_id, seed, budget, hp):
-    c = _pop_common(dict(hp))
-    model, steps = _train(algo, seed, budget, {"map_kind": c["map_kind"], "size": c["size"]})
+    hp = dict(hp)
+    sb3_kw = _sb3_kwargs(algo, hp)
+    c = _pop_common(hp)
+    model, steps = _train(algo, seed, budget, {"map_kind": c["map_kind"], "size": c["size"]}, sb3_kw)
     m = evaluate_single(_actor(model), map_kind=c["map_kind"], distances=c["distances"], pairs=c["pairs"],
                         seed=seed, size=c["size"])
     return {"metrics": m, "budget": steps, "budget_unit": "env steps"}
