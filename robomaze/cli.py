@@ -31,6 +31,9 @@ def _add_maze_args(p: argparse.ArgumentParser, *, layout: bool = True) -> None:
     p.add_argument("--agent", default="value-iteration", choices=("value-iteration", "sarsa", "q-learning"))
     p.add_argument("--budget", type=int, default=None, help="simulated tilts for SARSA / Q-learning")
     p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument("--action-set", dest="action_set", choices=("diagonal", "all", "pulse"), default="diagonal",
+                   help="diagonal: the thesis's 5 actions (default); all: 9; pulse: 13 (adds axis pulses)")
+    p.add_argument("--difficulty", default="hard", help="easy, medium or hard (default) generated mazes")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -113,6 +116,10 @@ def _run(args) -> int:
 
         if args.command == "eval" and (args.mazes < 0 or args.unsolvable < 0):
             raise UsageError("--mazes and --unsolvable must be >= 0")
+        from robomaze.maze.generate import DIFFICULTIES
+
+        if args.difficulty not in DIFFICULTIES:
+            raise UsageError(f"unknown difficulty {args.difficulty!r}: expected one of {', '.join(DIFFICULTIES)}")
         return maze_cli.solve(args) if args.command == "solve" else maze_cli.eval_command(args)
     if args.command == "run":
         from robomaze.bench.run import run_one

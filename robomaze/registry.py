@@ -24,8 +24,7 @@ class EnvEntry:
 
 
 ENVS: tuple[EnvEntry, ...] = (
-    EnvEntry("robomaze/TiltMaze-v0", "robomaze.envs.tilt_maze:TiltMazeEnv", max_episode_steps=100,
-             family="maze"),
+    EnvEntry("robomaze/TiltMaze-v0", "robomaze.envs.tilt_maze:TiltMazeEnv", family="maze"),
     EnvEntry("robomaze/BallMaze-v0", "robomaze.envs.ball_maze:BallMazeEnv", family="maze"),
     EnvEntry("robomaze/IcubMaze-v0", "robomaze.envs.icub_maze:IcubMazeEnv", family="maze"),
     EnvEntry("robomaze/SwingyMonkey-v0", "robomaze.envs.swingy_monkey:SwingyMonkeyEnv",

@@ -128,7 +128,9 @@ class ReplanningPolicy:
         self.policy = self._plan(model)
 
     def _plan(self, model) -> TabularPolicy:
-        pol = value_iteration(model, gamma=self.gamma)
+        prev = getattr(self, "policy", None)
+        v0 = prev.q.max(axis=1) if prev is not None else None
+        pol = value_iteration(model, gamma=self.gamma, v0=v0)
         return smooth_policy(pol) if self.smooth else pol
 
     def model(self):
@@ -173,18 +175,24 @@ def make_policy(env, agent: str, *, seed: int, budget: int | None = None, **_hyp
     return _make_policy_fn(env, agent, budget=budget, seed=seed)
 
 
+def unsolvable_kind(j: int) -> str:
+    """The j-th unsolvable maze of an evaluation: sealed and cut goals alternate."""
+    return ("sealed", "cut")[j % 2]
+
+
 def evaluate(env_id: str, agent: str, *, seed: int, budget: int | None = None, mazes: int = 20,
              unsolvable: int = 0, layouts: list | None = None, env_kwargs: dict | None = None,
              progress=None) -> tuple[dict, list[dict]]:
-    """Plan on and solve ``mazes`` generated mazes plus ``unsolvable`` sealed ones, or
-    every maze in ``layouts``. Returns (summary, per-maze rows)."""
+    """Plan on and solve ``mazes`` generated mazes plus ``unsolvable`` ones (sealed and cut
+    goals alternating), or every maze in ``layouts``. Returns (summary, per-maze rows)."""
     env_kwargs = dict(env_kwargs or {})
     rows = []
     t0 = time.perf_counter()
     if layouts is not None:
         episodes = [(i, {"layout": m}) for i, m in enumerate(layouts)]
     else:
-        episodes = [(i, {"unsolvable": i >= mazes}) for i in range(mazes + unsolvable)]
+        episodes = [(i, {"unsolvable": False if i < mazes else unsolvable_kind(i - mazes)})
+                    for i in range(mazes + unsolvable)]
     env = None
     for i, options in episodes:
         maze_seed = seed * 100_003 + i
@@ -198,16 +206,21 @@ def evaluate(env_id: str, agent: str, *, seed: int, budget: int | None = None, m
             env = gym.make(env_id, **env_kwargs)
         # The first reset draws the maze; the agent plans on it; the episode then
         # restarts from the same seed, hence the same maze.
+        t_maze = time.perf_counter()
         env.reset(seed=maze_seed, options=options)
         policy_fn = _make_policy_fn(env, agent, budget=budget, seed=maze_seed)
         row = run_episode(env, policy_fn, seed=maze_seed, options=options)
         row["index"] = i
+        row["unsolvable_kind"] = options.get("unsolvable") or None
+        row["wall_time_s"] = time.perf_counter() - t_maze
         rows.append(row)
         if progress is not None:
             progress(i + 1, len(episodes))
+    difficulty = None
     if env is not None:
+        difficulty = None if layouts is not None else getattr(env.unwrapped, "difficulty", None)
         env.close()
-    return summarize(rows, wall_time_s=time.perf_counter() - t0), rows
+    return summarize(rows, wall_time_s=time.perf_counter() - t0) | {"difficulty": difficulty}, rows
 
 
 def summarize(rows: list[dict], *, wall_time_s: float) -> dict:
@@ -215,7 +228,15 @@ def summarize(rows: list[dict], *, wall_time_s: float) -> dict:
     solvable = [r for r in rows if r["solvable"]]
     unsolv = [r for r in rows if not r["solvable"]]
     solved = [r for r in solvable if r["solved"]]
+    # Realised tilts over the optimal policy's expected tilts, over the solved mazes
+    # the tilt MDP has an optimum for (a physical maze with a grid path may have none).
     ratios = [r["moves"] / r["optimal_moves"] for r in solved if r["optimal_moves"]]
+    optima = [r["optimal_moves"] for r in solvable if r["optimal_moves"] is not None]
+
+    def refusal(kind):
+        some = [r for r in unsolv if r.get("unsolvable_kind") == kind]
+        return sum(r["refused"] for r in some) / len(some) if some else None
+
     return {
         "n": len(rows),
         "solvable_n": len(solvable),
@@ -228,7 +249,11 @@ def summarize(rows: list[dict], *, wall_time_s: float) -> dict:
         "refusal_rate": (sum(r["refused"] for r in unsolv) / len(unsolv)) if unsolv else None,
         # Refusing a solvable maze is an error too (a camera world may misread one).
         "false_refusals": sum(r["refused"] for r in solvable),
+        "refusal_rate_sealed": refusal("sealed"),
+        "refusal_rate_cut": refusal("cut"),
+        "optimal_moves_mean": float(np.mean(optima)) if optima else None,
         "wall_time_s": wall_time_s,
+        "wall_time_per_maze_s": wall_time_s / len(rows) if rows else None,
     } | _physics_summary(rows)
 
 

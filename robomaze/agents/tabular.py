@@ -66,14 +66,18 @@ def _policy_from_q(model: TabularModel, q: np.ndarray, info: dict, tie_tol: floa
 
 
 def value_iteration(model: TabularModel, *, gamma: float = 0.99, tol: float = 1e-10,
-                    max_iters: int = 100_000) -> TabularPolicy:
-    """Synchronous value iteration, vectorised over states, actions and successors."""
+                    max_iters: int = 100_000, v0: np.ndarray | None = None) -> TabularPolicy:
+    """Synchronous value iteration, vectorised over states, actions and successors.
+
+    ``v0`` warm-starts the values (a replanner's previous solution); the fixed
+    point, hence the policy, does not depend on it.
+    """
     if not 0.0 < gamma <= 1.0:
         raise ValueError(f"gamma must lie in (0, 1], got {gamma}")
     succ, prob, reward = model.succ, model.prob, model.reward
     cont = gamma * prob * ~model.terminal[succ]  # discounted continuation weight per successor
     expected_r = (prob * reward).sum(axis=2)
-    v = np.zeros(model.n_states)
+    v = np.zeros(model.n_states) if v0 is None else np.asarray(v0, dtype=float).copy()
     for it in range(1, max_iters + 1):
         q = expected_r + (cont * v[succ]).sum(axis=2)
         v_new = q.max(axis=1)

@@ -26,7 +26,8 @@ def world_env(world: str) -> str:
 
 def _maze_for(args) -> Maze:
     if args.layout in (None, "random"):
-        return generate(args.size, kind=args.kind, seed=args.seed, unsolvable=args.unsolvable)
+        return generate(args.size, kind=args.kind, seed=args.seed, unsolvable=args.unsolvable,
+                        difficulty=args.difficulty, action_set=args.action_set)
     if args.unsolvable:
         raise ValueError("--unsolvable only applies to generated mazes (--layout random)")
     return Maze.from_file(args.layout)
@@ -79,15 +80,17 @@ def solve(args) -> int:
     else:
         print(_path_text(maze, [tuple(c) for c in result["rest_cells"]]))
         if result["refused"]:
-            print("no path from start to goal under tilt dynamics: refusing to move")
+            print("no path from start to goal: refusing to move" if args.world != "grid" else
+                  "no policy reaches the goal with probability 1 under tilt dynamics: refusing to move")
         else:
+            opt = result["optimal_moves"]
             print(f"{'solved' if result['solved'] else 'NOT solved'} in {result['moves']} tilts "
-                  f"(optimal {result['optimal_moves']}): {' '.join(result['actions'])}")
+                  f"(optimal {'n/a' if opt is None else f'{opt:.2f}'} expected): {' '.join(result['actions'])}")
     return 0 if (result["solved"] or result["refused"]) else 1
 
 
 def _world_kwargs(args) -> dict:
-    kw = {}
+    kw = {"action_set": args.action_set}
     if getattr(args, "video", None):
         kw["render_mode"] = "rgb_array"
     return kw
@@ -115,7 +118,8 @@ def _figures(maze, policy, directory, args) -> list[str]:
 
 def eval_command(args) -> int:
     layouts = load_layouts(args.layouts) if args.layouts else None
-    env_kwargs = {} if layouts is not None else {"size": args.size, "kind": args.kind}
+    env_kwargs = {} if layouts is not None else {"size": args.size, "kind": args.kind,
+                                                 "difficulty": args.difficulty}
     env_kwargs.update(_world_kwargs(args))
 
     def progress(done, total):
@@ -125,7 +129,7 @@ def eval_command(args) -> int:
     summary, rows = evaluate(world_env(args.world), args.agent, seed=args.seed, budget=args.budget,
                              mazes=args.mazes, unsolvable=args.unsolvable, layouts=layouts,
                              env_kwargs=env_kwargs, progress=progress)
-    summary.update(world=args.world, agent=args.agent, seed=args.seed)
+    summary.update(world=args.world, agent=args.agent, seed=args.seed, action_set=args.action_set)
     if args.json:
         print(json.dumps(summary))
     else:

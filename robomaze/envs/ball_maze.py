@@ -8,19 +8,12 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from robomaze.envs.maze_episodes import apply_reset_options, episode_maze
-from robomaze.maze import (
-    ACTION_NAMES,
-    KINDS,
-    Maze,
-    as_maze,
-    directions,
-    generate,
-    optimal_moves,
-    roll,
-    tilt_model,
-)
+from robomaze.envs.maze_episodes import (apply_reset_options, check_difficulty, check_unsolvable, episode_maze,
+                                         episode_step_limit)
+from robomaze.maze import KINDS, Maze, as_maze, optimal_moves, roll, tilt_model
+from robomaze.maze.generate import validate
 from robomaze.maze.physics import CAMERAS, TIMESTEP, BallMazeWorld
+from robomaze.maze.tilt import draw_move, n_actions
 
 ACTION_MODES = ("macro", "continuous")
 OBS_MODES = ("state", "pixels")
@@ -44,11 +37,17 @@ class BallMazeEnv(gym.Env):
     ## Action Space
 
     ``action_mode="macro"`` (default): ``Discrete(5)``, the thesis's control
-    space, 0 a random tilt, 1 NE, 2 NW, 3 SW, 4 SE (``action_set="all"``:
-    ``Discrete(9)`` adds 5 N, 6 E, 7 S, 8 W). One step tilts the board by
-    ``tilt_deg`` per axis (diagonals: ``diagonal_ratio`` times that on the
-    east-west axis), waits until the ball rests (speed below 1 cm/s for 0.1 s)
-    or ``max_wait`` seconds pass, and levels the board.
+    space, 0 a random tilt (an axis tilt N, E, S or W drawn from
+    ``self.np_random``, as in every maze world: `robomaze.maze.tilt`), 1 NE,
+    2 NW, 3 SW, 4 SE (``action_set="all"``: ``Discrete(9)`` adds 5 N, 6 E,
+    7 S, 8 W; ``action_set="pulse"``: ``Discrete(13)`` adds 9..12 the axis
+    pulses pN, pE, pS, pW). One step tilts the board by ``tilt_deg`` per axis
+    (diagonals: ``diagonal_ratio`` times that on the east-west axis), waits
+    until the ball rests (speed below 1 cm/s for 0.1 s) or ``max_wait``
+    seconds pass, and levels the board. A pulse (`robomaze.maze.pulse`) tilts
+    by half ``tilt_deg`` along half a sine of a fixed duration calibrated once
+    per board so that a ball at rest rolls one cell, levels, and waits for
+    the ball to stop: the ball can stop mid-corridor.
 
     ``action_mode="continuous"``: ``Box(-1, 1, (2,))``, target tilt rates
     (CyberRunner-style): component 0 lowers the east side, component 1 the north
@@ -80,21 +79,34 @@ class BallMazeEnv(gym.Env):
 
     Board level and at rest; the ball at rest on the centre of the start cell.
     Without a fixed ``layout`` each ``reset`` generates a maze from
-    ``self.np_random`` (labmaze, ``kind``), solvable under tilt dynamics unless
-    ``unsolvable=True``.
+    ``self.np_random`` (``kind``, start and goal placed by ``difficulty`` on
+    the tilt MDP, `robomaze.maze.generate`); ``unsolvable`` ("sealed" / True,
+    or "cut") draws one with no grid path.
 
     ## Episode End
 
-    Terminated when the ball enters the goal pocket. Truncated after
-    ``max_steps`` steps (default 100 tilts in macro mode, 1500 steps = 30 s in
-    continuous mode); the registry adds no other limit.
+    Terminated when the ball enters the goal pocket. Truncated in macro mode
+    after 3x the maze's ``optimal_moves`` tilts (rounded up, at least 10; 3x
+    the grid path's length in cells when the tilt MDP has no optimum, 100
+    without a path: `robomaze.maze.tilt.step_limit`), in continuous mode after
+    1500 steps (30 s); ``max_steps`` overrides both. The registry adds no other
+    limit.
+
+    ``solvable`` (and ``info["solvable"]``) is the thesis's rule for a
+    physical board: a grid path joins start and goal. A robot cannot know
+    whether physics will get the ball there, so a maze with a path is
+    attempted and a physical failure is a failure, not a refusal.
+    ``optimal_moves`` is the tilt MDP's optimal expected tilts (None when the
+    MDP reaches the goal with probability below 1).
 
     ## Arguments
 
     ``layout`` (a `Maze`, layout text, a file path or a list map), or ``size``
-    (16) and ``kind`` ("perfect", "rooms", "braided") for generated mazes;
+    (16) and ``kind`` ("perfect", "rooms", "braided", "kruskal", "division")
+    for generated mazes; ``difficulty`` ("hard") and ``min_moves`` (None);
     ``unsolvable`` (False); ``action_mode`` ("macro"); ``obs_mode`` ("state");
-    ``render_mode`` ("rgb_array" or None); ``action_set`` ("diagonal");
+    ``render_mode`` ("rgb_array" or None); ``action_set`` ("diagonal", "all"
+    or "pulse");
     ``model`` ("mdp": `tabular_model()` is the exact tilt MDP; "reachable":
     the tilt MDP with every transition the ball can physically make from the
     start measured on a noise-free copy of this board,
@@ -110,13 +122,13 @@ class BallMazeEnv(gym.Env):
     ``render_camera`` ("eye"), ``render_width`` / ``render_height`` (480 / 360),
     ``render_dt`` (1/8 s: in macro mode ``render()`` returns the frames taken
     every ``render_dt`` simulated seconds during the last tilt);
-    ``goal_reward``, ``step_cost``, ``time_cost``; ``min_moves`` (4);
-    ``board_size`` (0.30 m); ``timestep`` (0.002 s); ``max_steps``.
+    ``goal_reward``, ``step_cost``, ``time_cost``;
+    ``board_size`` (0.30 m); ``timestep`` (0.002 s); ``max_steps`` (None).
 
-    ``reset(options=...)`` accepts ``layout`` (same shape), ``kind`` and
-    ``unsolvable``. ``info`` always carries ``ball_cell``, ``ball_xy``,
-    ``moves``, ``solvable``, ``optimal_moves``, ``layout_hash`` and
-    ``sim_time``; a macro step adds ``executed``, ``path``, ``settled``,
+    ``reset(options=...)`` accepts ``layout`` (same shape), ``kind``,
+    ``difficulty`` and ``unsolvable``. ``info`` always carries ``ball_cell``,
+    ``ball_xy``, ``moves``, ``solvable``, ``optimal_moves``, ``max_steps``,
+    ``layout_hash`` and ``sim_time``; a macro step adds ``executed``, ``path``, ``settled``,
     ``mdp_rest_cell`` (the tilt MDP's prediction) and ``mdp_agrees``.
     ``env.unwrapped.sim_time`` is the simulated time since reset and
     ``env.unwrapped.dt`` the simulated time of a continuous step.
@@ -128,7 +140,8 @@ class BallMazeEnv(gym.Env):
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 8}
 
-    def __init__(self, layout: Any = None, *, size: int = 16, kind: str = "perfect", unsolvable: bool = False,
+    def __init__(self, layout: Any = None, *, size: int = 16, kind: str = "perfect", unsolvable: bool | str = False,
+                 difficulty: str = "hard",
                  action_mode: str = "macro", obs_mode: str = "state", render_mode: str | None = None,
                  action_set: str = "diagonal", model: str = "mdp", samples: int = 1, tilt_deg: float = 6.0,
                  diagonal_ratio: float = 0.8, max_wait: float = 3.0, tilt_noise: float = 0.5,
@@ -136,7 +149,7 @@ class BallMazeEnv(gym.Env):
                  frame_skip: int = 8, camera: str = "top", width: int = 84, height: int = 84,
                  render_camera: str = "eye", render_width: int = 480, render_height: int = 360,
                  render_dt: float = 1 / 8, goal_reward: float = 1.0, step_cost: float = 0.01,
-                 time_cost: float = 0.001, min_moves: int = 4, board_size: float = 0.30,
+                 time_cost: float = 0.001, min_moves: int | None = None, board_size: float = 0.30,
                  timestep: float = TIMESTEP, max_steps: int | None = None):
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"unknown render_mode {render_mode!r}: expected one of {self.metadata['render_modes']}")
@@ -159,34 +172,37 @@ class BallMazeEnv(gym.Env):
         self.tilt_noise = float(np.radians(tilt_noise))
         if max_steps is not None and max_steps < 1:
             raise ValueError(f"max_steps must be >= 1, got {max_steps}")
-        self._dirs = directions(action_set)
+        self._n_actions = n_actions(action_set)
         self.action_set, self.action_mode, self.obs_mode, self.model_kind = action_set, action_mode, obs_mode, model
         self.samples = int(samples)
         self.fixed_layout = as_maze(layout) if layout is not None else None
-        if self.fixed_layout is None:
-            generate(size, kind=kind, seed=0, min_moves=min_moves)  # validates size early
+        self.difficulty = check_difficulty(difficulty)
+        self.min_moves = None if min_moves is None else int(min_moves)
+        if self.fixed_layout is None:  # validates size and difficulty early
+            validate(size, kind=kind, difficulty=self.difficulty, min_moves=self.min_moves)
         self.shape = self.fixed_layout.shape if self.fixed_layout is not None else (int(size), int(size))
-        self.kind, self.unsolvable = kind, bool(unsolvable)
+        self.kind, self.unsolvable = kind, check_unsolvable(unsolvable)
         self.goal_reward, self.step_cost, self.time_cost = float(goal_reward), float(step_cost), float(time_cost)
-        self.min_moves = int(min_moves)
         self.render_mode = render_mode
         self.camera, self.width, self.height = camera, int(width), int(height)
         self.render_camera, self.render_width, self.render_height = render_camera, int(render_width), int(render_height)
         self.render_dt = float(render_dt)
         self.frame_skip = int(frame_skip)
         self.max_tilt_rate = float(np.radians(max_tilt_rate))
-        self.max_steps = int(max_steps) if max_steps is not None else (100 if action_mode == "macro" else 1500)
+        self.max_steps_arg = None if max_steps is None else int(max_steps)
+        if self.max_steps_arg is None and action_mode == "continuous":
+            self.max_steps_arg = 1500
+        self.max_steps = self.max_steps_arg if self.max_steps_arg is not None else 100
         self._world_kwargs = dict(timestep=float(timestep), tilt_deg=float(tilt_deg), max_wait=float(max_wait),
                                   diagonal_ratio=float(diagonal_ratio), board_size=float(board_size))
         self.dt = float(timestep) * self.frame_skip
         # A probe world validates the physical arguments and sizes the spaces.
-        probe = BallMazeWorld(self.fixed_layout or generate(self.shape[0], kind=kind, seed=0, min_moves=min_moves),
-                              **self._world_kwargs)
+        probe = BallMazeWorld(self.fixed_layout or _open_board(self.shape), **self._world_kwargs)
         h, w = self.shape
         hx, hy = probe.geo.half_extent
         lim = probe.tilt_limit
         if action_mode == "macro":
-            self.action_space = spaces.Discrete(len(self._dirs) + 1)
+            self.action_space = spaces.Discrete(self._n_actions)
         else:
             self.action_space = spaces.Box(-1.0, 1.0, (2,), dtype=np.float32)
         if obs_mode == "state":
@@ -221,6 +237,7 @@ class BallMazeEnv(gym.Env):
                 self._model_cache = None
             # Per-maze quantities, computed once per layout (not per reset or step).
             self._optimal = optimal_moves(maze, action_set=self.action_set)
+            self._path_exists = maze.connected  # the thesis's rule for refusing: no grid path
             self._dist = maze.bfs_distances(maze.goal)
             self._dist_rows = self._dist.tolist()  # Python ints: the per-step lookups skip numpy
             # Every cell's (row, col) as int64: copying one beats building one from a tuple.
@@ -230,6 +247,7 @@ class BallMazeEnv(gym.Env):
             self._goal = np.array(maze.goal, dtype=np.int64)
             self._goal_xy = self.world.geo.cell_center(maze.goal)
         self.maze = maze
+        self.max_steps = episode_step_limit(self, self._optimal, maze)
         self.world.reset()
         self._t0 = self.world.time
         self._bind_world()
@@ -259,20 +277,26 @@ class BallMazeEnv(gym.Env):
 
     def _step_macro(self, a: int):
         w = self.world
-        k = a - 1 if a > 0 else int(self.np_random.integers(len(self._dirs)))
+        move, name = draw_move(a, self.action_set, self.np_random)
         start = w.ball_cell
-        expected, _, _ = roll(self.maze, start, self._dirs[k])
+        expected, _, _ = roll(self.maze, start, move)
         self._frames = []
         on_frame = self._grab if self.render_mode == "rgb_array" else None
         offset = self.np_random.normal(0.0, self.tilt_noise, 2) if self.tilt_noise > 0 else (0.0, 0.0)
-        res = w.macro_tilt(self._dirs[k], on_frame=on_frame, frame_dt=self.render_dt, offset=offset)
+        if move.pulse:
+            from robomaze.maze.pulse import pulse_hold, pulse_tilt
+
+            res = pulse_tilt(w, move.direction, hold=pulse_hold(w), on_frame=on_frame, frame_dt=self.render_dt,
+                             offset=offset)
+        else:
+            res = w.macro_tilt(move.direction, on_frame=on_frame, frame_dt=self.render_dt, offset=offset)
         if on_frame is not None:
             self._grab(w)
         self._captured = res.captured
         r_goal = self.goal_reward if res.captured else 0.0
         r_step = 0.0 if res.captured else -self.step_cost
         info = self._info()
-        info.update(executed=ACTION_NAMES[k + 1], path=res.path, settled=res.settled, mdp_rest_cell=expected,
+        info.update(executed=name, path=res.path, settled=res.settled, mdp_rest_cell=expected,
                     mdp_agrees=res.rest_cell == expected, reward_goal=r_goal, reward_step=r_step,
                     reward_progress=0.0)
         trunc = not res.captured and self.moves >= self.max_steps
@@ -301,8 +325,8 @@ class BallMazeEnv(gym.Env):
         xy = q[self._sqb]
         obs = {"ball": self._cell_arrays[cell].copy(), "ball_xy": xy, "ball_vel": w._v[self._svb].copy(),
                "tilt": q[self._sqt], "goal": self._goal.copy(), "goal_xy": self._goal_xy.copy()}
-        info = {"ball_cell": cell, "ball_xy": xy.copy(), "moves": self.moves, "solvable": self._optimal is not None,
-                "optimal_moves": self._optimal, "layout_hash": self._layout_hash,
+        info = {"ball_cell": cell, "ball_xy": xy.copy(), "moves": self.moves, "solvable": self._path_exists,
+                "optimal_moves": self._optimal, "max_steps": self.max_steps, "layout_hash": self._layout_hash,
                 "sim_time": float(w.data.time) - self._t0,
                 "reward_goal": r_goal, "reward_step": r_step, "reward_progress": r_prog}
         trunc = not captured and self.moves >= self.max_steps
@@ -348,8 +372,8 @@ class BallMazeEnv(gym.Env):
 
     @property
     def solvable(self) -> bool:
-        """Whether the current maze can be solved under the tilt MDP."""
-        return self._optimal is not None
+        """Whether the robot attempts the current maze: a grid path joins start and goal (the thesis's rule)."""
+        return self._path_exists
 
     def tabular_model(self):
         """A model to plan on: the exact tilt MDP, or one sampled from this board's physics."""
@@ -388,5 +412,13 @@ class BallMazeEnv(gym.Env):
     def _info(self, cell=None, ball_xy=None):
         w = self.world
         return {"ball_cell": w.ball_cell if cell is None else cell, "ball_xy": w.ball_xy if ball_xy is None else ball_xy,
-                "moves": self.moves, "solvable": self._optimal is not None, "optimal_moves": self._optimal,
-                "layout_hash": self._layout_hash, "sim_time": float(w.data.time) - self._t0}
+                "moves": self.moves, "solvable": self._path_exists, "optimal_moves": self._optimal,
+                "max_steps": self.max_steps, "layout_hash": self._layout_hash, "sim_time": float(w.data.time) - self._t0}
+
+
+def _open_board(shape) -> Maze:
+    """A walled box of ``shape``: the probe world that sizes the spaces before a maze is drawn."""
+    h, w = shape
+    walls = np.zeros((h, w), dtype=bool)
+    walls[0, :] = walls[-1, :] = walls[:, 0] = walls[:, -1] = True
+    return Maze(walls, (1, 1), (h - 2, w - 2))

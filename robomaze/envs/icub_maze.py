@@ -10,8 +10,8 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from robomaze.envs.maze_episodes import apply_reset_options, episode_maze
-from robomaze.maze.tilt import AXIS_DIRECTIONS
+from robomaze.envs.maze_episodes import apply_reset_options, check_difficulty, episode_maze, episode_step_limit
+from robomaze.maze.tilt import AXIS_DIRECTIONS, draw_move
 from robomaze.maze import (
     ACTION_NAMES,
     KINDS,
@@ -56,10 +56,8 @@ class IcubMazeEnv(gym.Env):
     control space). The random tilt lowers one side of the board, N, E, S or W
     drawn from the env's RNG (``info["executed"]`` names it): a tilt about one
     board axis, a move the four diagonals cannot make (a ball rolling straight
-    along a corridor, or stopping in an open room). This differs from
-    TiltMaze-v0 and BallMaze-v0, whose random tilt is still one of the four
-    diagonals: there an axis tilt would let value iteration bet on luck and
-    beat the deterministic optimum those envs are scored against. Each board axis tilts by
+    along a corridor, or stopping in an open room). All three maze worlds
+    share this definition (`robomaze.maze.tilt`). Each board axis tilts by
     ``tilt_deg``; an arm motion takes ``move_time`` seconds each way; the wait ends when the ball rests (speed
     under 1 cm/s for 0.1 s) or after ``max_wait`` seconds.
 
@@ -88,7 +86,11 @@ class IcubMazeEnv(gym.Env):
     ## Episode End
 
     Terminated when the goal pocket captures the ball (true physics, not the
-    vision's reading). Truncated after ``max_steps`` tilts.
+    vision's reading). Truncated after 3x the maze's ``optimal_moves`` tilts
+    (rounded up, at least 10; `robomaze.maze.tilt.step_limit`), or after
+    ``max_steps`` tilts when given. The robot refuses (``solvable`` False)
+    only when the grid it read has no path from start to goal (the thesis's
+    rule); a maze with a path is attempted.
 
     ## Arguments
 
@@ -105,8 +107,8 @@ class IcubMazeEnv(gym.Env):
     frame (scene camera beside the eye's view with the vision overlay),
     ``render_dt`` (0.25 s: ``render()`` after a step returns the frames taken
     every ``render_dt`` simulated seconds during that tilt); ``goal_reward``,
-    ``step_cost``; ``min_moves`` (4); ``board_size`` (0.24 m); ``max_steps``
-    (100).
+    ``step_cost``; ``difficulty`` ("hard") and ``min_moves`` (4) of generated
+    mazes; ``board_size`` (0.24 m); ``max_steps`` (None: the maze's limit).
 
     ``reset(options=...)`` accepts ``layout`` (same shape), ``kind`` and
     ``unsolvable``. ``info`` carries the ground truth for evaluation only:
@@ -135,7 +137,7 @@ class IcubMazeEnv(gym.Env):
                  tilt_deg: float = 6.0, diagonal_ratio: float = 0.8, move_time: float = 0.5, max_wait: float = 3.0, width: int = 480, height: int = 360,
                  render_width: int = 320, render_height: int = 240, render_dt: float = 0.25,
                  goal_reward: float = 1.0, step_cost: float = 0.01, min_moves: int = 4,
-                 board_size: float = BOARD_SIZE, max_steps: int = 100):
+                 board_size: float = BOARD_SIZE, max_steps: int | None = None, difficulty: str = "hard"):
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"unknown render_mode {render_mode!r}: expected one of {self.metadata['render_modes']}")
         for label, value, allowed in (("obs_mode", obs_mode, OBS_MODES), ("kind", kind, KINDS),
@@ -149,8 +151,9 @@ class IcubMazeEnv(gym.Env):
         self._model_cache = None
         if render_dt <= 0:
             raise ValueError(f"render_dt must be > 0 s, got {render_dt}")
-        if max_steps < 1:
+        if max_steps is not None and max_steps < 1:
             raise ValueError(f"max_steps must be >= 1, got {max_steps}")
+        self.difficulty = check_difficulty(difficulty)
         for label, v in (("width", width), ("height", height), ("render_width", render_width),
                          ("render_height", render_height)):
             if int(v) != v or not 32 <= v <= 960:
@@ -167,7 +170,8 @@ class IcubMazeEnv(gym.Env):
         self.render_mode = render_mode
         self.width, self.height = int(width), int(height)
         self.render_width, self.render_height, self.render_dt = int(render_width), int(render_height), float(render_dt)
-        self.max_steps = int(max_steps)
+        self.max_steps_arg = None if max_steps is None else int(max_steps)
+        self.max_steps = self.max_steps_arg if self.max_steps_arg is not None else 100
         self._world_kwargs = dict(tilt_deg=float(tilt_deg), diagonal_ratio=float(diagonal_ratio),
                                   move_time=float(move_time), max_wait=float(max_wait), board_size=float(board_size))
         # A probe world validates the physical arguments (IK of every tilt included).
@@ -211,6 +215,7 @@ class IcubMazeEnv(gym.Env):
         self.world.reset()
         self._t0 = self.world.time
         self._optimal = optimal_moves(maze, action_set="diagonal")
+        self.max_steps = episode_step_limit(self, self._optimal, maze)
         self.moves = 0
         self.arm_motions = 0
         self._captured = False
@@ -227,12 +232,8 @@ class IcubMazeEnv(gym.Env):
             raise ValueError(f"invalid action {action!r} for {self.action_space}")
         if self._captured:
             raise RuntimeError("the episode has ended (ball captured): call reset()")
-        a = int(action)
-        if a > 0:
-            d, name = self._dirs[a - 1], ACTION_NAMES[a]
-        else:
-            k = int(self.np_random.integers(len(AXIS_DIRECTIONS)))
-            d, name = AXIS_DIRECTIONS[k], ACTION_NAMES[len(self._dirs) + 1 + k]
+        move, name = draw_move(int(action), "diagonal", self.np_random)
+        d = move.direction
         w = self.world
         expected, _, _ = roll(self.maze, w.ball_cell, d)
         self._frames = []
@@ -275,8 +276,8 @@ class IcubMazeEnv(gym.Env):
     def solvable(self) -> bool:
         """Whether the planner sees a path: on the vision's grid in "vision" mode."""
         if self.obs_mode == "vision":
-            return self.vision_maze is not None and optimal_moves(self.vision_maze, action_set="diagonal") is not None
-        return self._optimal is not None
+            return self.vision_maze is not None and self.vision_maze.connected
+        return self.maze.connected
 
     def tabular_model(self):
         """The model the robot plans on, for the maze it knows: the one its eye read
@@ -508,7 +509,7 @@ class IcubMazeEnv(gym.Env):
         maze_ok = vm is not None and bool(np.array_equal(vm.walls, self.maze.walls)) and \
             tuple(vm.start) == tuple(self.maze.start) and tuple(vm.goal) == tuple(self.maze.goal)
         return {"ball_cell": tuple(w.ball_cell), "ball_xy": w.ball_xy, "moves": self.moves,
-                "solvable": self._optimal is not None, "optimal_moves": self._optimal,
+                "solvable": self.maze.connected, "optimal_moves": self._optimal, "max_steps": self.max_steps,
                 "layout_hash": self.maze.layout_hash, "sim_time": self.sim_time,
                 "vision_cell": tuple(self._vision_cell), "vision_ok": bool(self._vision_ok),
                 "vision_error": self._vision_error, "vision_failures": self.vision_failures,

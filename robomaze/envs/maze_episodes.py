@@ -1,20 +1,42 @@
-"""Which maze an episode of a ball-maze env plays: shared by every maze world.
+"""Which maze an episode of a ball-maze env plays, and how long it may last: shared by every maze world.
 
 A fixed ``layout`` (constructor or ``reset(options={"layout": ...})``), or a maze
-generated from the env's ``np_random`` (``size``, ``kind``, ``unsolvable``).
+generated from the env's ``np_random`` (``size``, ``kind``, ``difficulty``,
+``min_moves``, ``unsolvable``). The step limit is `robomaze.maze.tilt.step_limit`
+(3x the maze's optimal expected tilts, rounded up, at least 10) unless the env
+was given ``max_steps``.
 """
 
 from __future__ import annotations
 
 from robomaze.maze import KINDS, Maze, as_maze, generate
+from robomaze.maze.generate import DIFFICULTIES, UNSOLVABLE_KINDS
+from robomaze.maze.tilt import step_limit
 
-RESET_OPTIONS = frozenset({"layout", "kind", "unsolvable"})
+RESET_OPTIONS = frozenset({"layout", "kind", "unsolvable", "difficulty"})
+
+
+def check_unsolvable(value):
+    """``unsolvable`` as the generator takes it: False, "sealed" or "cut" (True = "sealed")."""
+    if value is True:
+        return "sealed"
+    if value in (False, None):
+        return False
+    if value not in UNSOLVABLE_KINDS:
+        raise ValueError(f"unknown unsolvable {value!r}: expected True, False or one of {UNSOLVABLE_KINDS}")
+    return value
+
+
+def check_difficulty(value: str) -> str:
+    if value not in DIFFICULTIES:
+        raise ValueError(f"unknown difficulty {value!r}: expected one of {DIFFICULTIES}")
+    return value
 
 
 def apply_reset_options(env, options: dict | None) -> None:
     """Validate ``reset`` options and store them on ``env`` (they hold for later episodes too).
 
-    ``env`` carries ``kind``, ``unsolvable``, ``fixed_layout`` and ``shape``.
+    ``env`` carries ``kind``, ``unsolvable``, ``difficulty``, ``fixed_layout`` and ``shape``.
     """
     options = dict(options or {})
     unknown = set(options) - RESET_OPTIONS
@@ -25,7 +47,9 @@ def apply_reset_options(env, options: dict | None) -> None:
             raise ValueError(f"unknown kind {options['kind']!r}: expected one of {KINDS}")
         env.kind = options["kind"]
     if "unsolvable" in options:
-        env.unsolvable = bool(options["unsolvable"])
+        env.unsolvable = check_unsolvable(options["unsolvable"])
+    if "difficulty" in options:
+        env.difficulty = check_difficulty(options["difficulty"])
     if "layout" in options:
         maze = as_maze(options["layout"])
         if maze.shape != env.shape:
@@ -39,4 +63,11 @@ def episode_maze(env, *, action_set: str = "diagonal") -> Maze:
     if env.fixed_layout is not None:
         return env.fixed_layout
     return generate(env.shape[0], kind=env.kind, seed=int(env.np_random.integers(2**31 - 1)),
-                    min_moves=env.min_moves, unsolvable=env.unsolvable, action_set=action_set)
+                    difficulty=getattr(env, "difficulty", "hard"), min_moves=getattr(env, "min_moves", None),
+                    unsolvable=env.unsolvable, action_set=action_set)
+
+
+def episode_step_limit(env, optimal, maze: Maze) -> int:
+    """``env.max_steps`` when the user set one, else the maze's own limit."""
+    fixed = getattr(env, "max_steps_arg", None)
+    return int(fixed) if fixed is not None else step_limit(optimal, maze)

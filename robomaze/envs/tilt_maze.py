@@ -8,18 +8,11 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from robomaze.envs.maze_episodes import apply_reset_options, episode_maze
-from robomaze.maze import (
-    ACTION_NAMES,
-    KINDS,
-    Maze,
-    as_maze,
-    directions,
-    generate,
-    optimal_moves,
-    roll,
-    tilt_model,
-)
+from robomaze.envs.maze_episodes import (apply_reset_options, check_difficulty, check_unsolvable, episode_maze,
+                                         episode_step_limit)
+from robomaze.maze import KINDS, Maze, as_maze, optimal_moves, roll, tilt_model
+from robomaze.maze.generate import validate
+from robomaze.maze.tilt import draw_move, n_actions
 from robomaze.maze.draw import draw_maze
 
 
@@ -46,7 +39,13 @@ class TiltMazeEnv(gym.Env):
     ## Action Space
 
     ``Discrete(5)``: 0 random tilt, 1 NE, 2 NW, 3 SW, 4 SE (the thesis's control
-    space). With ``action_set="all"``, ``Discrete(9)`` adds 5 N, 6 E, 7 S, 8 W.
+    space). The random tilt is an axis tilt N, E, S or W drawn from
+    ``self.np_random`` (``info["executed"]`` names it), the same in every maze
+    world (`robomaze.maze.tilt` says why). With ``action_set="all"``,
+    ``Discrete(9)`` adds 5 N, 6 E, 7 S, 8 W; ``action_set="pulse"``,
+    ``Discrete(13)``, adds 9..12 the axis pulses pN, pE, pS, pW: the ball rolls
+    at most one cell (`robomaze.maze.tilt.PULSE_CELLS`), so it can stop
+    mid-corridor.
 
     ## Observation Space
 
@@ -63,30 +62,41 @@ class TiltMazeEnv(gym.Env):
     ## Starting State
 
     The ball rests on the maze's start cell. Without a fixed ``layout`` each
-    ``reset`` generates a maze from ``self.np_random`` (labmaze, ``kind``), solvable
-    under tilt dynamics unless ``unsolvable=True`` (goal sealed off).
+    ``reset`` generates a maze from ``self.np_random`` (``kind``; start and goal
+    placed by ``difficulty``, `robomaze.maze.generate`), which some policy
+    solves with probability 1 unless ``unsolvable`` ("sealed" / True: the goal
+    walled in; "cut": a wall segment separates it from the start).
 
     ## Episode End
 
-    Terminated when the ball is captured by the goal pocket. Truncated by the
-    registry's ``max_episode_steps`` (100 tilts). An unsolvable maze only ends by
-    truncation: an agent that checks ``info["solvable"]`` should refuse to start.
+    Terminated when the ball is captured by the goal pocket. Truncated after
+    3x the maze's ``optimal_moves`` tilts, rounded up and at least 10 (100 when
+    the maze is unsolvable; `robomaze.maze.tilt.step_limit`), or after
+    ``max_steps`` tilts when given. An unsolvable maze only ends by truncation:
+    an agent that checks ``info["solvable"]`` should refuse to start. Here the
+    MDP is the world, so "solvable" means some policy reaches the goal with
+    probability 1.
 
     ## Arguments
 
     ``layout``: a `Maze`, layout text, a layout file path or a list map (fixed
-    maze); ``size`` (16) and ``kind`` ("perfect", "rooms", "braided") for generated
-    mazes; ``unsolvable`` (False); ``action_set`` ("diagonal" or "all"); ``slip``
-    (0.0): probability that a tilt is replaced by a random one; ``goal_reward``,
-    ``step_cost``; ``min_moves`` (4): fewest tilts between generated start and
-    goal; ``render_mode`` (None), or "rgb_array"; ``cell_px`` (16) pixels per cell.
+    maze); ``size`` (16) and ``kind`` ("perfect", "rooms", "braided", "kruskal",
+    "division") for generated mazes; ``difficulty`` ("hard"; or "medium",
+    "easy") and ``min_moves`` (None: the difficulty's floor) of the generated
+    start and goal; ``unsolvable`` (False; True or "sealed", "cut");
+    ``action_set`` ("diagonal", "all" or "pulse"); ``slip`` (0.0): probability
+    that a tilt is replaced by the random tilt (action 0); ``goal_reward``,
+    ``step_cost``; ``max_steps`` (None: the maze's step limit);
+    ``render_mode`` (None), or "rgb_array"; ``cell_px`` (16) pixels per cell.
 
-    ``reset(options=...)`` accepts ``layout`` (same shape as the env's), ``kind``
-    and ``unsolvable`` for that episode and later ones.
+    ``reset(options=...)`` accepts ``layout`` (same shape as the env's), ``kind``,
+    ``difficulty`` and ``unsolvable`` for that episode and later ones.
 
     ``info`` always carries ``ball_cell``, ``moves``, ``solvable``,
-    ``optimal_moves`` (None when unsolvable) and ``layout_hash``; after a step also
-    ``executed`` (the tilt that happened) and ``path`` (the cells rolled through).
+    ``optimal_moves`` (the optimal policy's expected tilts from the start, a
+    float; None when unsolvable), ``max_steps`` (this episode's limit) and
+    ``layout_hash``; after a step also ``executed`` (the tilt that happened) and
+    ``path`` (the cells rolled through).
 
     ## Version History
 
@@ -95,10 +105,10 @@ class TiltMazeEnv(gym.Env):
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 4}
 
-    def __init__(self, layout: Any = None, *, size: int = 16, kind: str = "perfect", unsolvable: bool = False,
-                 action_set: str = "diagonal", slip: float = 0.0, goal_reward: float = 1.0,
-                 step_cost: float = 0.01, min_moves: int = 4, render_mode: str | None = None,
-                 cell_px: int = 16):
+    def __init__(self, layout: Any = None, *, size: int = 16, kind: str = "perfect", unsolvable: bool | str = False,
+                 difficulty: str = "hard", action_set: str = "diagonal", slip: float = 0.0,
+                 goal_reward: float = 1.0, step_cost: float = 0.01, min_moves: int | None = None,
+                 max_steps: int | None = None, render_mode: str | None = None, cell_px: int = 16):
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"unknown render_mode {render_mode!r}: expected one of {self.metadata['render_modes']}")
         if kind not in KINDS:
@@ -107,17 +117,24 @@ class TiltMazeEnv(gym.Env):
             raise ValueError(f"slip must lie in [0, 1], got {slip}")
         if cell_px < 2:
             raise ValueError(f"cell_px must be >= 2, got {cell_px}")
-        self._dirs = directions(action_set)
+        if max_steps is not None and (int(max_steps) != max_steps or max_steps < 1):
+            raise ValueError(f"max_steps must be an integer >= 1, got {max_steps!r}")
         self.action_set = action_set
+        n_act = n_actions(action_set)
+        self.difficulty = check_difficulty(difficulty)
+        self.unsolvable = check_unsolvable(unsolvable)
+        self.min_moves = None if min_moves is None else int(min_moves)
         self.fixed_layout = as_maze(layout) if layout is not None else None
-        if self.fixed_layout is None:
-            generate(size, kind=kind, seed=0, min_moves=min_moves)  # validates size early
+        if self.fixed_layout is None:  # validates size and difficulty early
+            validate(size, kind=kind, difficulty=self.difficulty, min_moves=self.min_moves)
         self.shape = self.fixed_layout.shape if self.fixed_layout is not None else (int(size), int(size))
-        self.kind, self.unsolvable, self.slip = kind, bool(unsolvable), float(slip)
-        self.goal_reward, self.step_cost, self.min_moves = float(goal_reward), float(step_cost), int(min_moves)
+        self.kind, self.slip = kind, float(slip)
+        self.max_steps_arg = None if max_steps is None else int(max_steps)
+        self.max_steps = self.max_steps_arg
+        self.goal_reward, self.step_cost = float(goal_reward), float(step_cost)
         self.render_mode, self.cell_px = render_mode, int(cell_px)
         h, w = self.shape
-        self.action_space = spaces.Discrete(len(self._dirs) + 1)
+        self.action_space = spaces.Discrete(n_act)
         self.observation_space = spaces.Dict({
             "ball": spaces.MultiDiscrete([h, w]),
             "goal": spaces.MultiDiscrete([h, w]),
@@ -133,7 +150,8 @@ class TiltMazeEnv(gym.Env):
         super().reset(seed=seed)
         apply_reset_options(self, options)
         self.maze = episode_maze(self, action_set=self.action_set)
-        self._optimal = optimal_moves(self.maze, action_set=self.action_set)
+        self._optimal = optimal_moves(self.maze, action_set=self.action_set, slip=self.slip)
+        self.max_steps = episode_step_limit(self, self._optimal, self.maze)
         self.ball = self.maze.start
         self.moves = 0
         self._last_path = [self.ball]
@@ -144,19 +162,17 @@ class TiltMazeEnv(gym.Env):
             raise RuntimeError("call reset() before step()")
         if not self.action_space.contains(action):
             raise ValueError(f"invalid action {action!r} for {self.action_space}")
-        a = int(action)
-        k = a - 1
-        if a == 0 or (self.slip > 0.0 and self.np_random.random() < self.slip):
-            k = int(self.np_random.integers(len(self._dirs)))
-        rest, path, captured = roll(self.maze, self.ball, self._dirs[k])
+        move, name = draw_move(int(action), self.action_set, self.np_random, self.slip)
+        rest, path, captured = roll(self.maze, self.ball, move)
         self.ball = rest
         self.moves += 1
         self._last_path = path
         r_goal = self.goal_reward if captured else 0.0
         r_step = 0.0 if captured else -self.step_cost
         info = self._info()
-        info.update(executed=ACTION_NAMES[k + 1], path=path, reward_goal=r_goal, reward_step=r_step)
-        return self._obs(), r_goal + r_step, captured, False, info
+        info.update(executed=name, path=path, reward_goal=r_goal, reward_step=r_step)
+        trunc = not captured and self.moves >= self.max_steps
+        return self._obs(), r_goal + r_step, captured, trunc, info
 
     def render(self):
         if self.render_mode != "rgb_array" or self.maze is None:
@@ -183,4 +199,4 @@ class TiltMazeEnv(gym.Env):
 
     def _info(self):
         return {"ball_cell": tuple(self.ball), "moves": self.moves, "solvable": self._optimal is not None,
-                "optimal_moves": self._optimal, "layout_hash": self.maze.layout_hash}
+                "optimal_moves": self._optimal, "max_steps": self.max_steps, "layout_hash": self.maze.layout_hash}

@@ -3,13 +3,14 @@
 No Gymnasium and no learning in here (see DESIGN.md, "Imports run one way").
 """
 
-from .generate import KINDS, generate
+from .generate import DIFFICULTIES, KINDS, UNSOLVABLE_KINDS, generate
 from .layout import Cell, Maze, MazeFormatError, as_maze, bfs_distances, load_layouts, rasterize
-from .tilt import (ACTION_NAMES, ACTION_SETS, TabularModel, can_reach_goal, directions, moves_to_goal, optimal_moves,
-                   roll, roll_all, solvable, tilt_model)
+from .tilt import (ACTION_NAMES, ACTION_SETS, MOVES, Move, TabularModel, can_reach_goal, directions, expected_moves,
+                   moves, moves_to_goal, optimal_moves, roll, roll_all, solvable, step_limit, tilt_model)
 
 __all__ = [
-    "ACTION_NAMES", "ACTION_SETS", "Cell", "KINDS", "Maze", "MazeFormatError", "TabularModel", "as_maze",
-    "bfs_distances", "can_reach_goal", "directions", "generate", "load_layouts", "moves_to_goal", "optimal_moves",
-    "rasterize", "roll", "roll_all", "solvable", "tilt_model",
+    "ACTION_NAMES", "ACTION_SETS", "Cell", "DIFFICULTIES", "KINDS", "MOVES", "Maze", "MazeFormatError", "Move",
+    "TabularModel", "UNSOLVABLE_KINDS", "as_maze", "bfs_distances", "can_reach_goal", "directions",
+    "expected_moves", "generate", "load_layouts", "moves", "moves_to_goal", "optimal_moves", "rasterize", "roll",
+    "roll_all", "solvable", "step_limit", "tilt_model",
 ]

@@ -1,34 +1,69 @@
-"""Seeded maze generation on top of labmaze (DeepMind Lab's maze generator).
+"""Seeded maze generation: labmaze's kinds, Kruskal and recursive division, placed by difficulty.
 
 Kinds:
 
 * ``"perfect"``: labmaze's corridor maze with no rooms and no extra connections
   (a spanning tree of corridors: exactly one corridor route between two cells).
-* ``"rooms"``: up to four rectangular rooms joined by corridors.
-* ``"braided"``: a corridor maze with extra connections, hence loops.
+* ``"rooms"``: up to four rectangular rooms joined by corridors (labmaze).
+* ``"braided"``: a corridor maze with extra connections, hence loops (labmaze).
+* ``"kruskal"``: a perfect maze with one-cell corridors from randomised
+  Kruskal's algorithm (robomaze's own, a few lines: labmaze has none).
+* ``"division"``: recursive division (chambers split by walls with one-cell
+  doors), the other classic way people draw perfect mazes.
 
-labmaze only makes odd-sized grids; an even size ``n`` is generated at ``n - 1``
-and padded with one more wall row (south) and column (east), so any size >= 7
-works. Start and goal are placed by robomaze (not by labmaze's spawn tokens) so
-that the maze is solvable *under tilt dynamics* (`robomaze.maze.tilt.solvable`),
-with at least ``min_moves`` tilts between them when the layout allows it.
+Mazes live on a grid of odd size (cells at odd coordinates, walls between); an
+even size ``n`` is generated at ``n - 1`` and padded with one more wall row
+(south) and column (east), so any size >= 7 works.
+
+Start and goal are placed by robomaze (not by labmaze's spawn tokens) from the
+tilt MDP's optimal *expected* tilts (`robomaze.maze.tilt.expected_moves`,
+action 0's random axis tilt included):
+
+* ``difficulty="easy"``: a random goal, the start from the harder half of the
+  cells that reach it almost surely, at least ``min_moves`` (4) tilts away
+  (robomaze's behaviour before difficulties existed);
+* ``"medium"``: the start from the hardest quarter, at least 6 tilts;
+* ``"hard"`` (the default of the envs and of `robomaze eval`): over
+  ``_HARD_GOALS`` random goals per layout, the start/goal pair with the most
+  expected tilts, at least 8 (the random agent's solve rate at this setting is
+  published on envs/maze/README.md).
+
+Medium and hard starts are *reliable*: from there the optimal policy
+finishes within the episode's step limit (3x its expected tilts) with
+probability >= 0.95 (`robomaze.maze.tilt.finish_probability`, exact on the
+chain). Without this rule the hardest starts are those from which only a
+lucky random tilt leads on; their tilt counts are heavy-tailed (median about
+3/4 of the mean), so even the optimal policy would miss the step limit a few
+times in a hundred and "hard" would score luck, not planning.
+
+An explicit ``min_moves`` raises the floor of any difficulty. Unsolvable mazes
+(``unsolvable=`` ``"sealed"``: the goal's four neighbours walled; ``"cut"``: one
+wall segment far from the goal, on the start's side, separates the two; ``True``
+means ``"sealed"``) have no grid path at all, so every world must refuse them.
 """
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
-from .layout import Maze
-from .tilt import moves_to_goal
+from .layout import Maze, bfs_distances
+from .tilt import expected_moves_model, finish_probability, greedy_policy, step_limit, tilt_model
 
-KINDS = ("perfect", "rooms", "braided")
+KINDS = ("perfect", "rooms", "braided", "kruskal", "division")
+DIFFICULTIES = ("easy", "medium", "hard")
+UNSOLVABLE_KINDS = ("sealed", "cut")
+# Fewest expected tilts between start and goal per difficulty.
+MIN_MOVES = {"easy": 4, "medium": 6, "hard": 8}
+_HARD_GOALS = 8
+_RELIABLE = 0.95  # medium / hard: P(optimal policy solves within the step limit)
 _MAX_TRIES = 64
 
 
-def _labmaze_walls(size: int, kind: str, seed: int) -> np.ndarray:
+def _labmaze_walls(odd: int, kind: str, seed: int) -> np.ndarray:
     import labmaze  # imported lazily: labmaze is only needed to generate
 
-    odd = size if size % 2 == 1 else size - 1
     common = dict(height=odd, width=odd, random_seed=int(seed), spawns_per_room=0, objects_per_room=0)
     if kind == "perfect":
         m = labmaze.RandomMaze(max_rooms=0, simplify=False, extra_connection_probability=0.0, **common)
@@ -36,61 +71,233 @@ def _labmaze_walls(size: int, kind: str, seed: int) -> np.ndarray:
         room_max = max(3, min(7, (odd - 3) // 3))
         m = labmaze.RandomMaze(max_rooms=4, room_min_size=3, room_max_size=room_max, simplify=True,
                                extra_connection_probability=0.05, **common)
-    elif kind == "braided":
+    else:  # braided
         m = labmaze.RandomMaze(max_rooms=0, simplify=False, extra_connection_probability=0.25, **common)
-    else:
-        raise ValueError(f"unknown maze kind {kind!r}: expected one of {KINDS}")
     grid = np.array([list(row) for row in str(m.entity_layer).splitlines() if row != ""])
     walls = grid == "*"
     if walls.shape != (odd, odd):
         raise RuntimeError(f"labmaze returned a {walls.shape} grid for size {odd}")
+    return walls
+
+
+def kruskal_walls(odd: int, rng: np.random.Generator) -> np.ndarray:
+    """A perfect maze by randomised Kruskal: knock down walls between cells of different sets."""
+    k = (odd - 1) // 2
+    walls = np.ones((odd, odd), dtype=bool)
+    walls[1::2, 1::2] = False
+    parent = list(range(k * k))
+
+    def find(i: int) -> int:
+        while parent[i] != i:
+            parent[i] = parent[parent[i]]
+            i = parent[i]
+        return i
+
+    edges = [(r, c, r, c + 1) for r in range(k) for c in range(k - 1)] + \
+            [(r, c, r + 1, c) for r in range(k - 1) for c in range(k)]
+    for j in rng.permutation(len(edges)):
+        r0, c0, r1, c1 = edges[j]
+        a, b = find(r0 * k + c0), find(r1 * k + c1)
+        if a != b:
+            parent[a] = b
+            walls[r0 + r1 + 1, c0 + c1 + 1] = False
+    return walls
+
+
+def division_walls(odd: int, rng: np.random.Generator) -> np.ndarray:
+    """A perfect maze by recursive division: split each chamber by a wall with one door."""
+    walls = np.zeros((odd, odd), dtype=bool)
+    walls[0, :] = walls[-1, :] = walls[:, 0] = walls[:, -1] = True
+    stack = [(1, 1, odd - 2, odd - 2)]  # chamber rows r0..r1, cols c0..c1 (odd bounds)
+    while stack:
+        r0, c0, r1, c1 = stack.pop()
+        h, w = r1 - r0 + 1, c1 - c0 + 1
+        if h < 3 or w < 3:
+            continue
+        horizontal = h > w or (h == w and rng.random() < 0.5)
+        if horizontal:
+            wr = int(rng.choice(np.arange(r0 + 1, r1, 2)))  # a wall on an even row
+            walls[wr, c0:c1 + 1] = True
+            walls[wr, int(rng.choice(np.arange(c0, c1 + 1, 2)))] = False  # the door, on a cell column
+            stack += [(r0, c0, wr - 1, c1), (wr + 1, c0, r1, c1)]
+        else:
+            wc = int(rng.choice(np.arange(c0 + 1, c1, 2)))
+            walls[r0:r1 + 1, wc] = True
+            walls[int(rng.choice(np.arange(r0, r1 + 1, 2))), wc] = False
+            stack += [(r0, c0, r1, wc - 1), (r0, wc + 1, r1, c1)]
+    return walls
+
+
+def layout_walls(size: int, kind: str, seed: int) -> np.ndarray:
+    """The wall grid of one ``size`` x ``size`` layout of ``kind`` (no start or goal)."""
+    if kind not in KINDS:
+        raise ValueError(f"unknown maze kind {kind!r}: expected one of {KINDS}")
+    odd = size if size % 2 == 1 else size - 1
+    if kind in ("perfect", "rooms", "braided"):
+        walls = _labmaze_walls(odd, kind, seed)
+    elif kind == "kruskal":
+        walls = kruskal_walls(odd, np.random.default_rng(seed))
+    else:
+        walls = division_walls(odd, np.random.default_rng(seed))
     if odd != size:
         walls = np.pad(walls, ((0, 1), (0, 1)), constant_values=True)
     return walls
 
 
-def generate(size: int = 16, *, kind: str = "perfect", seed: int = 0, min_moves: int = 4,
-             unsolvable: bool = False, action_set: str = "diagonal") -> Maze:
-    """A seeded maze of ``size`` x ``size`` cells; same arguments, same maze.
-
-    ``unsolvable=True`` seals the goal off: its four neighbours become walls, so no
-    tilt (nor any path) can reach it. Used to test that agents refuse to start.
-    """
+def _check(size, kind, difficulty, min_moves, unsolvable) -> str | None:
     if int(size) != size or size < 7:
         raise ValueError(f"maze size must be an integer >= 7, got {size!r}")
     if kind not in KINDS:
         raise ValueError(f"unknown maze kind {kind!r}: expected one of {KINDS}")
-    if min_moves < 1:
-        raise ValueError(f"min_moves must be >= 1, got {min_moves}")
-    size = int(size)
+    if difficulty not in DIFFICULTIES:
+        raise ValueError(f"unknown difficulty {difficulty!r}: expected one of {DIFFICULTIES}")
+    if min_moves is not None and (int(min_moves) != min_moves or min_moves < 1):
+        raise ValueError(f"min_moves must be an integer >= 1, got {min_moves!r}")
+    if unsolvable is True:
+        return "sealed"
+    if unsolvable in (False, None):
+        return None
+    if unsolvable not in UNSOLVABLE_KINDS:
+        raise ValueError(f"unknown unsolvable kind {unsolvable!r}: expected True, False or one of {UNSOLVABLE_KINDS}")
+    return unsolvable
+
+
+def validate(size: int, *, kind: str = "perfect", difficulty: str = "easy", min_moves: int | None = None,
+             unsolvable: bool | str = False) -> None:
+    """The argument checks of `generate` without generating (ValueError naming the problem)."""
+    _check(size, kind, difficulty, min_moves, unsolvable)
+
+
+def _seal(walls: np.ndarray, goal) -> np.ndarray:
+    walls = walls.copy()
+    for dr, dc in ((-1, 0), (1, 0), (0, -1), (0, 1)):
+        r, c = goal[0] + dr, goal[1] + dc
+        if 0 <= r < walls.shape[0] and 0 <= c < walls.shape[1]:
+            walls[r, c] = True
+    return walls
+
+
+def _cut(walls: np.ndarray, start, goal) -> np.ndarray | None:
+    """Wall off the start from the goal with one short wall segment far from the goal.
+
+    Walks the shortest path from the start's end (the first quarter of it) and
+    blocks the first cell whose blocking disconnects the two; failing that, a
+    cell on the path plus its free side neighbours (a segment across a room).
+    Returns None when no such segment exists.
+    """
+    m = Maze(walls, start, goal)
+    path = m.shortest_path()
+    if path is None or len(path) < 8:
+        return None
+    far = path[1: max(2, len(path) // 4)]
+    for cell in far:
+        w = walls.copy()
+        w[cell] = True
+        if bfs_distances(w, start)[goal] < 0:
+            return w
+    for i, cell in enumerate(far):
+        nxt = path[path.index(cell) + 1]
+        dr, dc = nxt[0] - cell[0], nxt[1] - cell[1]
+        w = walls.copy()
+        # A segment perpendicular to the path's direction, through `cell`, wall to wall.
+        for sgn in (1, -1):
+            r, c = cell
+            while 0 <= r < w.shape[0] and 0 <= c < w.shape[1] and not walls[r, c] and (r, c) != start:
+                w[r, c] = True
+                r, c = r + sgn * dc, c + sgn * dr
+        if not w[start] and not w[goal] and bfs_distances(w, start)[goal] < 0:
+            return w
+    return None
+
+
+def generate(size: int = 16, *, kind: str = "perfect", seed: int = 0, difficulty: str = "easy",
+             min_moves: int | None = None, unsolvable: bool | str = False,
+             action_set: str = "diagonal") -> Maze:
+    """A seeded maze of ``size`` x ``size`` cells; same arguments, same maze.
+
+    ``difficulty`` and ``min_moves`` place start and goal (module docstring);
+    ``unsolvable`` ("sealed", "cut", True = "sealed") builds a maze with no grid
+    path from start to goal, of the same difficulty before it is cut off.
+    Raises ValueError when the layouts of this size cannot hold the difficulty.
+    """
+    how = _check(size, kind, difficulty, min_moves, unsolvable)
+    # Mazes are immutable and generation is a pure function of the arguments: an
+    # env that resets twice on one seed (plan, then act) generates once.
+    return _generate(int(size), kind, int(seed), difficulty, None if min_moves is None else int(min_moves),
+                     how, action_set)
+
+
+@functools.lru_cache(maxsize=512)
+def _generate(size: int, kind: str, seed: int, difficulty: str, min_moves: int | None, how: str | None,
+              action_set: str) -> Maze:
+    floor = max(MIN_MOVES[difficulty], int(min_moves) if min_moves is not None else 0)
+    if difficulty == "easy" and min_moves is not None:
+        floor = int(min_moves)
     rng = np.random.default_rng(np.random.SeedSequence([int(seed), size, KINDS.index(kind)]))
+    best_seen = 0.0
     for _ in range(_MAX_TRIES):
-        walls = _labmaze_walls(size, kind, int(rng.integers(2**31 - 1)))
+        walls = layout_walls(size, kind, int(rng.integers(2**31 - 1)))
         free = np.argwhere(~walls)
         if len(free) < 4:
             continue
-        goal = tuple(int(v) for v in free[rng.integers(len(free))])
-        if unsolvable:
-            walls = walls.copy()
-            for dr, dc in ((-1, 0), (1, 0), (0, -1), (0, 1)):
-                r, c = goal[0] + dr, goal[1] + dc
-                if 0 <= r < size and 0 <= c < size:
-                    walls[r, c] = True
-            candidates = [tuple(int(v) for v in p) for p in np.argwhere(~walls) if tuple(p) != goal]
-            if not candidates:
+        n_goals = _HARD_GOALS if difficulty == "hard" else 1
+        goals = [tuple(int(v) for v in free[i]) for i in rng.choice(len(free), size=min(n_goals, len(free)),
+                                                                   replace=False)]
+        placed = None
+        for goal in goals:
+            other = tuple(free[0]) if tuple(free[0]) != goal else tuple(free[1])
+            probe = Maze(walls, other, goal)
+            model = tilt_model(probe, action_set=action_set)
+            value = expected_moves_model(model)
+            dist = np.full(walls.shape, np.nan)
+            dist[model.cells[:, 0], model.cells[:, 1]] = value
+            ok = np.isfinite(dist) & (dist > 0)
+            if not ok.any():
                 continue
-            start = candidates[rng.integers(len(candidates))]
-            return Maze(walls, start, goal, name=f"{kind}-{size}-s{seed}-sealed")
-        probe = Maze(walls, tuple(free[0]) if tuple(free[0]) != goal else tuple(free[1]), goal)
-        dist = moves_to_goal(probe, action_set=action_set)
-        reachable = dist[dist > 0]
-        if reachable.size == 0 or reachable.max() < min_moves:
+            if difficulty != "easy":
+                # Reliable starts only: the optimal policy finishes within the episode's
+                # step limit (3x its expected tilts) with probability >= _RELIABLE. The
+                # hardest starts are otherwise those where only a lucky random tilt leads
+                # on; their tilt counts are heavy-tailed (median about 3/4 of the mean),
+                # so "hard" would score luck rather than planning.
+                limits = np.array([step_limit(float(v)) for v in value[np.isfinite(value)]])
+                f = finish_probability(model, greedy_policy(model, value), int(limits.max()))
+                fin = np.zeros(model.n_states, dtype=bool)
+                fin[np.isfinite(value)] = f[limits, np.flatnonzero(np.isfinite(value))] >= _RELIABLE
+                good = np.zeros(walls.shape, dtype=bool)
+                good[model.cells[:, 0], model.cells[:, 1]] = fin
+                ok &= good
+            top = float(dist[ok].max())
+            best_seen = max(best_seen, top)
+            if top < floor:
+                continue
+            if difficulty == "hard":
+                if placed is None or top > placed[0]:
+                    cand = np.argwhere(ok & (dist >= top - 1e-9))
+                    placed = (top, goal, cand)
+            else:
+                q = 0.5 if difficulty == "easy" else 0.75
+                lo = max(floor, float(np.quantile(dist[ok], q)))
+                placed = (top, goal, np.argwhere(ok & (dist >= lo - 1e-9)))
+                break
+        if placed is None:
             continue
-        # Starts from the harder half of the reachable cells (in tilts), never
-        # easier than min_moves.
-        floor = max(min_moves, int(np.median(reachable)))
-        cand = np.argwhere(dist >= floor)
+        _, goal, cand = placed
         r, c = cand[rng.integers(len(cand))]
-        return Maze(walls, (int(r), int(c)), goal, name=f"{kind}-{size}-s{seed}")
-    raise RuntimeError(f"could not place start and goal {min_moves}+ tilts apart in a {size}x{size} "
-                       f"{kind} maze after {_MAX_TRIES} layouts (seed {seed}); lower min_moves")
+        start = (int(r), int(c))
+        name = f"{kind}-{size}-s{seed}-{difficulty}"
+        if how == "sealed":
+            walls2 = _seal(walls, goal)
+            cand2 = [tuple(int(v) for v in p) for p in np.argwhere(~walls2) if tuple(p) != goal]
+            if walls2[start]:
+                start = cand2[rng.integers(len(cand2))]
+            return Maze(walls2, start, goal, name=name + "-sealed")
+        if how == "cut":
+            walls2 = _cut(walls, start, goal)
+            if walls2 is None:
+                continue
+            return Maze(walls2, start, goal, name=name + "-cut")
+        return Maze(walls, start, goal, name=name)
+    raise ValueError(f"a {size}x{size} {kind} maze cannot hold difficulty {difficulty!r} (>= {floor} expected "
+                     f"tilts between start and goal) with action set {action_set!r}: the most found in "
+                     f"{_MAX_TRIES} layouts is {best_seen:.1f}; use a lower difficulty or min_moves, or a larger size")

@@ -1,0 +1,170 @@
+"""The pulse: the wrist tilts the board briefly and levels it, so the ball rolls a short way and stops.
+
+A sustained tilt (`robomaze.maze.physics.BallMazeWorld.macro_tilt`) lets the
+ball roll until it rests against a wall, so in a one-cell corridor it passes
+every side opening. A pulse ramps the board to the tilt, holds it for
+``hold`` seconds, ramps it back to level and waits for the ball to rest on the
+level board (its rolling drag stops it). The hold is a fixed time per board,
+chosen by `calibrate_hold` so that a ball starting at rest travels one cell
+(`robomaze.maze.tilt.PULSE_CELLS`, the tilt MDP's rule); the robot knows the
+cell size from the grid it reads, so the hold depends on the board, never on
+where the ball is. `pulse_agreement` measures how often physics ends a pulse
+in the cell the rule predicts.
+
+Pure world code: no Gymnasium (DESIGN.md's import rule).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .physics import BallMazeWorld, MacroResult
+from .tilt import PULSE_CELLS, roll
+
+
+PULSE_ANGLE_FRACTION = 0.5  # a pulse tilts half as far as a sustained tilt: a longer, servo-friendly pulse
+
+
+def pulse_tilt(world: BallMazeWorld, direction, *, hold: float, offset=(0.0, 0.0), on_frame=None,
+               frame_dt: float = 1 / 15, check_dt: float = 0.01) -> MacroResult:
+    """Tilt towards ``(d_row, d_col)`` by half the world's tilt along half a sine of ``hold``
+    seconds, back to level, then wait for the ball to rest (at most ``max_wait``)."""
+    if not 0.0 < hold <= 2.0:
+        raise ValueError(f"pulse period must lie in (0, 2] s, got {hold}")
+    ts = world.model.opt.timestep
+    chunk = max(1, int(round(check_dt / ts)))
+    fchunk = max(1, int(round(frame_dt / (chunk * ts)))) if on_frame else 0
+    t0 = world.time
+    path = [world.ball_cell]
+    captured = world.capture_check()
+    tilt = np.clip(np.array(world.tilt_for(direction, PULSE_ANGLE_FRACTION * world.tilt_rad))
+                   + np.asarray(offset, dtype=float),
+                   -world.tilt_limit, world.tilt_limit)
+    level = np.zeros(2)
+    ticks = 0
+
+    def target(t: float) -> np.ndarray:
+        # Half a sine: the board tilts and levels again within `hold` seconds;
+        # the level board's rolling drag then stops the ball.
+        if t >= hold:
+            return level
+        return tilt * np.sin(np.pi * t / hold)
+
+    need = max(1, int(round(0.1 / (chunk * ts))))
+    rest_ticks = 0
+    settled = False
+    act = world._act
+    while not captured:
+        t = world.time - t0
+        world.data.ctrl[act] = target(t)
+        world.step(chunk)
+        ticks += 1
+        if fchunk and ticks % fchunk == 0:
+            on_frame(world)
+        cell = world.ball_cell
+        if cell != path[-1]:
+            path.append(cell)
+        if world.capture_check():
+            captured = True
+            break
+        t = world.time - t0
+        if t > hold:
+            if float(np.hypot(*world.ball_vel)) < world.rest_speed:
+                rest_ticks += 1
+                if rest_ticks >= need:
+                    settled = True
+                    break
+            else:
+                rest_ticks = 0
+            if t > hold + world.max_wait:
+                break
+    world.data.ctrl[act] = level
+    if captured:
+        settled = True
+    return MacroResult(rest_cell=world.maze.goal if captured else world.ball_cell, path=path, captured=captured,
+                       settled=settled, duration=world.time - t0)
+
+
+def travel(world: BallMazeWorld, direction, hold: float, start_xy) -> float:
+    """How far (m) one pulse from rest at ``start_xy`` moves the ball along ``direction``."""
+    world.reset(ball_xy=start_xy)
+    before = world.ball_xy.copy()
+    pulse_tilt(world, direction, hold=hold)
+    d = world.ball_xy - before
+    dr, dc = direction
+    # board frame: +x east (col), +y north (-row)
+    return float(d[0] * dc - d[1] * dr)
+
+
+_HOLDS: dict = {}
+
+
+def pulse_hold(world: BallMazeWorld) -> float:
+    """`calibrate_hold` for this board, cached per board geometry and tilt (same board, same pulse)."""
+    key = (world.maze.shape, round(world.geo.cell, 9), round(world.tilt_rad, 9), world.model.opt.timestep)
+    if key not in _HOLDS:
+        _HOLDS[key] = calibrate_hold(world)
+    return _HOLDS[key]
+
+
+def calibrate_hold(world: BallMazeWorld, *, cells: float = PULSE_CELLS, lo: float = 0.005, hi: float = 0.6,
+                   iters: int = 12) -> float:
+    """The hold (s) after which a pulse moves a ball from rest at the centre of the board's
+    middle by ``cells`` cells (bisection on `travel`, along each axis direction, mean)."""
+    from .layout import Maze
+
+    geo = world.geo
+    want = cells * geo.cell
+    centre = np.zeros(2)
+    saved = world.maze
+    # Calibrate on the same board with its walls taken away (a free run), then put it back.
+    h, w = saved.shape
+    open_walls = np.zeros((h, w), dtype=bool)
+    open_walls[0, :] = open_walls[-1, :] = open_walls[:, 0] = open_walls[:, -1] = True
+    world = BallMazeWorld(Maze(open_walls, (1, 1), (h - 2, w - 2)), timestep=world.model.opt.timestep,
+                          tilt_deg=float(np.degrees(world.tilt_rad)), max_wait=world.max_wait,
+                          diagonal_ratio=world.diagonal_ratio, board_size=geo.cell * max(h, w) + 2 * geo.rim, rim=geo.rim,
+                          ball_frac=geo.ball_radius / geo.cell)
+    dirs = ((-1, 0), (0, 1), (1, 0), (0, -1))
+
+    def mean_travel(h):
+        return float(np.mean([travel(world, d, h, centre) for d in dirs]))
+
+    if mean_travel(hi) < want:
+        raise RuntimeError(f"a {hi} s pulse moves the ball less than {cells} cells on this board")
+    for _ in range(iters):
+        mid = 0.5 * (lo + hi)
+        if mean_travel(mid) < want:
+            lo = mid
+        else:
+            hi = mid
+    world.close()
+    return 0.5 * (lo + hi)
+
+
+def pulse_agreement(world: BallMazeWorld, hold: float, *, cells=None, seed: int = 0,
+                    jitter: float = 0.0) -> dict:
+    """Fraction of pulses (every free non-goal cell, or ``cells``, times the four axis
+    directions, ball at rest in the cell) whose physical rest cell is the rule's."""
+    from .tilt import PULSES
+
+    maze = world.maze
+    rng = np.random.default_rng(seed)
+    if cells is None:
+        cells = [tuple(int(v) for v in p) for p in np.argwhere(~maze.walls) if tuple(p) != maze.goal]
+    n = agree = 0
+    bad = []
+    room = max(0.0, 0.5 * world.geo.cell - world.geo.ball_radius - 1e-4)
+    for cell in cells:
+        for mv in PULSES:
+            expected, _, _ = roll(maze, cell, mv)
+            xy = world.geo.cell_center(cell) + rng.uniform(-1, 1, 2) * min(jitter * world.geo.cell, room)
+            world.reset(ball_xy=xy)
+            res = pulse_tilt(world, mv.direction, hold=hold)
+            n += 1
+            if res.rest_cell == expected:
+                agree += 1
+            else:
+                bad.append((cell, mv.direction, expected, res.rest_cell))
+    world.reset()
+    return {"n": n, "agree": agree, "fraction": agree / n if n else None, "disagreements": bad}
