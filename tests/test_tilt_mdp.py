@@ -3,8 +3,10 @@ from collections import deque
 import numpy as np
 import pytest
 
-from robomaze.maze import (KINDS, Maze, can_reach_goal, directions, generate, moves_to_goal, optimal_moves, roll,
-                           roll_all, solvable, tilt_model)
+from robomaze.maze import (ACTION_NAMES, ACTION_SETS, KINDS, Maze, can_reach_goal, directions, expected_moves,
+                           generate, moves, moves_to_goal, optimal_moves, roll, roll_all, solvable, step_limit,
+                           tilt_model)
+from robomaze.maze.tilt import AXIS_DIRECTIONS, almost_sure_states, draw_move, expected_moves_model, greedy_policy
 
 NE, NW, SW, SE = directions("diagonal")
 N, E, S, W = directions("all")[4:]
@@ -56,11 +58,12 @@ def test_vectorised_roll_matches_scalar_roll():
 
 
 def _bfs_moves(m, action_set="diagonal"):
+    """Fewest tilts with the deterministic actions 1..n (action 0 left out), by plain BFS over `roll`."""
     seen, q = {m.start: 0}, deque([m.start])
     while q:
         s = q.popleft()
-        for d in directions(action_set):
-            t, _, cap = roll(m, s, d)
+        for mv in moves(action_set):
+            t, _, cap = roll(m, s, mv)
             if cap:
                 return seen[s] + 1
             if t not in seen:
@@ -69,15 +72,117 @@ def _bfs_moves(m, action_set="diagonal"):
     return None
 
 
-def test_optimal_moves_matches_plain_bfs_over_rolls():
-    for seed in range(20):
+def test_deterministic_moves_to_goal_matches_plain_bfs_over_rolls():
+    for seed in range(12):
         for unsolv in (False, True):
             m = generate(16, kind=KINDS[seed % 3], seed=seed, unsolvable=unsolv)
-            for aset in ("diagonal", "all"):
-                assert optimal_moves(m, action_set=aset) == _bfs_moves(m, aset)
-                assert solvable(m, action_set=aset) == (_bfs_moves(m, aset) is not None)
+            for aset in ("diagonal", "all", "pulse"):
+                d = int(moves_to_goal(m, action_set=aset)[m.start])
+                assert (d if d >= 0 else None) == _bfs_moves(m, aset)
+                # The random tilt can only help: the expected optimum is never worse.
+                if d >= 0:
+                    assert optimal_moves(m, action_set=aset) <= d + 1e-9
 
 
+def test_expected_optimum_matches_monte_carlo_of_its_policy():
+    # A maze whose optimum needs the random tilt: its expectation is not an integer.
+    for seed in range(40):
+        m = generate(16, seed=seed, difficulty="hard")
+        opt = optimal_moves(m)
+        if abs(opt - round(opt)) > 1e-6:
+            break
+    else:
+        pytest.fail("no hard maze among 40 needs the random tilt")
+    model = tilt_model(m)
+    value = expected_moves_model(model)
+    pol = greedy_policy(model, value)
+    rng = np.random.default_rng(0)
+    s0 = model.state(m.start)
+    lengths = []
+    for _ in range(3000):
+        s, t = s0, 0
+        while not model.terminal[s]:
+            s, _, _ = model.sample(s, int(pol[s]), rng)
+            t += 1
+        lengths.append(t)
+    sem = np.std(lengths) / np.sqrt(len(lengths))
+    assert abs(np.mean(lengths) - opt) < 4 * sem
+    # And no action beats it: the Bellman equation holds with equality on the optimum.
+    vs = np.where(np.isfinite(value), value, 0.0)
+    q = 1.0 + (model.prob * vs[model.succ]).sum(axis=2)
+    ok, allowed = almost_sure_states(model)
+    live = ok & ~model.terminal
+    assert np.allclose(np.where(allowed, q, np.inf)[live].min(axis=1), value[live])
+
+
+def _chain(rows):
+    """A TabularModel from rows[s][a] = {successor: p}; state 2 is the goal."""
+    from robomaze.maze.tilt import TabularModel
+
+    n, na = len(rows), len(rows[0])
+    succ = np.zeros((n, na, 2), dtype=np.int64)
+    prob = np.zeros((n, na, 2))
+    for s_, row in enumerate(rows):
+        for a, dist in enumerate(row):
+            for k, (s2, p) in enumerate(dist.items()):
+                succ[s_, a, k], prob[s_, a, k] = s2, p
+    term = np.array([False, False, True])
+    return TabularModel(succ=succ, prob=prob, reward=np.zeros_like(prob), terminal=term,
+                        cells=np.array([[0, 0], [0, 1], [0, 2]]), index=np.array([[0, 1, 2]]))
+
+
+def test_almost_sure_excludes_a_random_move_that_may_fall_into_a_trap():
+    # state 0: action 0 goes to the goal or into trap 1 (absorbing), action 1 stays put
+    trap = {1: 1.0}
+    risky = _chain([[{2: 0.5, 1: 0.5}, {0: 1.0}], [trap, trap], [{2: 1.0}, {2: 1.0}]])
+    ok, allowed = almost_sure_states(risky)
+    assert not ok[0] and not ok[1] and ok[2]
+    assert np.isinf(expected_moves_model(risky)[0])
+    # add a slow but safe way: action 1 reaches the goal with probability 1/4 per try
+    safe = _chain([[{2: 0.5, 1: 0.5}, {0: 0.75, 2: 0.25}], [trap, trap], [{2: 1.0}, {2: 1.0}]])
+    ok, allowed = almost_sure_states(safe)
+    assert ok[0] and not allowed[0, 0] and allowed[0, 1]
+    assert np.isclose(expected_moves_model(safe)[0], 4.0)  # geometric, p = 1/4
+
+
+def test_action_sets_are_prefixes_of_one_action_list():
+    assert ACTION_SETS == {"diagonal": 5, "all": 9, "pulse": 13}
+    assert len(ACTION_NAMES) == 13 and ACTION_NAMES[0] == "random"
+    assert moves("all")[:4] == moves("diagonal") and moves("pulse")[:8] == moves("all")
+    assert all(mv.pulse for mv in moves("pulse")[8:]) and not any(mv.pulse for mv in moves("all"))
+    rng = np.random.default_rng(0)
+    for aset in ACTION_SETS:
+        drawn = {draw_move(0, aset, rng)[0].direction for _ in range(200)}
+        assert drawn == set(AXIS_DIRECTIONS)  # action 0: a random axis tilt in every set
+    with pytest.raises(ValueError, match="action_set"):
+        moves("eight")
+    with pytest.raises(ValueError, match="not in action set"):
+        draw_move(5, "diagonal", rng)
+
+
+def test_pulse_rolls_one_cell_and_stops_mid_corridor():
+    m = Maze.from_text("#########\n#S.....G#\n#########\n")
+    p_e = moves("pulse")[9]  # pE
+    rest, path, cap = roll(m, (1, 1), p_e)
+    assert rest == (1, 2) and path == [(1, 1), (1, 2)] and not cap
+    assert roll(m, (1, 1), moves("all")[5])[0] == (1, 7)  # the sustained E tilt rolls into the goal
+    table = roll_all(m.walls, m.goal, p_e)
+    assert tuple(table[1, 3]) == (1, 4) and tuple(table[1, 6]) == (1, 7)
+
+
+def test_one_cell_corridor_side_branch_needs_the_pulse():
+    # A side opening of a one-cell corridor: sustained tilts roll past it.
+    m = Maze.from_text("#######\n#S....#\n###.###\n###G###\n#######\n")
+    assert m.connected
+    assert optimal_moves(m, action_set="pulse") == 3  # pE, pE, then S drops into the goal
+    assert moves_to_goal(m, action_set="all")[m.start] == -1
+
+
+def test_step_limit_is_three_times_optimal_at_least_ten():
+    assert step_limit(20.0) == 60 and step_limit(3.0) == 10 and step_limit(10.2) == 31
+    m = Maze.from_text("#######\n#S....#\n###.###\n###G###\n#######\n")
+    assert step_limit(None, m) == 12  # no optimum: 3x the grid path's 4 cells
+    assert step_limit(None, generate(16, seed=0, unsolvable=True)) == 100  # no path at all
 def test_tilt_solvable_implies_connected_not_conversely():
     # Tilt dynamics are more restrictive than walking: a ball can't stop mid-corridor.
     corridor = Maze.from_text("#######\n#S.G..#\n#######\n")
@@ -98,9 +203,11 @@ def test_tilt_solvable_implies_connected_not_conversely():
 def test_moves_to_goal_is_consistent():
     m = generate(24, seed=2)
     d = moves_to_goal(m)
-    assert d[m.goal] == 0 and d[m.start] == optimal_moves(m)
-    assert np.array_equal(d >= 0, can_reach_goal(m))
-    assert (d[m.walls] == -1).all()
+    assert d[m.goal] == 0
+    assert d[m.start] < 0 or optimal_moves(m) <= d[m.start]
+    # Deterministic reach implies almost-sure reach (the random tilt is optional).
+    assert not ((d >= 0) & ~can_reach_goal(m)).any()
+    assert (d[m.walls] == -1).all() and not can_reach_goal(m)[m.walls].any()
 
 
 def test_generated_mazes_are_tilt_solvable_with_min_moves():
@@ -116,21 +223,25 @@ def test_tilt_model_probabilities_and_absorbing_goal():
     g = model.state(m.goal)
     assert model.terminal[g] and (model.succ[g] == g).all() and (model.reward[g] == 0).all()
     assert model.n_actions == 5
-    # action 0 = uniform over the four tilts
-    assert np.allclose(model.prob[:, 0], 0.25)
-    # action 1 (NE) executes NE with 1 - slip + slip/4
-    assert np.allclose(model.prob[:, 1, 0], 0.8 + 0.05)
+    live = ~model.terminal
+    # moves listed per action: NE, NW, SW, SE, then action 0's N, E, S, W
+    # action 0 = uniform over the four axis tilts, never a diagonal
+    assert np.allclose(model.prob[live, 0, :4], 0.0) and np.allclose(model.prob[live, 0, 4:], 0.25)
+    # action 1 (NE) executes NE with 1 - slip, else action 0's draw
+    assert np.allclose(model.prob[live, 1, 0], 0.8) and np.allclose(model.prob[live, 1, 4:], 0.05)
     with pytest.raises(ValueError, match="slip"):
         tilt_model(m, slip=1.5)
     with pytest.raises(ValueError, match="wall"):
         model.state((0, 0))
 
 
-def test_walkable_but_not_tilt_solvable():
+def test_walkable_goal_the_diagonals_miss_is_reached_by_the_random_axis_tilt():
     # The goal sits below the start in an open room: walking reaches it, but no
-    # diagonal tilt sequence ever rolls the ball over it; an axis tilt (S) does.
+    # diagonal tilt sequence ever rolls the ball over it; an axis tilt (S) does,
+    # so with action 0 (a random axis tilt) some policy gets there almost surely.
     m = Maze.from_text("#########\n#..S....#\n#..G..#.#\n#.....#.#\n###.#.#.#\n"
                        "#...#...#\n#...#...#\n#.......#\n#########\n")
     assert m.connected
-    assert not solvable(m) and optimal_moves(m) is None
+    assert moves_to_goal(m)[m.start] == -1
+    assert solvable(m) and optimal_moves(m) > 1
     assert solvable(m, action_set="all") and optimal_moves(m, action_set="all") == 1
