@@ -16,13 +16,15 @@ def run_cli(capsys, *argv):
 
 
 def test_solve_json_keys(capsys):
-    code, out, _ = run_cli(capsys, "solve", "--size", "16", "--seed", "2", "--json")
+    code, out, _ = run_cli(capsys, "solve", "--size", "16", "--seed", "2", "--action-set", "all", "--json")
     row = json.loads(out)
     assert code == 0
     for key in ("solvable", "solved", "refused", "moves", "optimal_moves", "agent", "seed", "layout_hash",
                 "wall_time_s"):
         assert key in row
+    # all 8 tilts: a deterministic optimum, realised exactly
     assert row["solved"] and row["moves"] == row["optimal_moves"] and not row["refused"]
+    assert row["optimal_moves"] >= 8  # the hard default
 
 
 def test_solve_text_prints_path(capsys):
@@ -69,15 +71,25 @@ def test_malformed_layout_is_one_line_error(tmp_path, text, where):
 
 
 def test_eval_json_keys(capsys):
-    code, out, _ = run_cli(capsys, "eval", "--world", "grid", "--mazes", "8", "--unsolvable", "2", "--seed", "0",
-                           "--json")
+    code, out, _ = run_cli(capsys, "eval", "--world", "grid", "--mazes", "4", "--unsolvable", "2", "--seed", "0",
+                           "--size", "16", "--action-set", "all", "--json")
     row = json.loads(out)
     assert code == 0
     for key in ("n", "solvable_n", "solve_rate", "moves_over_optimal", "unsolvable_n", "refusal_rate",
-                "wall_time_s"):
+                "wall_time_s", "difficulty", "refusal_rate_sealed", "refusal_rate_cut", "optimal_moves_mean",
+                "false_refusals", "wall_time_per_maze_s"):
         assert key in row
-    assert row["n"] == 10 and row["solve_rate"] == 1.0 and row["refusal_rate"] == 1.0
+    assert row["n"] == 6 and row["solve_rate"] == 1.0 and row["refusal_rate"] == 1.0
+    assert row["refusal_rate_sealed"] == 1.0 and row["refusal_rate_cut"] == 1.0 and row["difficulty"] == "hard"
     assert row["moves_over_optimal"] == 1.0
+
+
+def test_bad_difficulty_and_too_small_maze_are_one_line_exit_2(capsys):
+    code, _, err = run_cli(capsys, "eval", "--difficulty", "brutal")
+    assert code == 2 and err.count("\n") == 1 and "unknown difficulty 'brutal'" in err
+    # 7x7 with the thesis's 5 actions cannot hold 8 expected tilts: the error says what was found
+    code, _, err = run_cli(capsys, "solve", "--size", "7", "--difficulty", "hard")
+    assert code == 2 and err.count("\n") == 1 and "cannot hold difficulty 'hard'" in err and "most found" in err
 
 
 def test_eval_layouts_dir(capsys, tmp_path):

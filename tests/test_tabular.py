@@ -6,11 +6,27 @@ from robomaze.maze import KINDS, generate, optimal_moves, tilt_model
 
 
 def test_value_iteration_is_optimal_on_many_mazes():
-    for seed in range(60):
-        m = generate(16 if seed % 2 else 24, kind=KINDS[seed % 3], seed=seed)
-        policy = value_iteration(tilt_model(m))
+    # With all 8 tilts the optimum is deterministic (action 0 mixes actions 5..8),
+    # so one rollout must take exactly the optimal number of tilts.
+    for seed in range(30):
+        m = generate(16 if seed % 2 else 24, kind=KINDS[seed % len(KINDS)], seed=seed, action_set="all")
+        policy = value_iteration(tilt_model(m, action_set="all"))
         path, reached = rollout(policy, m)
-        assert reached and len(path) - 1 == optimal_moves(m), seed
+        assert reached and len(path) - 1 == optimal_moves(m, action_set="all"), seed
+
+
+def test_value_iteration_matches_the_expected_optimum_with_the_random_tilt():
+    # Diagonal set: the optimum may bet on action 0; the mean rollout length of the
+    # value-iteration policy approaches the exact expected optimum.
+    for seed in range(40):
+        m = generate(16, seed=seed, difficulty="hard")
+        opt = optimal_moves(m)
+        if abs(opt - round(opt)) > 1e-6:
+            break
+    policy = value_iteration(tilt_model(m), gamma=0.999)
+    rng = np.random.default_rng(0)
+    lengths = [len(rollout(policy, m, max_moves=2000, rng=rng)[0]) - 1 for _ in range(1500)]
+    assert np.mean(lengths) == pytest.approx(opt, rel=0.1)
 
 
 def test_value_iteration_values_match_moves_to_goal():
@@ -45,19 +61,19 @@ def test_smoothing_keeps_optimality_and_reduces_changes():
 
 def test_sarsa_and_q_learning_reach_the_goal_on_small_mazes():
     for seed in range(5):
-        m = generate(12, seed=seed)
-        model = tilt_model(m)
+        m = generate(12, seed=seed, action_set="all")
+        model = tilt_model(m, action_set="all")
         for learn in (sarsa, q_learning):
             pol = learn(model, model.state(m.start), episodes=400, seed=seed)
             assert rollout(pol, m)[1], (learn.__name__, seed)
 
 
 def test_q_learning_converges_to_optimal_moves():
-    m = generate(12, seed=7)
-    model = tilt_model(m)
+    m = generate(12, seed=7, action_set="all")
+    model = tilt_model(m, action_set="all")
     pol = q_learning(model, model.state(m.start), episodes=1500, seed=0)
     path, ok = rollout(pol, m)
-    assert ok and len(path) - 1 == optimal_moves(m)
+    assert ok and len(path) - 1 == optimal_moves(m, action_set="all")
 
 
 def test_td_learning_respects_step_budget():

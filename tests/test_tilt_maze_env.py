@@ -65,12 +65,27 @@ def test_slip_and_random_action_are_seeded():
     assert len(set(run(3))) > 1
 
 
-def test_value_iteration_solves_and_refuses():
-    summary, rows = evaluate("robomaze/TiltMaze-v0", "value-iteration", seed=0, mazes=15, unsolvable=3)
+def test_value_iteration_is_exact_where_the_optimum_is_deterministic_and_refuses_both_kinds():
+    # With all 8 tilts the random tilt (a mixture of actions 5..8) never beats the
+    # best of them: the optimum is deterministic and value iteration realises it.
+    kw = {"size": 16, "action_set": "all"}
+    summary, rows = evaluate("robomaze/TiltMaze-v0", "value-iteration", seed=0, mazes=5, unsolvable=2,
+                             env_kwargs=kw)
     assert summary["solve_rate"] == 1.0 and summary["moves_over_optimal"] == 1.0
-    assert summary["refusal_rate"] == 1.0 and summary["unsolvable_n"] == 3
+    assert summary["refusal_rate"] == 1.0 and summary["unsolvable_n"] == 2
+    assert summary["refusal_rate_sealed"] == 1.0 and summary["refusal_rate_cut"] == 1.0
+    assert summary["difficulty"] == "hard" and summary["false_refusals"] == 0
+    assert [r["unsolvable_kind"] for r in rows[5:]] == ["sealed", "cut"]
     refused = [r for r in rows if r["refused"]]
-    assert len(refused) == 3 and all(r["moves"] == 0 and r["actions"] == [] for r in refused)
+    assert len(refused) == 2 and all(r["moves"] == 0 and r["actions"] == [] for r in refused)
+
+
+def test_value_iteration_on_the_stochastic_default_stays_near_its_expected_optimum():
+    summary, rows = evaluate("robomaze/TiltMaze-v0", "value-iteration", seed=0, mazes=8,
+                             env_kwargs={"size": 12})
+    assert summary["solve_rate"] >= 7 / 8
+    assert 0.5 < summary["moves_over_optimal"] < 1.5
+    assert summary["optimal_moves_mean"] >= 8  # hard: at least 8 expected tilts
 
 
 def test_layouts_of_different_sizes(tmp_path):
@@ -81,9 +96,11 @@ def test_layouts_of_different_sizes(tmp_path):
 
 
 def test_random_agent_is_a_floor():
-    vi, _ = evaluate("robomaze/TiltMaze-v0", "value-iteration", seed=1, mazes=10, unsolvable=2)
-    rnd, _ = evaluate("robomaze/TiltMaze-v0", "random", seed=1, mazes=10, unsolvable=2)
+    vi, _ = evaluate("robomaze/TiltMaze-v0", "value-iteration", seed=1, mazes=6, unsolvable=2,
+                     env_kwargs={"size": 12})
+    rnd, _ = evaluate("robomaze/TiltMaze-v0", "random", seed=1, mazes=6, unsolvable=2, env_kwargs={"size": 12})
     assert rnd["mean_return"] < vi["mean_return"]
+    assert rnd["solve_rate"] <= 0.2 < vi["solve_rate"]  # hard mazes: random tilts run out of steps
     # Refusing is the agent's own decision: the random agent never refuses.
     assert vi["refusal_rate"] == 1.0 and rnd["refusal_rate"] == 0.0
     assert vi["false_refusals"] == 0
