@@ -44,7 +44,12 @@ def test_unsolvable_maze_is_refused_without_an_arm_motion():
     obs, info = e.reset(seed=1)
     q0 = e.world.arm_q
     assert not info["solvable"] and not e.solvable and info["optimal_moves"] is None
-    res = run_episode(e, None if not e.solvable else (lambda o, i: 1), seed=1)
+    # The agent's own hook decides, on what the eye read (no grid path there): it refuses.
+    from robomaze.agents.maze import make_policy
+
+    policy_fn = make_policy(e, "value-iteration", seed=1)
+    assert policy_fn is None
+    res = run_episode(e, policy_fn, seed=1)
     assert res["refused"] and res["moves"] == 0
     assert e.arm_motions == 0
     np.testing.assert_array_equal(e.world.arm_q, q0)

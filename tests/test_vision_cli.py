@@ -52,15 +52,15 @@ def test_vision_image_refuses_clearly(tmp_path, capsys):
 
 
 def test_vision_eval_synthetic_json(capsys):
-    assert main(["vision-eval", "--renderer", "synthetic", "--scenes", "4", "--seed", "1",
+    # Seed 2 hides a marker in 2 of the 4 scenes: both branches are exercised, unguarded.
+    assert main(["vision-eval", "--renderer", "synthetic", "--scenes", "4", "--seed", "2",
                  "--hide-marker-rate", "0.5", "--json"]) == 0
     res = json.loads(capsys.readouterr().out)
     assert EVAL_KEYS <= set(res)
     assert res["n"] == 4
-    if res["n_hidden_marker"]:
-        assert res["hidden_reported_rate"] == 1.0 and res["hidden_wrong_grid"] == 0
-    if res["n_read"]:
-        assert res["cell_accuracy"] == 1.0 and res["ball_cell_accuracy"] == 1.0
+    assert res["n_hidden_marker"] >= 1 and res["n_read"] >= 1
+    assert res["hidden_reported_rate"] == 1.0 and res["hidden_wrong_grid"] == 0
+    assert res["cell_accuracy"] == 1.0 and res["ball_cell_accuracy"] == 1.0
 
 
 @pytest.mark.parametrize("argv, match", [
