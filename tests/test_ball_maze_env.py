@@ -47,9 +47,19 @@ def test_value_iteration_on_the_mdp_solves_the_physical_board():
 
 
 def test_unsolvable_maze_is_reported_and_reset_options_work():
-    env = BallMazeEnv(size=9)
+    env = BallMazeEnv(size=9, difficulty="easy")
     _, info = env.reset(seed=1, options={"unsolvable": True})
     assert info["solvable"] is False and info["optimal_moves"] is None and not env.unwrapped.solvable
+    assert info["max_steps"] == 100  # no path, no optimum: the fallback limit
+    env.close()
+    env = BallMazeEnv(size=16)
+    _, info = env.reset(seed=3, options={"unsolvable": "cut"})
+    assert info["solvable"] is False and not env.maze.connected
+    _, info = env.reset(seed=3, options={"unsolvable": False})
+    # a hard maze: the step limit is 3x its expected optimum
+    assert info["optimal_moves"] >= 8 and info["max_steps"] == max(10, int(np.ceil(3 * info["optimal_moves"])))
+    env.close()
+    env = BallMazeEnv(size=9, difficulty="easy")
     _, info = env.reset(seed=1, options={"unsolvable": False, "kind": "braided"})
     assert info["solvable"] is True
     with pytest.raises(ValueError, match="unknown reset option"):
@@ -137,8 +147,34 @@ def test_documented_defaults_match_the_signature():
 
 
 def test_generated_mazes_come_from_the_reset_seed():
-    env = BallMazeEnv(size=9)
+    env = BallMazeEnv(size=9, difficulty="easy")
     a = env.reset(seed=5)[1]["layout_hash"]
     b = env.reset(seed=6)[1]["layout_hash"]
     assert env.reset(seed=5)[1]["layout_hash"] == a != b
     assert generate(9, seed=0).shape == (9, 9)
+
+
+CORRIDOR = Maze.from_text("""
+#########
+#S......#
+#####.###
+#####.###
+#####G###
+#########
+""")
+
+
+def test_pulse_stops_the_ball_at_a_side_opening_and_solves_a_one_cell_corridor():
+    # Sustained tilts roll past the opening at (1, 5): the tilt MDP of the thesis's
+    # actions cannot enter the branch, but a physical board with a path is attempted.
+    env = BallMazeEnv(layout=CORRIDOR, tilt_noise=0.0)
+    _, info = env.reset(seed=0)
+    assert info["solvable"] and env.solvable and info["optimal_moves"] is None
+    env.close()
+    env = BallMazeEnv(layout=CORRIDOR, action_set="pulse", tilt_noise=0.0)
+    _, info = env.reset(seed=0)
+    assert env.action_space.n == 13 and info["optimal_moves"] == 4  # E to the end, pW, pW, then S
+    for cell in ((1, 2), (1, 3)):  # pE, pE: one cell each, from rest mid-corridor
+        _, _, _, _, info = env.step(10)
+        assert info["executed"] == "pE" and info["ball_cell"] == cell and info["mdp_agrees"]
+    env.close()

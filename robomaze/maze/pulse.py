@@ -5,10 +5,10 @@ ball roll until it rests against a wall, so in a one-cell corridor it passes
 every side opening. A pulse ramps the board to the tilt, holds it for
 ``hold`` seconds, ramps it back to level and waits for the ball to rest on the
 level board (its rolling drag stops it). The hold is a fixed time per board,
-chosen by `calibrate_hold` so that a ball starting at rest travels one cell
-(`robomaze.maze.tilt.PULSE_CELLS`, the tilt MDP's rule); the robot knows the
-cell size from the grid it reads, so the hold depends on the board, never on
-where the ball is. `pulse_agreement` measures how often physics ends a pulse
+fitted to the board by `fit_hold` so that a ball starting at rest travels one
+cell (`robomaze.maze.tilt.PULSE_CELLS`, the tilt MDP's rule); it depends on
+the board (its maze and cell size, which the robot reads), never on where the
+ball is in an episode. `pulse_agreement` measures how often physics ends a pulse
 in the cell the rule predicts.
 
 Pure world code: no Gymnasium (DESIGN.md's import rule).
@@ -100,11 +100,49 @@ _HOLDS: dict = {}
 
 
 def pulse_hold(world: BallMazeWorld) -> float:
-    """`calibrate_hold` for this board, cached per board geometry and tilt (same board, same pulse)."""
-    key = (world.maze.shape, round(world.geo.cell, 9), round(world.tilt_rad, 9), world.model.opt.timestep)
+    """The pulse duration for this board: `fit_hold` on its maze, cached per layout and geometry."""
+    key = (world.maze.layout_hash, round(world.geo.cell, 9), round(world.tilt_rad, 9), world.model.opt.timestep)
     if key not in _HOLDS:
-        _HOLDS[key] = calibrate_hold(world)
+        _HOLDS[key] = fit_hold(world)
     return _HOLDS[key]
+
+
+FIT_FACTORS = (1.0, 1.25, 1.5, 1.75, 2.0, 2.5, 3.0)
+FIT_SAMPLES = 24
+
+
+def fit_hold(world: BallMazeWorld, *, seed: int = 0) -> float:
+    """Fit the pulse's duration to the board: the rule says one cell, and the ball's
+    travel depends on more than the open-board calibration sees (a ball in a one-cell
+    corridor rubs along a side wall; a ball far from the mount's axis drifts with the
+    servo's give). Among multiples of `calibrate_hold`'s open-board duration, pick the
+    one whose pulses, from rest at the centres of ``FIT_SAMPLES`` (cell, direction)
+    pairs of this maze that have a free cell ahead, most often end in the cell the
+    rule predicts (ties: the shorter). Nominal board, noise-free: no episode's draw."""
+    maze = world.maze
+    base = calibrate_hold(world)
+    rng = np.random.default_rng(seed)
+    pairs = []
+    for r, c in np.argwhere(~maze.walls):
+        for d in ((-1, 0), (0, 1), (1, 0), (0, -1)):
+            nr, nc = r + d[0], c + d[1]
+            if (r, c) != maze.goal and 0 <= nr < maze.shape[0] and 0 <= nc < maze.shape[1] \
+                    and not maze.walls[nr, nc]:
+                pairs.append(((int(r), int(c)), d))
+    if not pairs:
+        return base
+    pick = [pairs[i] for i in rng.choice(len(pairs), size=min(FIT_SAMPLES, len(pairs)), replace=False)]
+    best, best_agree = base, -1
+    for f in FIT_FACTORS:
+        agree = 0
+        for cell, d in pick:
+            expected, _, _ = roll(maze, cell, d, PULSE_CELLS)
+            world.reset(ball_xy=world.geo.cell_center(cell))
+            agree += pulse_tilt(world, d, hold=base * f).rest_cell == expected
+        if agree > best_agree:
+            best, best_agree = base * f, agree
+    world.reset()
+    return best
 
 
 def calibrate_hold(world: BallMazeWorld, *, cells: float = PULSE_CELLS, lo: float = 0.005, hi: float = 0.6,
