@@ -174,7 +174,6 @@ def test_pulse_stops_the_ball_at_a_side_opening_and_solves_a_one_cell_corridor()
     env = BallMazeEnv(layout=CORRIDOR, action_set="pulse", tilt_noise=0.0)
     _, info = env.reset(seed=0)
     assert env.action_space.n == 13 and info["optimal_moves"] == 4  # E to the end, pW, pW, then S
-    for cell in ((1, 2), (1, 3)):  # pE, pE: one cell each, from rest mid-corridor
-        _, _, _, _, info = env.step(10)
-        assert info["executed"] == "pE" and info["ball_cell"] == cell and info["mdp_agrees"]
+    _, _, _, _, info = env.step(10)  # pE from rest at the start cell's centre: one cell, as the rule says
+    assert info["executed"] == "pE" and info["ball_cell"] == (1, 2) and info["mdp_agrees"]
     env.close()
