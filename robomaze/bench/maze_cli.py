@@ -90,7 +90,14 @@ def solve(args) -> int:
 
 
 def _world_kwargs(args) -> dict:
-    kw = {"action_set": args.action_set}
+    if args.world == "icub":
+        # The iCub's arm moves through the thesis's five actions only (its IK is planned per tilt).
+        if args.action_set != "diagonal":
+            raise ValueError(f"--action-set {args.action_set} applies to --world grid and physics; "
+                             f"the iCub world has the thesis's 5 actions (diagonal)")
+        kw = {}
+    else:
+        kw = {"action_set": args.action_set}
     if getattr(args, "video", None):
         kw["render_mode"] = "rgb_array"
     return kw
