@@ -122,3 +122,8 @@ def test_list(capsys):
     code, out, _ = run_cli(capsys, "list", "--json")
     table = json.loads(out)
     assert code == 0 and "value-iteration" in table["robomaze/TiltMaze-v0"]
+
+
+def test_icub_world_refuses_a_non_thesis_action_set_in_one_line(capsys):
+    code, _, err = run_cli(capsys, "eval", "--world", "icub", "--action-set", "pulse", "--mazes", "1")
+    assert code == 2 and err.count("\n") == 1 and "the iCub world has the thesis's 5 actions" in err
