@@ -11,10 +11,12 @@ import os
 import numpy as np
 
 from .layout import Maze
-from .tilt import ACTION_NAMES
+from .tilt import ACTION_NAMES, MOVES
 
 # Arrow (dx, dy) in image coordinates (y down) for each action id.
-_ARROWS = {1: (1, -1), 2: (-1, -1), 3: (-1, 1), 4: (1, 1), 5: (0, -1), 6: (1, 0), 7: (0, 1), 8: (-1, 0)}
+# (dx, dy) per action, from the one control space (pulses draw half-length arrows).
+_ARROWS = {a: (mv.direction[1] * (0.5 if mv.pulse else 1.0), mv.direction[0] * (0.5 if mv.pulse else 1.0))
+           for a, mv in enumerate(MOVES, start=1)}
 
 
 def _plt():
