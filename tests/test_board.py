@@ -242,7 +242,8 @@ def test_scene_spec_rejects_bad_arguments():
 def test_physics_agrees_with_the_tilt_mdp_on_most_tilts():
     maze = generate(8, seed=2)
     res = agreement(BallMazeWorld(maze, diagonal_ratio=0.8))
-    assert res["n"] == 4 * (int((~maze.walls).sum()) - 1)
+    # every primitive move of the thesis's set: 4 diagonals and action 0's 4 axis tilts
+    assert res["n"] == 8 * (int((~maze.walls).sum()) - 1)
     assert res["fraction"] >= 0.85, res["disagreements"]
     for cell, d, mdp, phys in res["disagreements"]:
         assert mdp == roll(maze, cell, d)[0] and phys != mdp
