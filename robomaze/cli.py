@@ -64,6 +64,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--agent", required=True)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--budget", type=int, default=None)
+    p.add_argument("--train-mazes", type=int, default=None, metavar="N",
+                   help="maze learners (imitation, linear-q, vin, ppo): train on N mazes, test on unseen ones")
     p.add_argument("--json", action="store_true")
 
     p = sub.add_parser("leaderboard", help="score every agent on every env over seeds; write pages and videos")
@@ -117,7 +119,17 @@ def _run(args) -> int:
     if args.command == "run":
         from robomaze.bench.run import run_one
 
-        row = run_one(args.env, args.agent, args.seed, args.budget)
+        hp = {}
+        if args.train_mazes is not None:
+            from robomaze.agents.generalise import uses_train_mazes
+
+            if args.train_mazes < 1:
+                raise UsageError(f"--train-mazes must be >= 1, got {args.train_mazes}")
+            if not uses_train_mazes(args.agent):
+                raise UsageError(f"--train-mazes applies to the maze learners that train across mazes "
+                                 f"(imitation, linear-q, vin, ppo), not to {args.agent!r}")
+            hp["train_mazes"] = args.train_mazes
+        row = run_one(args.env, args.agent, args.seed, args.budget, **hp)
         if args.json:
             print(json.dumps(row))
         else:

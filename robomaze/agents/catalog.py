@@ -92,6 +92,18 @@ AGENTS: tuple[AgentEntry, ...] = (
                policy=_CROWD_POLICY),
     AgentEntry("ppo", "robomaze.agents.crowd:run_ppo", _PEDESTRIANS, extra="deep",
                summary="stable-baselines3 PPO shared policy, CPU torch (budget: agent decisions)"),
+    # Learners across mazes (robomaze.agents.generalise): trained on a split's train mazes, tested on unseen ones.
+    AgentEntry("imitation", "robomaze.agents.generalise:run_imitation", _MAZE_GRID,
+               summary="HistGradientBoosting on local features fit to value-iteration labels of the train "
+                       "mazes, greedy on unseen ones (budget: boosting iterations)"),
+    AgentEntry("linear-q", "robomaze.agents.generalise:run_linear_q", _MAZE_GRID,
+               summary="linear SGD Q (sklearn partial_fit) on the ball's neighbourhood and the goal direction, "
+                       "Q-learning over the train mazes (budget: tilts)"),
+    AgentEntry("vin", "robomaze.agents.generalise_vin:run_vin", _MAZE_GRID, extra="deep",
+               summary="value-iteration network with a learned roll kernel, imitation of VI labels on the "
+                       "train mazes (budget: gradient steps)"),
+    AgentEntry("ppo", "robomaze.agents.generalise_ppo:run_ppo", ("robomaze/TiltMaze-v0",), extra="deep",
+               summary="stable-baselines3 PPO, small CNN on obs_mode='grid', over the train mazes (budget: tilts)"),
 )
 
 

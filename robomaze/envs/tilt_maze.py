@@ -21,6 +21,9 @@ from robomaze.maze import (
     tilt_model,
 )
 from robomaze.maze.draw import draw_maze
+from robomaze.maze.grid_obs import GRID_CHANNELS, grid_array
+
+OBS_MODES = ("dict", "grid")
 
 
 class TiltMazeEnv(gym.Env):
@@ -54,6 +57,11 @@ class TiltMazeEnv(gym.Env):
     and ``walls`` as ``MultiBinary([H, W])`` (1 = wall). The wall grid is part of
     the observation because ``reset`` may draw a new maze each episode.
 
+    With ``obs_mode="grid"``: one ``Box(0, 1, (4, H, W), uint8)`` array, channels
+    0 walls, 1 ball, 2 goal, 3 start (1 where present; `robomaze.maze.grid_obs`),
+    the input of learners that carry knowledge from maze to maze
+    (`robomaze.agents.generalise`).
+
     ## Rewards
 
     ``goal_reward`` (1.0) on capture, otherwise ``-step_cost`` (0.01) per tilt.
@@ -79,7 +87,8 @@ class TiltMazeEnv(gym.Env):
     mazes; ``unsolvable`` (False); ``action_set`` ("diagonal" or "all"); ``slip``
     (0.0): probability that a tilt is replaced by a random one; ``goal_reward``,
     ``step_cost``; ``min_moves`` (4): fewest tilts between generated start and
-    goal; ``render_mode`` (None), or "rgb_array"; ``cell_px`` (16) pixels per cell.
+    goal; ``render_mode`` (None), or "rgb_array"; ``cell_px`` (16) pixels per cell;
+    ``obs_mode`` ("dict"): "dict" or "grid" (see Observation Space).
 
     ``reset(options=...)`` accepts ``layout`` (same shape as the env's), ``kind``
     and ``unsolvable`` for that episode and later ones.
@@ -98,13 +107,16 @@ class TiltMazeEnv(gym.Env):
     def __init__(self, layout: Any = None, *, size: int = 16, kind: str = "perfect", unsolvable: bool = False,
                  action_set: str = "diagonal", slip: float = 0.0, goal_reward: float = 1.0,
                  step_cost: float = 0.01, min_moves: int = 4, render_mode: str | None = None,
-                 cell_px: int = 16):
+                 cell_px: int = 16, obs_mode: str = "dict"):
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"unknown render_mode {render_mode!r}: expected one of {self.metadata['render_modes']}")
         if kind not in KINDS:
             raise ValueError(f"unknown kind {kind!r}: expected one of {KINDS}")
         if not 0.0 <= slip <= 1.0:
             raise ValueError(f"slip must lie in [0, 1], got {slip}")
+        if obs_mode not in OBS_MODES:
+            raise ValueError(f"unknown obs_mode {obs_mode!r}: expected one of {OBS_MODES}")
+        self.obs_mode = obs_mode
         if cell_px < 2:
             raise ValueError(f"cell_px must be >= 2, got {cell_px}")
         self._dirs = directions(action_set)
@@ -122,7 +134,7 @@ class TiltMazeEnv(gym.Env):
             "ball": spaces.MultiDiscrete([h, w]),
             "goal": spaces.MultiDiscrete([h, w]),
             "walls": spaces.MultiBinary([h, w]),
-        })
+        }) if obs_mode == "dict" else spaces.Box(0, 1, (len(GRID_CHANNELS), h, w), dtype=np.uint8)
         self.maze: Maze | None = None
         self.ball = (0, 0)
         self.moves = 0
@@ -175,6 +187,8 @@ class TiltMazeEnv(gym.Env):
         return self._optimal is not None
 
     def _obs(self):
+        if self.obs_mode == "grid":
+            return grid_array(self.maze.walls, self.ball, self.maze.goal, self.maze.start)
         return {
             "ball": np.array(self.ball, dtype=np.int64),
             "goal": np.array(self.maze.goal, dtype=np.int64),
