@@ -179,9 +179,9 @@ def page(args):
         "number of tilts); value iteration on each test maze's exact model is an oracle",
         "(it is handed the model), the ceiling, never ranked with the learners.",
         "",
-        "| world | size | agent | N train | seeds | test mazes | test solve rate [95 % CI] | train solve rate | gap | "
-        "solved in fewest tilts | moves / optimal | train wall s | budget |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "| world | size | agent | N train | seeds | test mazes | test solve rate [95 % CI] | greedy | train solve rate | "
+        "gap | solved in fewest tilts | moves / optimal | train wall s | budget |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     order = {"vin": 0, "imitation": 1, "linear-q": 2, "ppo": 3, "value-iteration (oracle)": 4, "random": 5}
     for key in sorted(groups, key=lambda k: (k[0], k[1], order.get(k[2], 9), k[3])):
@@ -191,17 +191,20 @@ def page(args):
         tr = [r["train_solve_rate"] for r in g if r.get("train_solve_rate") is not None]
         gap = [r["generalisation_gap"] for r in g if r.get("generalisation_gap") is not None]
         mo = [r["test_moves_over_optimal"] for r in g if r["test_moves_over_optimal"] is not None]
+        gr = [r["test_greedy_solve_rate"] for r in g if r.get("test_greedy_solve_rate") is not None]
+        greedy = _fmt(np.mean(gr)) if gr else "n/a"
         lines.append(
             f"| {env.split('/')[-1]} | {size} | {agent} | {n if n else '-'} | {len(g)} | {sum(r['test_mazes'] for r in g)} | "
-            f"{_fmt(pt)} [{_fmt(lo)}, {_fmt(hi)}] | {_fmt(np.mean(tr)) if tr else 'n/a'} | "
+            f"{_fmt(pt)} [{_fmt(lo)}, {_fmt(hi)}] | {greedy} | {_fmt(np.mean(tr)) if tr else 'n/a'} | "
             f"{_fmt(np.mean(gap)) if gap else 'n/a'} | {_fmt(np.mean([r['test_optimal_rate'] for r in g]))} | "
             f"{np.mean(mo):.2f} | {np.mean([r['train_wall_s'] for r in g]):.0f} | {g[0]['budget']} |"
             if mo else
             f"| {env.split('/')[-1]} | {size} | {agent} | {n if n else '-'} | {len(g)} | {sum(r['test_mazes'] for r in g)} | "
-            f"{_fmt(pt)} [{_fmt(lo)}, {_fmt(hi)}] | {_fmt(np.mean(tr)) if tr else 'n/a'} | "
+            f"{_fmt(pt)} [{_fmt(lo)}, {_fmt(hi)}] | {greedy} | {_fmt(np.mean(tr)) if tr else 'n/a'} | "
             f"{_fmt(np.mean(gap)) if gap else 'n/a'} | n/a | n/a | {np.mean([r['train_wall_s'] for r in g]):.0f} | "
             f"{g[0]['budget']} |")
     revs = sorted({r.get("git_rev") or "?" for r in rows})
+    # A run started before its code was committed records the parent revision.
     lines += ["", f"Rows: `envs/maze/generalise_runs.jsonl` ({len(rows)} runs, code revisions {', '.join(revs)}).",
               "Budgets: imitation = boosting iterations, linear-q and ppo = env tilts, vin = gradient steps;",
               "'train wall s' is the fit's wall time on the (shared, 2-core) machine that made the row."]
