@@ -107,8 +107,10 @@ def test_grid_from_a_vision_reading_reduces_blocks():
 
 
 def test_a_world_without_a_grid_is_refused():
-    with pytest.raises(ValueError, match="grid observation"):
+    with pytest.raises(ValueError, match="cannot provide a maze grid"):
         G.grid_of(None, np.zeros((84, 84)))  # not a (C, H, W) grid
+    with pytest.raises(ValueError, match="cannot provide a maze grid"):
+        G.grid_of(None, np.full((84, 84, 3), 200, np.uint8))  # a camera frame ("pixels" mode)
     with pytest.raises(ValueError, match="cannot provide a maze grid"):
         G.grid_of(None, {"pixels": np.zeros((4, 4, 3))})
 

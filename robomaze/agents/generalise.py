@@ -49,7 +49,7 @@ import numpy as np
 
 from robomaze.agents.maze import run_episode, summarize
 from robomaze.maze import ACTION_NAMES, Maze, moves_to_goal
-from robomaze.maze.grid_obs import grid_array
+from robomaze.maze.grid_obs import GRID_CHANNELS, grid_array
 from robomaze.maze.split import Split, walls_hash
 from robomaze.maze.tilt import DIAGONAL_DIRECTIONS, rest_table
 
@@ -120,8 +120,10 @@ def grid_of(env, obs) -> np.ndarray:
     The start channel is the ball's cell at reset.
     """
     if isinstance(obs, np.ndarray):
-        if obs.ndim != 3:
-            raise ValueError(f"expected a (C, H, W) grid observation, got shape {obs.shape}")
+        if obs.ndim != 3 or obs.shape[0] != len(GRID_CHANNELS) or obs.max(initial=0) > 1:
+            raise ValueError(f"this world's observation cannot provide a maze grid: expected a "
+                             f"({len(GRID_CHANNELS)}, H, W) 0/1 grid, got an array of shape {obs.shape} "
+                             f"(a camera frame? use the world's 'vision' or 'state' observation mode)")
         return obs
     if not isinstance(obs, dict) or "ball" not in obs or "goal" not in obs:
         raise ValueError("this world's observation cannot provide a maze grid: it needs the ball and "
