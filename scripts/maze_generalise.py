@@ -246,7 +246,7 @@ def _figure(groups):
     ax.set_ylabel("unseen test mazes solved")
     ax.set_ylim(0, 1.08)
     ax.legend(fontsize=8, loc="lower right")
-    ax.set_title("TiltMaze-v0, 16x16, greedy on unseen mazes (95 % bootstrap bands)", fontsize=9)
+    ax.set_title("TiltMaze-v0, 16x16, unseen mazes, tilts sampled from each policy (95 % bootstrap bands)", fontsize=9)
     fig.tight_layout()
     fig.savefig(FIG, dpi=110)
     plt.close(fig)
