@@ -36,6 +36,7 @@ ENVS: tuple[EnvEntry, ...] = (
              kwargs={"scenario": "corridor"}, family="pedestrians"),
     EnvEntry("robomaze/GridNav-v0", "robomaze.envs.gridnav:GridNavEnv", family="gridnav"),
     EnvEntry("robomaze/Explore-v0", "robomaze.envs.explore:ExploreEnv", family="explore"),
+    EnvEntry("robomaze/Labyrinth-v0", "robomaze.envs.labyrinth:LabyrinthEnv", family="maze"),
 )
 
 # PettingZoo environments: module path -> family. Each module exposes parallel_env().

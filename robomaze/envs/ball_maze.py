@@ -141,6 +141,7 @@ class BallMazeEnv(gym.Env):
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 8}
+    world_class = BallMazeWorld  # a subclass may step a world with more rules (robomaze.envs.labyrinth)
 
     def __init__(self, layout: Any = None, *, size: int = 16, kind: str = "perfect", unsolvable: bool | str = False,
                  difficulty: str = "hard",
@@ -199,7 +200,7 @@ class BallMazeEnv(gym.Env):
                                   diagonal_ratio=float(diagonal_ratio), board_size=float(board_size))
         self.dt = float(timestep) * self.frame_skip
         # A probe world validates the physical arguments and sizes the spaces.
-        probe = BallMazeWorld(self.fixed_layout or _open_board(self.shape), **self._world_kwargs)
+        probe = self.world_class(self.fixed_layout or _open_board(self.shape), **self._world_kwargs)
         h, w = self.shape
         hx, hy = probe.geo.half_extent
         lim = probe.tilt_limit
@@ -235,7 +236,7 @@ class BallMazeEnv(gym.Env):
             if self.world is None or self.world.maze != maze:
                 if self.world is not None:
                     self.world.close()
-                self.world = BallMazeWorld(maze, **self._world_kwargs)
+                self.world = self.world_class(maze, **self._world_kwargs)
                 self._model_cache = None
             # Per-maze quantities, computed once per layout (not per reset or step).
             self._optimal = optimal_moves(maze, action_set=self.action_set)

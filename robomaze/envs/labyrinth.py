@@ -1,0 +1,183 @@
+"""`robomaze/Labyrinth-v0`: the continuous board with holes, steered along a waypoint path (CyberRunner)."""
+
+from __future__ import annotations
+
+import os
+from typing import Any
+
+import numpy as np
+from gymnasium import spaces
+
+from robomaze.envs.ball_maze import BallMazeEnv
+from robomaze.maze.labyrinth import (HOLE_CHAR, LabyrinthWorld, PathTracker, check_holes, free_off_path,
+                                     labyrinth_path, parse_labyrinth, place_holes, waypoints)
+from robomaze.maze.physics import TIMESTEP
+
+
+class LabyrinthEnv(BallMazeEnv):
+    """
+    ## Description
+
+    The BRIO labyrinth as CyberRunner (ETH 2023) plays it: `robomaze/BallMaze-v0`'s
+    board in its continuous mode (tilt rates at 20 Hz) with ``holes`` holes in
+    free cells beside the shortest path (`robomaze.maze.labyrinth`), never on
+    it and never on the start or the goal, so a wrong turn or an overshoot drops
+    the ball. A hole is a capture region, not a cutout in the MuJoCo floor: a
+    disc of 0.4 cells about the hole cell's centre; the ball falls the moment
+    its centre's track over a 6.25 ms physics step meets the disc. A ball in a
+    neighbouring path cell stays half a cell from the hole's centre, so it only
+    falls after entering the hole's cell. Holes are not drawn in rendered
+    frames (not built yet).
+
+    ## Action Space
+
+    ``Box(-1, 1, (2,))``: target tilt rates, BallMaze-v0's continuous mode
+    (component 0 lowers the east side, component 1 the north side, at up to
+    ``max_tilt_rate`` degrees per second, within the mount's +-10 degree end
+    stops); one step lasts ``frame_skip`` physics steps (0.05 s: 20 Hz).
+
+    ## Observation Space
+
+    ``Dict``: BallMaze-v0's state keys (``ball``, ``goal`` cells; ``ball_xy``,
+    ``ball_vel``, ``tilt``, ``goal_xy`` in the board frame, m, m/s, rad) and
+    ``waypoints``: the next ``lookahead`` waypoints of the path, shape
+    ``(lookahead, 2)``, board frame, m (padded with the goal near the end).
+    The path is the shortest 4-connected path avoiding the holes, one
+    waypoint per cell, numbered from the start, corners cut to the ball's
+    radius.
+
+    ## Rewards
+
+    Progress along the path: ``reward_progress = (s_t+1 - s_t) / L`` with ``s``
+    the arc length of the ball's projection on the waypoint polyline and ``L``
+    its length (it sums to 1 from start to goal); ``-time_cost`` (0.001) per
+    step; ``goal_reward`` (1.0) on capture; ``-fall_cost`` (1.0) on a fall.
+    ``info`` holds the terms (``reward_progress``, ``reward_step``,
+    ``reward_goal``, ``reward_fall``).
+
+    ## Starting State
+
+    Board level and at rest, the ball at rest on the start cell's centre.
+    Without a fixed ``layout`` each reset generates a maze from
+    ``self.np_random`` (``size``, ``kind``, ``difficulty`` as in BallMaze-v0)
+    and then draws the holes from ``self.np_random``.
+
+    ## Episode End
+
+    Terminated when the ball enters the goal pocket (success) or falls into a
+    hole (failure, ``info["fell"]`` True, ``info["fell_into"]`` the hole's
+    cell). Truncated after ``max_steps`` (1200 steps: 60 simulated seconds).
+
+    ## Arguments
+
+    ``layout`` (None: generated; a `Maze`, or layout text / a file path with
+    ``O`` for a hole; a layout with ``O`` cells fixes the holes and ``holes``
+    is then not used); ``holes`` (8): the number of holes drawn each reset, or
+    a list of (row, col) cells; ``lookahead`` (5): waypoints in the
+    observation, >= 1; ``size`` (16), ``kind`` ("perfect"), ``difficulty``
+    ("hard") for generated mazes; ``render_mode`` (None or "rgb_array");
+    ``max_tilt_rate`` (40.0 deg/s); ``frame_skip`` (8); ``goal_reward`` (1.0);
+    ``fall_cost`` (1.0); ``time_cost`` (0.001); ``board_size`` (0.3 m);
+    ``timestep`` (0.00625 s); ``max_steps`` (1200).
+
+    Bad input raises a one-line ValueError: a hole on a wall, the start or the
+    goal; more holes than free cells off the shortest path; ``lookahead`` < 1;
+    holes that leave no path from start to goal. ``info`` carries BallMaze-v0's
+    keys and ``fell``, ``fell_into``, ``progress`` (s / L), ``path_deviation``
+    (m, the ball's distance from the polyline), ``path_length`` (L, m) and
+    ``holes`` (the cells).
+
+    ## Version History
+
+    * v0: initial version.
+    """
+
+    world_class = LabyrinthWorld
+
+    def __init__(self, layout: Any = None, *, holes: Any = 8, lookahead: int = 5, size: int = 16,
+                 kind: str = "perfect", difficulty: str = "hard", render_mode: str | None = None,
+                 max_tilt_rate: float = 40.0, frame_skip: int = 8, goal_reward: float = 1.0, fall_cost: float = 1.0,
+                 time_cost: float = 0.001, board_size: float = 0.30, timestep: float = TIMESTEP,
+                 max_steps: int = 1200):
+        if isinstance(lookahead, bool) or int(lookahead) != lookahead or lookahead < 1:
+            raise ValueError(f"lookahead must be an integer >= 1, got {lookahead!r}")
+        if fall_cost < 0:
+            raise ValueError(f"fall_cost must be >= 0, got {fall_cost}")
+        text_holes = None
+        if isinstance(layout, (str, os.PathLike)):
+            text = str(layout)
+            if "\n" not in text and os.path.isfile(text):
+                with open(text, encoding="utf-8") as fh:
+                    text = fh.read()
+            if HOLE_CHAR in text:
+                layout, text_holes = parse_labyrinth(text)
+        super().__init__(layout, size=size, kind=kind, difficulty=difficulty, action_mode="continuous",
+                         obs_mode="state", render_mode=render_mode, max_tilt_rate=max_tilt_rate,
+                         frame_skip=frame_skip, goal_reward=goal_reward, time_cost=time_cost,
+                         board_size=board_size, timestep=timestep, max_steps=max_steps)
+        self.fall_cost, self.lookahead = float(fall_cost), int(lookahead)
+        self._fixed_holes: tuple | None = text_holes
+        if text_holes is None and not isinstance(holes, (int, np.integer)):
+            if self.fixed_layout is None:
+                raise ValueError("a list of hole cells needs a fixed layout")
+            self._fixed_holes = check_holes(self.fixed_layout, holes)
+        if self._fixed_holes is None:
+            if isinstance(holes, bool) or holes < 0:
+                raise ValueError(f"holes must be an integer >= 0 or a list of cells, got {holes!r}")
+            if self.fixed_layout is not None:
+                room = free_off_path(self.fixed_layout)
+                if holes > room:
+                    raise ValueError(f"holes={holes} but the layout has only {room} free cells off the "
+                                     "shortest path")
+        self.n_holes = int(holes) if self._fixed_holes is None else len(self._fixed_holes)
+        space = dict(self.observation_space.spaces)
+        xy = space["ball_xy"]
+        space["waypoints"] = spaces.Box(np.tile(xy.low, (self.lookahead, 1)), np.tile(xy.high, (self.lookahead, 1)),
+                                        dtype=np.float64)
+        self.observation_space = spaces.Dict(space)
+        self.holes: tuple = ()
+        self.path_cells: list | None = None
+        self.tracker: PathTracker | None = None
+        self._path_key = None
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        obs, info = super().reset(seed=seed, options=options)
+        holes = self._fixed_holes if self._fixed_holes is not None else place_holes(self.maze, self.n_holes,
+                                                                                     self.np_random)
+        key = (self.maze.layout_hash, holes)
+        if key != self._path_key:
+            self.path_cells = labyrinth_path(self.maze, holes)
+            if self.path_cells is None:  # check_holes and place_holes rule this out; kept for reset layouts
+                raise ValueError(f"the holes {holes} leave no path from start to goal")
+            self.tracker = PathTracker(waypoints(self.path_cells, self.world.geo))
+            self._path_key = key
+        self.holes = holes
+        self.world.set_holes(holes)
+        self.tracker.reset()
+        self.tracker.update(obs["ball_xy"])
+        obs["waypoints"] = self.tracker.ahead(self.lookahead)
+        info.update(self._lab_info())
+        return obs, info
+
+    def step(self, action):
+        if self.world is not None and getattr(self.world, "fell", False):
+            raise RuntimeError("the episode has ended (the ball fell into a hole): call reset()")
+        obs, _, term, trunc, info = super().step(action)
+        w, tr = self.world, self.tracker
+        s_old = tr.s
+        if term:
+            tr.snap_to_goal()
+        else:
+            tr.update(obs["ball_xy"])
+        r_prog = (tr.s - s_old) / tr.length
+        r_fall = 0.0
+        if w.fell:
+            term, trunc, r_fall = True, False, -self.fall_cost
+        obs["waypoints"] = tr.ahead(self.lookahead)
+        info.update(self._lab_info(), reward_progress=r_prog, reward_fall=r_fall)
+        return obs, info["reward_goal"] + info["reward_step"] + r_prog + r_fall, term, trunc, info
+
+    def _lab_info(self) -> dict:
+        tr, w = self.tracker, self.world
+        return {"fell": bool(w.fell), "fell_into": w.fell_into, "progress": tr.s / tr.length,
+                "path_deviation": tr.deviation, "path_length": tr.length, "holes": self.holes}

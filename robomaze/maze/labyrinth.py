@@ -1,0 +1,259 @@
+"""The continuous labyrinth (CyberRunner-style): holes, the waypoint path and progress along it.
+
+A labyrinth is a `Maze` plus ``holes``: free cells, never on the shortest
+path, never the start or the goal, where the ball falls through the board.
+
+Hole rule (a capture region, not a cutout in the MuJoCo floor): a hole is a
+disc of radius ``HOLE_RADIUS_FRAC`` (0.4) cells about its cell's centre. The
+ball falls the moment its centre's track, checked on the straight segment of
+every 6.25 ms physics step, meets that disc. A ball whose centre stays in a
+4-neighbour path cell stays at least half a cell from the hole's centre, so
+it cannot fall without entering the hole's cell by at least 0.1 cell
+(tests/test_labyrinth.py checks both sides of the rim).
+
+The path: the shortest 4-connected path through free cells that avoids the
+holes, one waypoint per cell centre, numbered from start (0) to goal; at
+every turn the waypoint moves towards the inside of the turn by
+``half cell - ball radius`` on each axis, the tightest line the ball's
+centre can hold there (it keeps the ball's radius to the walls). Progress is
+the arc length of the ball's projection on that polyline, tracked in a
+window of segments around the last one so that it never jumps through a
+wall to a parallel corridor.
+
+No Gymnasium in here.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Iterable, Sequence
+
+import numpy as np
+
+from .board import BoardGeometry
+from .layout import Cell, Maze
+from .physics import BallMazeWorld
+
+HOLE_CHAR = "O"
+HOLE_RADIUS_FRAC = 0.4  # capture-disc radius / cell
+_WINDOW = (1, 3)  # segments searched behind / ahead of the last projection
+
+
+# ------------------------------------------------------------------ layouts
+def parse_labyrinth(text: str, *, source: str | None = None) -> tuple[Maze, tuple[Cell, ...]]:
+    """Parse a layout with ``O`` for a hole (otherwise `Maze.from_text`'s characters)."""
+    holes = [(r, c) for r, line in enumerate(_body(text)) for c, ch in enumerate(line) if ch == HOLE_CHAR]
+    maze = Maze.from_text(text.replace(HOLE_CHAR, "."), source=source)
+    return maze, check_holes(maze, holes)
+
+
+def _body(text: str) -> list[str]:
+    lines = text.splitlines()
+    while lines and lines[0].strip() == "":
+        lines.pop(0)
+    return lines
+
+
+def labyrinth_text(maze: Maze, holes: Iterable[Cell]) -> str:
+    """`Maze.to_text` with ``O`` on every hole (round-trips through `parse_labyrinth`)."""
+    rows = [list(line) for line in maze.to_text().splitlines()]
+    for r, c in holes:
+        rows[r][c] = HOLE_CHAR
+    return "\n".join("".join(r) for r in rows) + "\n"
+
+
+def check_holes(maze: Maze, holes: Iterable[Sequence[int]]) -> tuple[Cell, ...]:
+    """Validate hole cells: inside the grid, free, not start or goal, distinct, a path left."""
+    out: list[Cell] = []
+    h, w = maze.shape
+    for hole in holes:
+        cell = tuple(int(v) for v in hole)
+        if len(cell) != 2:
+            raise ValueError(f"a hole must be a (row, col) pair, got {hole!r}")
+        r, c = cell
+        if not (0 <= r < h and 0 <= c < w):
+            raise ValueError(f"hole {cell} lies outside the {h}x{w} maze")
+        if maze.walls[r, c]:
+            raise ValueError(f"hole {cell} lies on a wall")
+        if cell == maze.start:
+            raise ValueError(f"hole {cell} lies on the start cell")
+        if cell == maze.goal:
+            raise ValueError(f"hole {cell} lies on the goal cell")
+        if cell in out:
+            raise ValueError(f"hole {cell} is given twice")
+        out.append(cell)
+    if labyrinth_path(maze, out) is None:
+        raise ValueError(f"the holes {out} leave no path from start {maze.start} to goal {maze.goal}")
+    return tuple(out)
+
+
+def labyrinth_path(maze: Maze, holes: Iterable[Cell] = ()) -> list[Cell] | None:
+    """A shortest 4-connected path of cells from start to goal that avoids the holes, or None."""
+    blocked = maze.walls.copy()
+    for r, c in holes:
+        blocked[r, c] = True
+    if blocked[maze.start] or blocked[maze.goal]:
+        return None
+    return Maze(blocked, maze.start, maze.goal).shortest_path()
+
+
+def place_holes(maze: Maze, k: int, rng: np.random.Generator) -> tuple[Cell, ...]:
+    """``k`` holes drawn from ``rng`` among the free cells off the shortest path.
+
+    Cells beside the path (a 4-neighbour of a path cell: the wrong turns and
+    overshoots of CyberRunner's board) are drawn first, the other off-path
+    free cells only when those run out. Neither the start nor the goal is
+    ever a hole, and the path is left intact, so the maze stays solvable.
+    """
+    if int(k) != k or k < 0:
+        raise ValueError(f"holes must be an integer >= 0, got {k!r}")
+    path = maze.shortest_path()
+    if path is None:
+        raise ValueError("the maze has no path from start to goal: holes go beside a path")
+    on_path = set(path)
+    h, w = maze.shape
+    off = [(r, c) for r in range(h) for c in range(w) if not maze.walls[r, c] and (r, c) not in on_path]
+    if k > len(off):
+        raise ValueError(f"holes={k} but the maze has only {len(off)} free cells off the shortest path")
+    beside = [cell for cell in off if any((cell[0] + dr, cell[1] + dc) in on_path
+                                         for dr, dc in ((-1, 0), (1, 0), (0, -1), (0, 1)))]
+    rest = [cell for cell in off if cell not in set(beside)]
+    chosen: list[Cell] = []
+    for pool in (beside, rest):
+        need = k - len(chosen)
+        if need <= 0:
+            break
+        take = min(need, len(pool))
+        idx = rng.choice(len(pool), size=take, replace=False)
+        chosen.extend(pool[i] for i in sorted(int(i) for i in idx))
+    return tuple(chosen)
+
+
+# --------------------------------------------------------------------- path
+def waypoints(path: Sequence[Cell], geo: BoardGeometry) -> np.ndarray:
+    """Board-frame waypoints (n, 2) of a cell path, corners cut to the ball's radius (module docstring)."""
+    pts = np.array([geo.cell_center(c) for c in path], dtype=float)
+    slack = geo.cell / 2.0 - geo.ball_radius
+    out = pts.copy()
+    for i in range(1, len(pts) - 1):
+        d_in = pts[i] - pts[i - 1]
+        d_out = pts[i + 1] - pts[i]
+        d_in /= np.linalg.norm(d_in)
+        d_out /= np.linalg.norm(d_out)
+        if abs(float(d_in @ d_out)) < 0.5:  # a turn
+            out[i] = pts[i] + (d_out - d_in) * slack
+    return out
+
+
+class PathTracker:
+    """Arc length of the ball's projection on a waypoint polyline, tracked from the start."""
+
+    def __init__(self, points: np.ndarray):
+        pts = np.asarray(points, dtype=float)
+        if pts.ndim != 2 or pts.shape[1] != 2 or len(pts) < 2:
+            raise ValueError(f"a path needs at least 2 waypoints of shape (n, 2), got {pts.shape}")
+        self.points = pts
+        seg = np.diff(pts, axis=0)
+        self._seg = seg
+        self._len = np.linalg.norm(seg, axis=1)
+        self._cum = np.concatenate([[0.0], np.cumsum(self._len)])
+        self.length = float(self._cum[-1])
+        self.reset()
+
+    def reset(self) -> None:
+        self.segment = 0
+        self.s = 0.0
+        self.deviation = 0.0
+
+    def update(self, xy) -> float:
+        """Project ``xy`` (board frame) near the last segment; returns the arc length ``s`` (m)."""
+        x = np.asarray(xy, dtype=float)[:2]
+        lo = max(0, self.segment - _WINDOW[0])
+        hi = min(len(self._seg), self.segment + _WINDOW[1] + 1)
+        best = None
+        for i in range(lo, hi):
+            t = float((x - self.points[i]) @ self._seg[i]) / float(self._len[i] ** 2)
+            t = min(1.0, max(0.0, t))
+            d = float(np.hypot(*(self.points[i] + t * self._seg[i] - x)))
+            if best is None or d < best[0] - 1e-12:
+                best = (d, i, t)
+        d, i, t = best
+        self.segment, self.deviation = i, d
+        self.s = float(self._cum[i] + t * self._len[i])
+        return self.s
+
+    def snap_to_goal(self) -> None:
+        self.segment, self.s, self.deviation = len(self._seg) - 1, self.length, 0.0
+
+    def ahead(self, n: int) -> np.ndarray:
+        """The next ``n`` waypoints after the current segment's start, padded with the goal."""
+        idx = np.minimum(np.arange(self.segment + 1, self.segment + 1 + n), len(self.points) - 1)
+        return self.points[idx].copy()
+
+
+# -------------------------------------------------------------------- holes
+def segment_meets_disc(x0: float, y0: float, x1: float, y1: float, cx: float, cy: float, radius: float) -> bool:
+    """Does the segment (x0, y0)-(x1, y1) come strictly within ``radius`` of (cx, cy)?"""
+    dx, dy = x1 - x0, y1 - y0
+    den = dx * dx + dy * dy
+    t = 0.0 if den == 0.0 else min(1.0, max(0.0, ((cx - x0) * dx + (cy - y0) * dy) / den))
+    return math.hypot(x0 + t * dx - cx, y0 + t * dy - cy) < radius
+
+
+class LabyrinthWorld(BallMazeWorld):
+    """`BallMazeWorld` with holes: `advance` steps one physics step at a time and stops
+    when the ball falls (``fell``; the ball is then held where it fell) or is captured."""
+
+    def __init__(self, maze: Maze, **kwargs):
+        self.hole_cells: tuple[Cell, ...] = ()
+        self._holes = np.zeros((0, 2))
+        super().__init__(maze, **kwargs)
+        self.hole_radius = HOLE_RADIUS_FRAC * self.geo.cell
+
+    def set_holes(self, holes: Iterable[Cell]) -> None:
+        self.hole_cells = tuple(holes)
+        self._holes = np.array([self.geo.cell_center(c) for c in self.hole_cells]).reshape(-1, 2)
+
+    def reset(self, ball_xy=None) -> None:
+        super().reset(ball_xy)
+        self.fell = False
+        self.fell_into: Cell | None = None
+
+    def hole_hit(self, x0: float, y0: float, x1: float, y1: float) -> int:
+        """Index of the first hole whose capture disc the segment meets, or -1."""
+        r = self.hole_radius
+        for i, (cx, cy) in enumerate(self._holes.tolist()):
+            if segment_meets_disc(x0, y0, x1, y1, cx, cy, r):
+                return i
+        return -1
+
+    def advance(self, n: int) -> tuple[bool, Cell, Cell]:
+        if self.fell:
+            raise RuntimeError("the ball fell through a hole: reset the world")
+        q, a = self._q, self._sqb.start
+        captured, before, after = False, None, None
+        for _ in range(int(n)):
+            x0, y0 = q[a:a + 2].tolist()
+            captured, b, after = BallMazeWorld.advance(self, 1)
+            before = b if before is None else before
+            if captured:
+                break
+            x1, y1 = q[a:a + 2].tolist()
+            i = self.hole_hit(x0, y0, x1, y1)
+            if i >= 0:
+                self.fell, self.fell_into = True, self.hole_cells[i]
+                self.set_ball(self._holes[i])  # the ball drops into the hole and stays there
+                after = self.fell_into
+                break
+        return captured, before, after
+
+
+def free_off_path(maze: Maze) -> int:
+    """How many free cells lie off the shortest path (the most holes `place_holes` can place)."""
+    path = maze.shortest_path()
+    return 0 if path is None else int((~maze.walls).sum()) - len(path)
+
+
+__all__ = ["HOLE_CHAR", "HOLE_RADIUS_FRAC", "LabyrinthWorld", "PathTracker",
+           "check_holes", "free_off_path", "labyrinth_path", "labyrinth_text", "parse_labyrinth", "place_holes",
+           "segment_meets_disc", "waypoints"]
