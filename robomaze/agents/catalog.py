@@ -62,6 +62,8 @@ _GRIDNAV = ("robomaze/GridNav-v0",)
 _GRIDNAV_POLICY = "robomaze.agents.gridnav:make_policy"
 _EXPLORE = ("robomaze/Explore-v0",)
 _EXPLORE_POLICY = "robomaze.agents.explore:make_policy"
+_LABYRINTH = ("robomaze/Labyrinth-v0",)
+_LABYRINTH_POLICY = "robomaze.agents.labyrinth:make_policy"
 
 AGENTS: tuple[AgentEntry, ...] = (
     AgentEntry("value-iteration", "robomaze.agents.maze:run_value_iteration", _MAZE_GRID,
@@ -165,6 +167,11 @@ AGENTS: tuple[AgentEntry, ...] = (
                        "train mazes (budget: gradient steps)"),
     AgentEntry("ppo", "robomaze.agents.generalise_ppo:run_ppo", ("robomaze/TiltMaze-v0",), extra="deep",
                summary="stable-baselines3 PPO, small CNN on obs_mode='grid', over the train mazes (budget: tilts)"),
+    AgentEntry("path-pd", "robomaze.agents.labyrinth:run_path_pd", _LABYRINTH,
+               summary="cascaded PD: waypoint error -> desired acceleration -> tilt rates (gains in "
+                       "robomaze.agents.labyrinth.PD_GAINS; no learning)", policy=_LABYRINTH_POLICY),
+    AgentEntry("random", "robomaze.agents.labyrinth:run_random", _LABYRINTH,
+               summary="uniformly random tilt rates (a floor)", policy=_LABYRINTH_POLICY),
 )
 
 

@@ -1,0 +1,119 @@
+"""robomaze/Labyrinth-v0: the hole rule from both sides, hole placement, bad input, path-pd over random."""
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import robomaze  # noqa: F401
+from robomaze.agents.labyrinth import evaluate, path_pd, random_policy
+from robomaze.envs.labyrinth import LabyrinthEnv
+from robomaze.maze import generate
+from robomaze.maze.labyrinth import (HOLE_RADIUS_FRAC, LabyrinthWorld, PathTracker, labyrinth_path, labyrinth_text,
+                                     parse_labyrinth, place_holes, segment_meets_disc, waypoints)
+
+# The hole (2, 2) sits in a pocket south of the corridor start -> goal.
+POCKET = "#######\n#.S..G#\n##O####\n#######\n"
+
+
+def _world_with_hole():
+    maze, holes = parse_labyrinth(POCKET)
+    w = LabyrinthWorld(maze)
+    w.set_holes(holes)
+    return w, holes[0]
+
+
+@pytest.mark.parametrize("frac, falls", [(HOLE_RADIUS_FRAC - 0.01, True), (HOLE_RADIUS_FRAC + 0.01, False)])
+def test_ball_falls_only_with_its_centre_inside_the_capture_disc(frac, falls):
+    w, hole = _world_with_hole()
+    centre = w.geo.cell_center(hole)
+    # Just north of the hole's centre, on a level board at rest: inside vs outside the rim.
+    w.reset(ball_xy=centre + np.array([0.0, frac * w.geo.cell]))
+    captured, _, after = w.advance(8)
+    assert not captured
+    assert w.fell is falls
+    assert (w.fell_into == hole) is falls
+    if falls:
+        np.testing.assert_allclose(w.ball_xy, centre, atol=1e-9)  # held in the hole
+        with pytest.raises(RuntimeError, match="fell"):
+            w.advance(1)
+
+
+def test_a_fast_segment_across_the_disc_falls():
+    r = 1.0
+    assert segment_meets_disc(-2.0, 0.5, 2.0, 0.5, 0.0, 0.0, r)  # both ends outside, crosses the disc
+    assert not segment_meets_disc(-2.0, 1.01, 2.0, 1.01, 0.0, 0.0, r)  # passes just outside it
+
+
+def test_env_terminates_a_fall_as_a_failure():
+    env = LabyrinthEnv(POCKET, max_steps=200)
+    obs, info = env.reset(seed=0)
+    assert info["holes"] == ((2, 2),) and not info["fell"]
+    assert obs["waypoints"].shape == (5, 2) and env.observation_space.contains(obs)
+    for _ in range(200):
+        obs, r, term, trunc, info = env.step(np.array([0.0, -1.0], dtype=np.float32))  # lower the south side
+        if term or trunc:
+            break
+    assert term and not trunc and info["fell"] and info["fell_into"] == (2, 2)
+    assert info["reward_fall"] == -1.0 and r < 0
+    with pytest.raises(RuntimeError, match="fell"):
+        env.step(np.zeros(2, dtype=np.float32))
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_holes_lie_off_the_shortest_path(seed):
+    maze = generate(16, seed=seed)
+    holes = place_holes(maze, 8, np.random.default_rng(seed))
+    path = maze.shortest_path()
+    assert len(holes) == len(set(holes)) == 8
+    assert not set(holes) & set(path)
+    assert all(not maze.walls[h] for h in holes)
+    assert labyrinth_path(maze, holes) is not None
+    assert len(labyrinth_path(maze, holes)) == len(path)  # the path keeps its length
+    again, text_holes = parse_labyrinth(labyrinth_text(maze, holes))
+    assert again == maze and set(text_holes) == set(holes)
+
+
+def test_progress_sums_to_the_path_length():
+    maze, holes = parse_labyrinth(POCKET)
+    w = LabyrinthWorld(maze)
+    tr = PathTracker(waypoints(labyrinth_path(maze, holes), w.geo))
+    assert tr.update(w.geo.cell_center(maze.start)) == pytest.approx(0.0)
+    for c in range(2, 6):
+        tr.update(w.geo.cell_center((1, c)))
+    assert tr.s == pytest.approx(tr.length) and tr.length == pytest.approx(3 * w.geo.cell)
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    (dict(layout="#####\n#S.G#\n#####\n", holes=[(0, 1)]), "on a wall"),
+    (dict(layout="#####\n#S.G#\n#.###\n#####\n", holes=[(1, 1)]), "on the start cell"),
+    (dict(layout="#####\n#S.G#\n#.###\n#####\n", holes=2), "only 1 free cells off the shortest path"),
+    (dict(layout="#######\n#S.O.G#\n#######\n"), "no path from start"),
+    (dict(lookahead=0), "lookahead must be an integer >= 1"),
+    (dict(holes=[(1, 1)]), "needs a fixed layout"),
+])
+def test_bad_input_is_a_clear_error(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        LabyrinthEnv(**kwargs)
+
+
+def test_too_many_holes_for_a_generated_maze():
+    maze = generate(8, seed=0)
+    room = int((~maze.walls).sum()) - len(maze.shortest_path())
+    with pytest.raises(ValueError, match=f"only {room} free cells off"):
+        place_holes(maze, room + 1, np.random.default_rng(0))
+
+
+def test_path_pd_beats_random_on_fixed_seeds():
+    kw = {"max_steps": 300}  # 15 simulated s: path-pd needs under 8 s on these mazes
+    pd = evaluate(path_pd, seed=0, episodes=2, env_kwargs=kw)
+    rnd = evaluate(lambda env: random_policy(env, seed=0), seed=0, episodes=2, env_kwargs=kw)
+    assert pd["eval_seeds"] == rnd["eval_seeds"]  # the same mazes
+    assert pd["completion_rate"] == 1.0 and rnd["completion_rate"] == 0.0
+    assert pd["fell_rate"] < rnd["fell_rate"] or rnd["fell_rate"] == 0.0
+    assert pd["completion_time_s"] is not None and rnd["completion_time_s"] is None
+
+
+def test_registered():
+    env = gym.make("robomaze/Labyrinth-v0", size=10, difficulty="easy", holes=2)
+    obs, info = env.reset(seed=3)
+    assert len(info["holes"]) == 2 and env.observation_space.contains(obs)
