@@ -25,7 +25,7 @@ TRAIN_SEEDS = range(0, 1_000_000)  # for learners; never an evaluation maze
 # path-pd gains (tuned by hand on training mazes, reset seeds 0..9, scripts/labyrinth_results.py measures them on
 # evaluation seeds). Outer loop: a_des = KP (target - p) - KD v, |a_des| <= A_MAX; target: the first
 # observed waypoint at least CARROT cells from the ball. Inner loop: tilt rate = K_TILT (tilt_des - tilt).
-PD_GAINS = {"kp": 25.0, "kd": 8.0, "a_max": 0.7, "carrot": 0.9, "k_tilt": 8.0}
+PD_GAINS = {"kp": 36.0, "kd": 10.0, "a_max": 1.0, "carrot": 0.9, "k_tilt": 8.0}
 
 
 def path_pd(env, *, kp: float = PD_GAINS["kp"], kd: float = PD_GAINS["kd"], a_max: float = PD_GAINS["a_max"],
@@ -77,14 +77,15 @@ def evaluate(make_policy: Callable, env_id: str = "robomaze/Labyrinth-v0", *, se
              env_kwargs: dict | None = None) -> dict:
     """Run ``episodes`` evaluation mazes; the metrics every Labyrinth agent is ranked by.
 
-    ``completion_time_s``: the median simulated time of the completed episodes (None when
+    ``lower_bound_s``: the median of sqrt(2 L / a) (L the path length, a = 5/7 g sin(tilt
+    limit)) over the same completed episodes. ``completion_time_s``: the median simulated time of the completed episodes (None when
     none completed: n/a, not 0). ``path_deviation_m``: the mean distance of the ball from
     the waypoint polyline over every step of every episode.
     """
     if episodes < 1:
         raise ValueError(f"episodes must be >= 1, got {episodes}")
     env = gym.make(env_id, **(env_kwargs or {}))
-    done, fell, times, devs, seeds = [], [], [], [], []
+    done, fell, times, devs, seeds, bounds = [], [], [], [], [], []
     t0 = time.perf_counter()
     for i in range(episodes):
         s = EVAL_SEED0 + 1000 * int(seed) + i
@@ -101,10 +102,14 @@ def evaluate(make_policy: Callable, env_id: str = "robomaze/Labyrinth-v0", *, se
         fell.append(bool(info["fell"]))
         if ok:
             times.append(info["sim_time"])
+            lim = env.unwrapped.world.tilt_limit
+            bounds.append(math.sqrt(2.0 * info["path_length"] / (ROLL * G * math.sin(lim))))
     env.close()
     return {"completion_rate": float(np.mean(done)), "fell_rate": float(np.mean(fell)),
             "completion_time_s": float(np.median(times)) if times else None,
-            "path_deviation_m": float(np.mean(devs)), "episodes": episodes, "eval_seeds": [seeds[0], seeds[-1]],
+            "path_deviation_m": float(np.mean(devs)),
+            # sqrt(2 L / a), a = 5/7 g sin(tilt limit): the median over the completed episodes
+            "lower_bound_s": float(np.median(bounds)) if bounds else None, "episodes": episodes, "eval_seeds": [seeds[0], seeds[-1]],
             "wall_s": time.perf_counter() - t0}
 
 
