@@ -17,8 +17,12 @@ from pathlib import Path
 
 import numpy as np
 
+from robomaze.envs.ball_maze import _open_board
+from robomaze.maze.board import board_geometry
 from robomaze.agents.labyrinth import EVAL_SEED0, PD_GAINS, TRAIN_SEEDS, evaluate, path_pd, random_policy
 
+# The env's default board: 16x16 cells on 0.30 m with a 0.02 m rim.
+CELL = board_geometry(_open_board((16, 16))).cell
 AGENTS = {"path-pd": lambda seed: path_pd, "random": lambda seed: (lambda env: random_policy(env, seed=seed))}
 
 
@@ -63,6 +67,12 @@ def main() -> None:
         f"i 0..{a.episodes - 1} ({n} mazes per agent, the same for every agent): generated 16x16 perfect "
         "mazes, difficulty hard, 8 holes. Training seeds (for learners, none built yet): "
         f"{TRAIN_SEEDS.start}..{TRAIN_SEEDS.stop - 1}, disjoint. Neither agent below learns.",
+        "",
+        "Median waypoint-path length L over these mazes: "
+        f"{np.median([r['path_length_m'] for r in rows['random'][0]]) * 1000:.0f} mm "
+        f"(cells of {CELL * 1000:.2f} mm). The generator's \"hard\" ranks start and goal by macro tilts on "
+        "the tilt MDP, not by path length, so these paths are short next to the BRIO board's; longer "
+        "paths (a path-length difficulty) are not built yet.",
         "",
         "| agent | completion_rate (95 % CI) | fell_rate (95 % CI) | completion_time_s (median) "
         "| lower bound sqrt(2L/a) (median) | path_deviation_m | wall s |",

@@ -85,7 +85,7 @@ def evaluate(make_policy: Callable, env_id: str = "robomaze/Labyrinth-v0", *, se
     if episodes < 1:
         raise ValueError(f"episodes must be >= 1, got {episodes}")
     env = gym.make(env_id, **(env_kwargs or {}))
-    done, fell, times, devs, seeds, bounds = [], [], [], [], [], []
+    done, fell, times, devs, seeds, bounds, lengths = [], [], [], [], [], [], []
     t0 = time.perf_counter()
     for i in range(episodes):
         s = EVAL_SEED0 + 1000 * int(seed) + i
@@ -98,6 +98,7 @@ def evaluate(make_policy: Callable, env_id: str = "robomaze/Labyrinth-v0", *, se
             if term or trunc:
                 break
         ok = bool(term and not info["fell"])
+        lengths.append(info["path_length"])
         done.append(ok)
         fell.append(bool(info["fell"]))
         if ok:
@@ -109,7 +110,8 @@ def evaluate(make_policy: Callable, env_id: str = "robomaze/Labyrinth-v0", *, se
             "completion_time_s": float(np.median(times)) if times else None,
             "path_deviation_m": float(np.mean(devs)),
             # sqrt(2 L / a), a = 5/7 g sin(tilt limit): the median over the completed episodes
-            "lower_bound_s": float(np.median(bounds)) if bounds else None, "episodes": episodes, "eval_seeds": [seeds[0], seeds[-1]],
+            "lower_bound_s": float(np.median(bounds)) if bounds else None,
+            "path_length_m": float(np.median(lengths)), "episodes": episodes, "eval_seeds": [seeds[0], seeds[-1]],
             "wall_s": time.perf_counter() - t0}
 
 
