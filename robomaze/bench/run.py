@@ -195,6 +195,8 @@ def run_one(env_id: str, agent: str, seed: int, budget: int | None = None, **hyp
         "budget_unit": out.get("budget_unit", ""),
         "hyperparameters": hyperparameters,
         "metrics": metrics,
+        # The train/test split of learners across mazes (robomaze.maze.split), None elsewhere.
+        "split": out.get("split"),
         "eval_setup": setup,
         "truncated": None if truncated is None else int(truncated),
         "env_options": force,
