@@ -116,20 +116,24 @@ def test_a_world_without_a_grid_is_refused():
 
 
 # ----------------------------------------------------------------- labels
-def test_vi_labels_are_value_iterations_greedy_tilts():
-    from robomaze.agents.tabular import value_iteration
-    from robomaze.maze import tilt_model
+def test_vi_labels_are_the_diagonal_tilts_one_tilt_closer_to_the_goal():
+    # The labels are value iteration's greedy tilts on the deterministic diagonal MDP
+    # (the random tilt left out): checked here cell by cell against the scalar roll and
+    # the breadth-first tilt distances, an implementation independent of rest_table.
+    from robomaze.maze import moves_to_goal, roll
+    from robomaze.maze.tilt import DIAGONAL_DIRECTIONS
 
     m = generate(SIZE, seed=2, min_moves=3)
     labels, mask = G.vi_labels(m)
-    model = tilt_model(m)
-    pol = value_iteration(model, gamma=0.99)
-    q = pol.q  # (S, 5): action 0 the random tilt
-    for s, (r, c) in enumerate(model.cells):
-        if not mask[r, c]:
-            continue
-        best = np.flatnonzero(q[s, 1:] >= q[s, 1:].max() - 1e-9)
-        assert set(best) == set(np.flatnonzero(labels[:, r, c])), (r, c)
+    assert labels.shape == (4, *m.shape) and mask.any()
+    dist = moves_to_goal(m, action_set="diagonal")
+    for r, c in zip(*np.nonzero(mask)):
+        want = set()
+        for k, d in enumerate(DIAGONAL_DIRECTIONS):
+            (r2, c2), _, _ = roll(m, (int(r), int(c)), d)
+            if (r2, c2) != (r, c) and dist[r2, c2] >= 0 and dist[r2, c2] == dist[r, c] - 1:
+                want.add(k)
+        assert want and want == set(np.flatnonzero(labels[:, r, c])), (r, c)
 
 
 # ----------------------------------------------------------------- learners

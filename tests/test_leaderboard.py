@@ -405,9 +405,12 @@ def test_rows_carry_how_they_were_measured(presets, tmp_path):
     run_matrix(tasks, out, workers=1, progress=False)
     (row,), _ = read_results(os.path.join(out, "results.jsonl"))
     assert row["oracle"] is True  # value iteration on TiltMaze's exact model
-    assert row["eval_setup"] == {"mazes": 2, "unsolvable_mazes": 1, "caps": {"max_episode_steps": 100}}
+    # TiltMaze truncates each maze at its own limit (3x its optimal tilts), so no fixed cap is in
+    # force and none is reported; the options say so (max_steps None, the hard default).
+    assert row["eval_setup"] == {"mazes": 2, "unsolvable_mazes": 1}
     assert row["truncated"] == 0
-    assert row["env_options"]["max_episode_steps"] == 100 and row["env_options"]["size"] == 16
+    assert row["env_options"]["max_steps"] is None and row["env_options"]["max_episode_steps"] is None
+    assert row["env_options"]["size"] == 16 and row["env_options"]["difficulty"] == "hard"
     assert row["non_default_options"] == {}  # the maze count is not the env's `unsolvable` option
     assert row["git_describe"] and row["train_wall_s"] is None
     from robomaze.bench.run import env_options

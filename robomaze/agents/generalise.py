@@ -80,7 +80,9 @@ def vi_labels(maze: Maze) -> tuple[np.ndarray, np.ndarray]:
     ``mask`` marks the cells that have a label (free, not the goal, goal reachable).
     """
     dist = moves_to_goal(maze, action_set="diagonal")
-    rest = rest_table(maze, "diagonal")  # (4, H, W, 2)
+    # rest_table lists the set's own moves first (the four diagonals), then action 0's
+    # axis tilts: the labels are over the diagonals only.
+    rest = rest_table(maze, "diagonal")[:4]  # (4, H, W, 2)
     nd = dist[rest[..., 0], rest[..., 1]]
     h, w = dist.shape
     rr, cc = np.meshgrid(np.arange(h), np.arange(w), indexing="ij")
