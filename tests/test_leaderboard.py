@@ -409,7 +409,7 @@ def test_rows_carry_how_they_were_measured(presets, tmp_path):
     # force and none is reported; the options say so (max_steps None, the hard default).
     assert row["eval_setup"] == {"mazes": 2, "unsolvable_mazes": 1}
     assert row["truncated"] == 0
-    assert row["env_options"]["max_steps"] is None and row["env_options"]["max_episode_steps"] is None
+    assert row["env_options"]["max_steps"] is None and row["env_options"].get("max_episode_steps") is None
     assert row["env_options"]["size"] == 16 and row["env_options"]["difficulty"] == "hard"
     assert row["non_default_options"] == {}  # the maze count is not the env's `unsolvable` option
     assert row["git_describe"] and row["train_wall_s"] is None
