@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import functools
-import warnings
 from typing import Any
 
 import numpy as np
@@ -11,6 +10,7 @@ from gymnasium import spaces
 from gymnasium.utils import seeding
 from pettingzoo import ParallelEnv
 
+from robomaze.envs.parallel_options import reset_options
 from robomaze.envs.gridnav import R_CONFLICT, R_GUIDE, R_STEP, build_map, check_common
 from robomaze.gridnav import GridWorld
 from robomaze.gridnav.draw import draw_world
@@ -114,13 +114,7 @@ class GridNavParallelEnv(ParallelEnv):
     def reset(self, seed: int | None = None, options: dict | None = None):
         if seed is not None:
             self.np_random, _ = seeding.np_random(seed)
-        options = dict(options or {})
-        unknown = set(options) - _RESET_OPTIONS
-        if unknown:
-            # PettingZoo's parallel_api_test resets with options={"options": 1} and requires
-            # success, so unknown keys warn here (the Gymnasium env raises).
-            warnings.warn(f"ignoring unknown reset option(s) {sorted(unknown)}: this env knows "
-                          f"{sorted(_RESET_OPTIONS)}", stacklevel=2)
+        options = reset_options(options, _RESET_OPTIONS)
         seeds = self.np_random.integers(2**63 - 1, size=4)
         map_rng, pair_rng, obst_rng = (np.random.default_rng(int(s)) for s in seeds[:3])
         self._world_rng = np.random.default_rng(int(seeds[3]))

@@ -5,13 +5,13 @@ from __future__ import annotations
 import dataclasses
 import functools
 import operator
-import warnings
 
 import numpy as np
 from gymnasium import spaces
 from gymnasium.utils import seeding
 from pettingzoo import ParallelEnv
 
+from robomaze.envs.parallel_options import reset_options
 from robomaze.crowd import ACTIONS, CrowdWorld, Rewards, make_scenario, obs_names
 from robomaze.crowd.draw import draw_scene, goal_areas
 from robomaze.crowd.metrics import ContactCounter
@@ -178,14 +178,7 @@ class PedestrianParallelEnv(ParallelEnv):
     def reset(self, seed: int | None = None, options: dict | None = None):
         if seed is not None:
             self.np_random, _ = seeding.np_random(seed)
-        options = dict(options or {})
-        unknown = set(options) - _RESET_OPTIONS
-        if unknown:
-            # PettingZoo's parallel_api_test resets with options={"options": 1} and
-            # requires success, so unknown keys warn here instead of raising
-            # (the Gymnasium envs raise).
-            warnings.warn(f"ignoring unknown reset option(s) {sorted(unknown)}: this env knows "
-                          f"{sorted(_RESET_OPTIONS)}", stacklevel=2)
+        options = reset_options(options, _RESET_OPTIONS)
         self.world.reset(self.np_random, positions=options.get("positions"), headings=options.get("headings"))
         self.agents = list(self.possible_agents)
         self._live_idx = np.arange(len(self.possible_agents))
