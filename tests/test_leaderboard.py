@@ -241,14 +241,14 @@ def test_run_matrix_resumes_without_repeating(presets, tmp_path):
 
 
 def test_rows_of_other_code_are_not_reused(presets, tmp_path):
-    from robomaze.bench.leaderboard import StaleResultsError, code_fingerprint
+    from robomaze.bench.leaderboard import StaleResultsError, task_code
 
     tasks, _ = build_matrix("quick", agents="value-iteration")
     out = str(tmp_path / "lb")
     run_matrix(tasks[:1], out, workers=1, progress=False)
     path = os.path.join(out, "results.jsonl")
     rows, _ = read_results(path)
-    assert rows[0]["code"] == code_fingerprint()
+    assert rows[0]["code"] == task_code(tasks[0])
     # The same row as if an older checkout had made it.
     with open(path, "w") as fh:
         fh.write(json.dumps(dict(rows[0], code="0ld0ld0ld0ld")) + "\n")
@@ -258,7 +258,7 @@ def test_rows_of_other_code_are_not_reused(presets, tmp_path):
     assert c == {"total": 2, "skipped_done": 0, "ran": 2, "failed": 0}
     stale = [f for f in os.listdir(out) if f.endswith(".stale.jsonl")]
     assert len(stale) == 1 and "0ld0ld0ld0ld" in open(os.path.join(out, stale[0])).read()
-    assert {r["code"] for r in read_results(path)[0]} == {code_fingerprint()}
+    assert {r["code"] for r in read_results(path)[0]} == {task_code(tasks[0])}
 
 
 @pytest.mark.slow

@@ -6,9 +6,11 @@ Each (env, agent, seed) run is one `robomaze.bench.run.run_one` row, appended to
 loses at most the runs in flight. A rerun skips every run whose key (env,
 agent, seed, preset and a hash of its budget and hyperparameters) is already
 in the file. Every row also carries a fingerprint of the code that made it
-(`code_fingerprint`): rows of other code are never silently reused; a rerun
-over them stops and says so, and ``fresh=True`` (``--fresh``) moves the old
-file aside and starts again.
+(`robomaze.bench.fingerprint.task_fingerprint`: the sources that its env and
+agent can import, so that one family's changes leave the other families' rows
+valid): rows of other code are never silently reused; a rerun over them stops
+and says so, and ``fresh=True`` (``--fresh``) moves the old file aside and
+starts again.
 """
 
 from __future__ import annotations
@@ -258,21 +260,6 @@ def _missing_extra(extra: str | None) -> str | None:
 
 
 # ------------------------------------------------------------------ results
-def code_fingerprint() -> str:
-    """A hash of the package's Python sources and preset files: which code made a row."""
-    from pathlib import Path
-
-    import robomaze
-
-    root = Path(robomaze.__file__).parent
-    h = hashlib.sha1()
-    for p in sorted(root.rglob("*")):
-        if p.suffix in (".py", ".toml") and "__pycache__" not in p.parts:
-            h.update(p.relative_to(root).as_posix().encode())
-            h.update(p.read_bytes())
-    return h.hexdigest()[:12]
-
-
 def read_results(path: str) -> tuple[list[dict], list[str]]:
     """Rows of a results file, and a note for every line that could not be read."""
     rows, problems = [], []
@@ -306,8 +293,15 @@ def execute(task: Task) -> dict:
 
     row = run_one(task.env, task.agent, task.seed, task.budget, **task.hyperparameters)
     # The worker's own fingerprint: a Ray node with other code is caught, not mislabelled.
-    row.update(preset=task.preset, key=task.key, label=task.label, code=code_fingerprint())
+    row.update(preset=task.preset, key=task.key, label=task.label, code=task_code(task))
     return row
+
+
+def task_code(task: Task) -> str:
+    """The fingerprint of the code that ``task``'s run can execute."""
+    from robomaze.bench.fingerprint import task_fingerprint
+
+    return task_fingerprint(task.env, task.agent)
 
 
 # ------------------------------------------------------------------ time estimate
@@ -377,7 +371,7 @@ def run_matrix(tasks: list[Task], out_dir: str, *, backend: str = "local", worke
         check_ray_address(ray_address)
     os.makedirs(out_dir, exist_ok=True)
     path = os.path.join(out_dir, "results.jsonl")
-    code = code_fingerprint()
+    codes = {t.key: task_code(t) for t in tasks}
     if fresh and os.path.exists(path):
         aside = os.path.join(out_dir, f"results.{time.strftime('%Y%m%d-%H%M%S')}.stale.jsonl")
         os.replace(path, aside)
@@ -386,12 +380,15 @@ def run_matrix(tasks: list[Task], out_dir: str, *, backend: str = "local", worke
     for p in problems:
         print(f"warning: {p}", file=sys.stderr)
     keys = {t.key for t in tasks}
-    stale = [r for r in rows if r.get("key") in keys and r.get("code") != code]
+    stale = [r for r in rows if r.get("key") in keys and r.get("code") != codes[r["key"]]]
     if stale:
         made = sorted({str(r.get("code")) for r in stale})
+        now = sorted({codes[r["key"]] for r in stale})
+        pairs = sorted({f"{r.get('agent')} on {r.get('env')}" for r in stale})
         raise StaleResultsError(
-            f"{path} holds {len(stale)} rows of these runs made by other code (code {', '.join(made)}; "
-            f"this code is {code}): rerun with --fresh to move that file aside and run everything again")
+            f"{path} holds {len(stale)} rows of these runs made by other code ({'; '.join(pairs[:4])}"
+            f"{' ...' if len(pairs) > 4 else ''}: code {', '.join(made)}; this code is {', '.join(now)}): "
+            f"rerun with --fresh to move that file aside and run everything again")
     done = {r.get("key") for r in rows}
     todo = [t for t in tasks if t.key not in done]
     counts = {"total": len(tasks), "skipped_done": len(tasks) - len(todo), "ran": 0, "failed": 0}
@@ -404,10 +401,11 @@ def run_matrix(tasks: list[Task], out_dir: str, *, backend: str = "local", worke
                 counts["failed"] += 1
                 bar.log(f"[red]FAILED[/red] {task.env} {task.agent} seed {task.seed}: {error}")
                 continue
-            if row.get("code") != code:
+            if row.get("code") != codes[task.key]:
                 counts["failed"] += 1
                 bar.log(f"[red]FAILED[/red] {task.env} {task.agent} seed {task.seed}: the worker ran other code "
-                        f"({row.get('code')}, this checkout is {code}): install the same robomaze on every node")
+                        f"({row.get('code')}, this checkout is {codes[task.key]}): install the same robomaze "
+                        f"on every node")
                 continue
             append_row(path, row)
             counts["ran"] += 1
