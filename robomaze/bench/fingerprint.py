@@ -15,9 +15,11 @@ the hash of the package sources its run can reach:
 * the two lookup tables — the agent catalog and the env registry — as the
   task's own entries (the agent's entry, the env's registered spec), not as
   whole files, so adding another family's agent or env does not touch this
-  family's rows;
-* ``presets.toml`` (evaluation settings every family reads). An agent's own
-  budget and hyperparameters are in the row's key already.
+  family's rows.
+
+Preset files are not hashed: a run reads nothing from them but its budget and
+hyperparameters, which are in the row's key already (a changed budget is a new
+key, so a new run).
 
 Modules referenced only as strings (``"module:function"`` in the tables) are
 followed for the task's entries only; the tables' other strings are not code
@@ -129,7 +131,4 @@ def task_fingerprint(env_id: str, agent: str) -> str:
             h.update(p.read_bytes())
     h.update(repr(entry).encode())
     h.update(repr((spec.id, entry_point, sorted(spec.kwargs.items()), spec.max_episode_steps)).encode())
-    presets = root / "bench" / "presets" / "presets.toml"
-    if presets.is_file():
-        h.update(presets.read_bytes())
     return h.hexdigest()[:12]
