@@ -33,7 +33,7 @@ def test_static_closure_holds_every_module_a_run_imports():
                          env=dict(os.environ, MUJOCO_GL="egl"))
     imported = {Path(f).resolve() for f in json.loads(out.stdout.strip().splitlines()[-1])}
     entry = get_agent("random", "robomaze/TiltMaze-v0")
-    roots = ["robomaze.bench.run", "robomaze.bench.leaderboard",
+    roots = ["robomaze.bench.run",
              gym.spec("robomaze/TiltMaze-v0").entry_point.split(":")[0], entry.runner.split(":")[0],
              entry.policy.split(":")[0]]
     static = {p.resolve() for p in closure(roots)}

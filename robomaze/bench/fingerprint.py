@@ -5,7 +5,7 @@ changes, so a full board could never be gathered over several sessions while
 the other families are still being worked on. A row's fingerprint is instead
 the hash of the package sources its run can reach:
 
-* the modules reachable by import from the bench's runner, the agent's runner
+* the modules reachable by import from the row-making runner (`bench/run.py`), the agent's runner
   and policy modules and the env's entry-point module. Reachability is read
   statically from every ``import`` statement anywhere in a file (function
   bodies included, so lazy imports count), which over-approximates what runs:
@@ -118,7 +118,7 @@ def task_fingerprint(env_id: str, agent: str) -> str:
     spec = gym.spec(env_id)
     entry_point = spec.entry_point if isinstance(spec.entry_point, str) else (
         f"{spec.entry_point.__module__}:{spec.entry_point.__qualname__}")
-    roots = ["robomaze.bench.run", "robomaze.bench.leaderboard", entry_point.split(":")[0],
+    roots = ["robomaze.bench.run", entry_point.split(":")[0],
              entry.runner.split(":")[0]]
     if entry.policy:
         roots.append(entry.policy.split(":")[0])
