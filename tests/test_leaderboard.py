@@ -273,8 +273,19 @@ def test_killed_leaderboard_finishes_on_rerun(presets, tmp_path):
     deadline = time.time() + 120
     while time.time() < deadline and (not results.exists() or not results.read_text().strip()):
         time.sleep(0.2)
-    os.killpg(proc.pid, signal.SIGKILL)
+    # Kill the driver alone: its workers must not go on computing runs nobody will write.
+    os.kill(proc.pid, signal.SIGKILL)
     proc.wait()
+    deadline = time.time() + 20
+    while time.time() < deadline:
+        try:
+            os.killpg(proc.pid, 0)
+        except ProcessLookupError:
+            break
+        time.sleep(0.2)
+    else:
+        os.killpg(proc.pid, signal.SIGKILL)
+        pytest.fail("a worker outlived its killed driver by 20 s")
     first = read_results(str(results))[0]
     assert 1 <= len(first) < 4
     subprocess.run(cmd, env=env, check=True, capture_output=True)

@@ -416,6 +416,19 @@ def run_matrix(tasks: list[Task], out_dir: str, *, backend: str = "local", worke
     return counts
 
 
+def _die_with_parent(parent: int) -> None:
+    """Pool initializer: a worker whose driver was killed exits instead of finishing a
+    run nobody will write (the rerun does it again)."""
+    import threading
+
+    def watch():
+        while os.getppid() == parent:
+            time.sleep(1.0)
+        os._exit(1)
+
+    threading.Thread(target=watch, daemon=True, name="die-with-parent").start()
+
+
 def _run_local(todo: list[Task], workers: int | None):
     import multiprocessing as mp
     from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
@@ -424,7 +437,8 @@ def _run_local(todo: list[Task], workers: int | None):
 
     def results(bar):
         # spawn: MuJoCo's GL context and torch's threads do not survive fork() well.
-        with ProcessPoolExecutor(max_workers=n, mp_context=mp.get_context("spawn")) as pool:
+        with ProcessPoolExecutor(max_workers=n, mp_context=mp.get_context("spawn"),
+                                 initializer=_die_with_parent, initargs=(os.getpid(),)) as pool:
             pending = {pool.submit(execute, t): t for t in todo}
             bar.running(min(n, len(pending)))
             while pending:
