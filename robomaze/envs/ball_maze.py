@@ -29,10 +29,14 @@ class BallMazeEnv(gym.Env):
     on a mount that tilts the board about two axes with position servos
     (`robomaze.maze.physics`). The goal cell is a pocket; the episode ends when
     the ball's centre enters it. Walls are merged boxes, a rim and an invisible
-    lid keep the ball on the board, and the 6.25 ms time step keeps the ball's
-    centre out of every wall cell even at the fastest rolls that extreme random
-    tilts produce, so it never passes a wall (tested over 10^5 steps of random
-    tilts).
+    lid keep the ball on the board. The ball meets BRIO-like rolling resistance
+    (0.00118, MuJoCo dry friction on its slides) and no viscous drag, so on a
+    level board it coasts to the next wall; walls return about a tenth of a
+    head-on impact's speed (`robomaze.maze.board` gives the measured spread). At
+    the fastest rolls extreme random tilts produce (0.5-0.6 m/s) the soft wall
+    contact at the 6.25 ms time step lets the ball's centre dip just inside a
+    wall cell for a step or two; it never passes a wall (tested over 10^5 steps
+    of random tilts) and never rests in one.
 
     ## Action Space
 
@@ -46,8 +50,9 @@ class BallMazeEnv(gym.Env):
     until the ball rests (speed below 1 cm/s for 0.1 s) or ``max_wait``
     seconds pass, and levels the board. A pulse (`robomaze.maze.pulse`) tilts
     by half ``tilt_deg`` along half a sine of a fixed duration calibrated once
-    per board so that a ball at rest rolls one cell, levels, and waits for
-    the ball to stop: the ball can stop mid-corridor.
+    per board so that a ball at rest rolls one cell, then brakes the ball (tilts
+    against its velocity until it is still) and levels: the ball can stop
+    mid-corridor.
 
     ``action_mode="continuous"``: ``Box(-1, 1, (2,))``, target tilt rates
     (CyberRunner-style): component 0 lowers the east side, component 1 the north
@@ -125,7 +130,7 @@ class BallMazeEnv(gym.Env):
     ``render_dt`` (1/8 s: in macro mode ``render()`` returns the frames taken
     every ``render_dt`` simulated seconds during the last tilt);
     ``goal_reward``, ``step_cost``, ``time_cost``;
-    ``board_size`` (0.30 m); ``timestep`` (0.002 s); ``max_steps`` (None).
+    ``board_size`` (0.30 m); ``timestep`` (0.00625 s); ``max_steps`` (None).
 
     ``reset(options=...)`` accepts ``layout`` (same shape), ``kind``,
     ``difficulty`` and ``unsolvable``. ``info`` always carries ``ball_cell``,

@@ -26,16 +26,31 @@ Physical sizes (defaults): board 0.30 m across including a 0.02 m rim, so a
 32 x 32 maze has 8.1 mm cells; ball radius 0.35 cells (below half a cell, so it
 fits every corridor), steel (7800 kg/m^3); walls 2.4 ball radii high; the ball's
 vertical slide is limited to the wall height (an invisible lid), so a bouncing
-ball cannot hop a wall. Contact parameters follow the BRIO-like model
-of Lassahn & Hensel (REFERENCES.md): wall restitution 0.11 (MuJoCo's contact
-damping ratio 0.575 gives that coefficient of restitution for a spring-damper
-contact; the wall geoms carry it, but the contact MuJoCo builds is the mean of
-the wall's and the ball's default (0.02 s, 1.0) parameters, time constant
-0.012 s, which MuJoCo raises to two time steps, and damping ratio 0.79, as
-`pair_contact_params` spells out); their edge friction (0.00212) is small enough to leave out, and rolling
-resistance is a viscous drag on the slides (``BALL_DRAG``, 1.5 / s; far above
-their 0.00118 coefficient, so that a ball on a level board comes to rest within
-a macro action's wait, as the thesis's board does).
+ball cannot hop a wall. Ball physics follows the BRIO-like model of Lassahn &
+Hensel (REFERENCES.md):
+
+* rolling resistance 0.00118: MuJoCo's dry joint friction (``frictionloss``) on
+  the two in-plane slides, ``ROLLING_RESISTANCE * m * g`` (the normal force of a
+  board tilted by at most 10 degrees is within 1.5 % of ``m g``; per axis, so a
+  diagonal roll meets up to sqrt(2) of it, negligible at this size). A ball on a
+  level board decelerates at 5/7 * 0.00118 * g = 8 mm/s^2: it coasts across the
+  board, as a steel ball on a BRIO board does. No viscous drag (``BALL_DRAG``
+  = 0; until this version it was 1.5 / s, which stopped a ball mid-corridor
+  within a second and had no counterpart on a real board);
+* wall restitution about 0.11: the walls' contact (time constant 4 ms, damping
+  ratio 0.575 on the geom; MuJoCo mixes it with the ball's default, 0.012 s and
+  0.79, and raises the time constant to two steps, as `pair_contact_params`
+  spells out) bounces a ball that hits a wall head on at 0.2 m/s on the 16 x 16
+  board back at 0.1 of its speed (measured, tests/test_board.py). A soft contact
+  sampled at 6.25 ms over a few steps is not a constant-restitution law: measured
+  head-on, 0.10 / 0.12 / 0.38 at 0.05 / 0.2 / 0.5 m/s on the 16 x 16 board and
+  0.14 / 0.35 / 0.05 on the 32 x 32 one (2.8 mm ball). The same softness lets a
+  ball at the board's top speeds (0.5-0.6 m/s, reached without viscous drag)
+  sink up to about 1.3 radii into a wall face for a step or two, its centre
+  then just inside the wall cell; it never passes a wall, and at rest it lies
+  outside every wall cell (tests/test_board.py). A stiffer wall needs a shorter
+  time step (``timestep``): at 3.125 ms it sinks at most 0.7 radii, at half the speed;
+* their edge friction (0.00212) is small enough to leave out.
 
 Collision bits: board geoms have contype 0 / conaffinity 2 and the ball contype
 2 / conaffinity 0, so the ball collides with the board and nothing else in a
@@ -71,7 +86,8 @@ BOARD_DENSITY = 700.0  # wood
 WALL_RESTITUTION = 0.11
 ROLLING_RESISTANCE = 0.00118
 SLIDING_FRICTION = 0.3
-BALL_DRAG = 1.5  # 1/s
+GRAVITY = 9.81  # m/s^2, MuJoCo's default gravity, which every scene here keeps
+BALL_DRAG = 0.0  # 1/s: viscous drag on the slides, off (a knob kept for comparison with earlier versions)
 ROLLING_MODEL = "effective_mass"  # or "spin": a ball joint and frictional contacts
 # Contact parameters of the ball geom: MuJoCo's defaults, written out because
 # the explicit contact pairs repeat what MuJoCo mixes from the ball's and the
@@ -331,9 +347,10 @@ def build_board(parent, geo: BoardGeometry, *, spec: mujoco.MjSpec | None = None
     bx, by = geo.cell_center(maze.start)
     carriage = board.add_body(name="ball_carriage", pos=[bx + o[0], by + o[1], r + o[2]], mass=1e-7,
                               inertia=[1e-12, 1e-12, 1e-12])
-    # Rolling drag: viscous damping on the in-plane slides (time constant
-    # 1 / BALL_DRAG s), so a ball on a level board comes to rest as a real one does.
+    # Rolling resistance: dry friction on the in-plane slides, Crr * m * g (module
+    # docstring); viscous drag only if BALL_DRAG is set.
     drag = BALL_DRAG * BALL_DENSITY * 4.0 / 3.0 * math.pi * r ** 3
+    rolling_loss = ROLLING_RESISTANCE * BALL_DENSITY * 4.0 / 3.0 * math.pi * r ** 3 * GRAVITY
     # Effective-mass rolling: armature 2/5 m on the in-plane slides makes the
     # translational inertia 7/5 m, so under gravity m g the ball accelerates at
     # 5/7 g sin(tilt), exactly a solid ball rolling without slipping.
@@ -343,10 +360,10 @@ def build_board(parent, geo: BoardGeometry, *, spec: mujoco.MjSpec | None = None
     # stops the ball first); `hold_in_pocket` narrows them to the goal cell.
     lim = dict(limited=mujoco.mjtLimited.mjLIMITED_TRUE)
     carriage.add_joint(name="ball_x", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[1, 0, 0], ref=float(bx), damping=drag,
-                       armature=arm, range=[-hx, hx], **lim)
+                       frictionloss=rolling_loss, armature=arm, range=[-hx, hx], **lim)
     ball = carriage.add_body(name="ball")
     ball.add_joint(name="ball_y", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[0, 1, 0], ref=float(by), damping=drag,
-                   armature=arm, range=[-hy, hy], **lim)
+                   frictionloss=rolling_loss, armature=arm, range=[-hy, hy], **lim)
     # The z slide's upper limit is the lid: a bouncing ball stays below the wall
     # tops (a joint limit costs nothing until reached; a lid geom would be a
     # collision candidate at every step).

@@ -1,15 +1,23 @@
-"""The pulse: the wrist tilts the board briefly and levels it, so the ball rolls a short way and stops.
+"""The pulse: the wrist tilts the board briefly, then brakes the ball and levels, so it stops mid-corridor.
 
 A sustained tilt (`robomaze.maze.physics.BallMazeWorld.macro_tilt`) lets the
 ball roll until it rests against a wall, so in a one-cell corridor it passes
-every side opening. A pulse ramps the board to the tilt, holds it for
-``hold`` seconds, ramps it back to level and waits for the ball to rest on the
-level board (its rolling drag stops it). The hold is a fixed time per board,
-fitted to the board by `fit_hold` so that a ball starting at rest travels one
-cell (`robomaze.maze.tilt.PULSE_CELLS`, the tilt MDP's rule); it depends on
-the board (its maze and cell size, which the robot reads), never on where the
-ball is in an episode. `pulse_agreement` measures how often physics ends a pulse
-in the cell the rule predicts.
+every side opening. A pulse tilts the board towards the move's direction along
+half a sine of ``hold`` seconds (the push), then brakes: the wrist tilts the
+board against the ball's velocity (``BRAKE_GAIN`` rad of tilt per m/s, at most
+the push's tilt), as a person stops a rolling ball, until the ball is still
+(below ``BRAKE_REST_SPEED`` for 0.1 s), and levels. The brake is needed because
+the board has no viscous drag: a steel ball on a level BRIO-like board
+decelerates at 8 mm/s^2 (`robomaze.maze.board`) and coasts to the next wall.
+The brake reads the ball's velocity, which the state observation holds and a
+tracked camera estimates (`robomaze.vision.track`); the push's servo error
+(the caller's ``offset``) does not enter the brake, whose feedback corrects it.
+
+The hold is a fixed time per board, fitted to the board by `fit_hold` so that
+a ball starting at rest travels one cell (`robomaze.maze.tilt.PULSE_CELLS`,
+the tilt MDP's rule); it depends on the board (its maze and cell size, which
+the robot reads), never on where the ball is in an episode. `pulse_agreement`
+measures how often physics ends a pulse in the cell the rule predicts.
 
 Pure world code: no Gymnasium (DESIGN.md's import rule).
 """
@@ -23,12 +31,17 @@ from .tilt import PULSE_CELLS, roll
 
 
 PULSE_ANGLE_FRACTION = 0.5  # a pulse tilts half as far as a sustained tilt: a longer, servo-friendly pulse
+# Brake: tilt (rad) against the ball's velocity per m/s of it. With the mount's
+# servo (dominant lag about 40 ms) the loop's time constant is 7 / (5 g BRAKE_GAIN)
+# = 0.12 s, three times the servo's lag: no overshoot.
+BRAKE_GAIN = 1.2
+BRAKE_REST_SPEED = 0.002  # m/s; from here the rolling resistance stops the ball within 0.3 mm
 
 
 def pulse_tilt(world: BallMazeWorld, direction, *, hold: float, offset=(0.0, 0.0), on_frame=None,
                frame_dt: float = 1 / 15, check_dt: float = 0.01) -> MacroResult:
-    """Tilt towards ``(d_row, d_col)`` by half the world's tilt along half a sine of ``hold``
-    seconds, back to level, then wait for the ball to rest (at most ``max_wait``)."""
+    """Push towards ``(d_row, d_col)`` by half the world's tilt along half a sine of ``hold``
+    seconds, brake the ball to rest (at most ``max_wait``), level (module docstring)."""
     if not 0.0 < hold <= 2.0:
         raise ValueError(f"pulse period must lie in (0, 2] s, got {hold}")
     ts = world.model.opt.timestep
@@ -37,26 +50,25 @@ def pulse_tilt(world: BallMazeWorld, direction, *, hold: float, offset=(0.0, 0.0
     t0 = world.time
     path = [world.ball_cell]
     captured = world.capture_check()
-    tilt = np.clip(np.array(world.tilt_for(direction, PULSE_ANGLE_FRACTION * world.tilt_rad))
-                   + np.asarray(offset, dtype=float),
+    amplitude = PULSE_ANGLE_FRACTION * world.tilt_rad
+    tilt = np.clip(np.array(world.tilt_for(direction, amplitude)) + np.asarray(offset, dtype=float),
                    -world.tilt_limit, world.tilt_limit)
-    level = np.zeros(2)
     ticks = 0
-
-    def target(t: float) -> np.ndarray:
-        # Half a sine: the board tilts and levels again within `hold` seconds;
-        # the level board's rolling drag then stops the ball.
-        if t >= hold:
-            return level
-        return tilt * np.sin(np.pi * t / hold)
-
     need = max(1, int(round(0.1 / (chunk * ts))))
     rest_ticks = 0
     settled = False
     act = world._act
+    ctrl = world.data.ctrl
     while not captured:
         t = world.time - t0
-        world.data.ctrl[act] = target(t)
+        if t < hold:
+            ctrl[act] = tilt * np.sin(np.pi * t / hold)
+        else:
+            # Board frame: tilt_y lowers the east side (+x), tilt_x the south side (-y);
+            # braking tilts downhill against the velocity.
+            vx, vy = world.ball_vel
+            ctrl[act[0]] = float(np.clip(BRAKE_GAIN * vy, -amplitude, amplitude))
+            ctrl[act[1]] = float(np.clip(-BRAKE_GAIN * vx, -amplitude, amplitude))
         world.step(chunk)
         ticks += 1
         if fchunk and ticks % fchunk == 0:
@@ -69,7 +81,7 @@ def pulse_tilt(world: BallMazeWorld, direction, *, hold: float, offset=(0.0, 0.0
             break
         t = world.time - t0
         if t > hold:
-            if float(np.hypot(*world.ball_vel)) < world.rest_speed:
+            if float(np.hypot(*world.ball_vel)) < BRAKE_REST_SPEED:
                 rest_ticks += 1
                 if rest_ticks >= need:
                     settled = True
@@ -78,7 +90,8 @@ def pulse_tilt(world: BallMazeWorld, direction, *, hold: float, offset=(0.0, 0.0
                 rest_ticks = 0
             if t > hold + world.max_wait:
                 break
-    world.data.ctrl[act] = level
+    # Level (the brake's last tilt is below BRAKE_GAIN * BRAKE_REST_SPEED = 0.14 degrees).
+    ctrl[act] = 0.0
     if captured:
         settled = True
     return MacroResult(rest_cell=world.maze.goal if captured else world.ball_cell, path=path, captured=captured,
