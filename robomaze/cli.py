@@ -62,6 +62,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--unsolvable", type=int, default=0, metavar="K", help="add K generated unsolvable mazes")
     p.add_argument("--layouts", metavar="DIR", help="evaluate every *.txt layout in DIR instead")
     p.add_argument("--rows", metavar="FILE.jsonl", help="also write one JSON row per maze")
+    p.add_argument("--resume", action="store_true",
+                   help="keep the mazes already in --rows FILE and run only the rest (a chunked eval)")
+    p.add_argument("--max-minutes", type=float, default=None,
+                   help="start no new maze after this many minutes; rows go to --rows as they finish")
     p.add_argument("--grid", type=int, default=32, help="the iCub eye's vision grid n (--world icub; default 32)")
     p.add_argument("--model", choices=("mdp", "reachable", "sampled"), default=None,
                    help="the planner's model in the physical worlds (default: the env's own)")

@@ -127,3 +127,26 @@ def test_list(capsys):
 def test_icub_world_refuses_a_non_thesis_action_set_in_one_line(capsys):
     code, _, err = run_cli(capsys, "eval", "--world", "icub", "--action-set", "pulse", "--mazes", "1")
     assert code == 2 and err.count("\n") == 1 and "the iCub world has the thesis's 5 actions" in err
+
+
+def test_chunked_eval_resumes_and_matches_one_run(capsys, tmp_path):
+    """A long eval split into runs (--rows, --resume): the kept mazes are not rerun, and the
+    summary equals that of one run over all the mazes."""
+    common = ("eval", "--world", "grid", "--size", "16", "--seed", "3", "--unsolvable", "2", "--json")
+    code, out, _ = run_cli(capsys, *common, "--mazes", "4")
+    assert code == 0
+    whole = json.loads(out)
+    rows = tmp_path / "rows.jsonl"
+    code, out, _ = run_cli(capsys, *common, "--mazes", "2", "--unsolvable", "0", "--rows", str(rows),
+                           "--max-minutes", "10")
+    assert code == 0 and len(rows.read_text().splitlines()) == 2
+    code, out, _ = run_cli(capsys, *common, "--mazes", "4", "--rows", str(rows), "--resume")
+    assert code == 0
+    resumed = json.loads(out)
+    assert len(rows.read_text().splitlines()) == 6
+    for key in ("n", "solved_n", "solve_rate", "moves_over_optimal", "refusal_rate", "refusal_rate_cut",
+                "optimal_moves_mean"):
+        assert resumed[key] == whole[key], key
+    assert resumed["mazes_pending"] == 0
+    code, _, err = run_cli(capsys, "eval", "--world", "grid", "--mazes", "1", "--resume")
+    assert code == 2 and "--rows" in err

@@ -191,12 +191,20 @@ def unsolvable_kind(j: int) -> str:
 
 def evaluate(env_id: str, agent: str, *, seed: int, budget: int | None = None, mazes: int = 20,
              unsolvable: int = 0, layouts: list | None = None, env_kwargs: dict | None = None,
-             progress=None) -> tuple[dict, list[dict]]:
+             progress=None, done_rows: list[dict] | None = None, on_row=None,
+             max_seconds: float | None = None) -> tuple[dict, list[dict]]:
     """Plan on and solve ``mazes`` generated mazes plus ``unsolvable`` ones (sealed and cut
-    goals alternating), or every maze in ``layouts``. Returns (summary, per-maze rows)."""
+    goals alternating), or every maze in ``layouts``. Returns (summary, per-maze rows).
+
+    Chunked runs: ``done_rows`` (rows of an earlier run of the same evaluation) are kept
+    and their mazes skipped; ``on_row(row)`` is called as each maze finishes; after
+    ``max_seconds`` no new maze is started (the summary's ``mazes_pending`` counts the
+    mazes left; ``wall_time_s`` is then the sum of the rows' own wall times)."""
     env_kwargs = dict(env_kwargs or {})
     rows = []
+    done = {int(r["index"]): r for r in (done_rows or [])}
     t0 = time.perf_counter()
+    pending = 0
     if layouts is not None:
         episodes = [(i, {"layout": m}) for i, m in enumerate(layouts)]
     else:
@@ -204,6 +212,12 @@ def evaluate(env_id: str, agent: str, *, seed: int, budget: int | None = None, m
                     for i in range(mazes + unsolvable)]
     env = None
     for i, options in episodes:
+        if i in done:
+            rows.append(done[i])
+            continue
+        if max_seconds is not None and time.perf_counter() - t0 > max_seconds:
+            pending += 1
+            continue
         maze_seed = seed * 100_003 + i
         if layouts is not None:
             # Spaces depend on the maze's shape: one env per layout.
@@ -223,13 +237,20 @@ def evaluate(env_id: str, agent: str, *, seed: int, budget: int | None = None, m
         row["unsolvable_kind"] = options.get("unsolvable") or None
         row["wall_time_s"] = time.perf_counter() - t_maze
         rows.append(row)
+        if on_row is not None:
+            on_row(row)
         if progress is not None:
             progress(i + 1, len(episodes))
     difficulty = None
     if env is not None:
         difficulty = None if layouts is not None else getattr(env.unwrapped, "difficulty", None)
         env.close()
-    return summarize(rows, wall_time_s=time.perf_counter() - t0) | {"difficulty": difficulty}, rows
+    elif layouts is None:
+        difficulty = (env_kwargs.get("difficulty") or "hard") if done else None
+    chunked = bool(done) or pending > 0
+    wall = sum(r["wall_time_s"] for r in rows) if chunked else time.perf_counter() - t0
+    extra = {"mazes_pending": pending} if chunked else {}
+    return summarize(rows, wall_time_s=wall) | {"difficulty": difficulty} | extra, rows
 
 
 def summarize(rows: list[dict], *, wall_time_s: float) -> dict:

@@ -140,16 +140,36 @@ def eval_command(args) -> int:
         if not args.json and (done == total or done % max(1, total // 10) == 0):
             print(f"  {done}/{total} mazes", flush=True)
 
+    resume = getattr(args, "resume", False)
+    max_minutes = getattr(args, "max_minutes", None)
+    if (resume or max_minutes is not None) and not args.rows:
+        raise ValueError("--resume and --max-minutes need --rows FILE.jsonl (where a chunked run keeps its mazes)")
+    if max_minutes is not None and not max_minutes > 0:
+        raise ValueError(f"--max-minutes must be > 0, got {max_minutes}")
+    chunked = resume or max_minutes is not None
+    done_rows = []
+    if resume and os.path.exists(args.rows):
+        with open(args.rows) as fh:
+            done_rows = [json.loads(line) for line in fh if line.strip()]
+    elif chunked:
+        open(args.rows, "w").close()
+
+    def append_row(row):  # a chunked run keeps every finished maze, even if it is stopped
+        with open(args.rows, "a") as fh:
+            fh.write(json.dumps(row) + "\n")
+
     summary, rows = evaluate(world_env(args.world), args.agent, seed=args.seed, budget=args.budget,
                              mazes=args.mazes, unsolvable=args.unsolvable, layouts=layouts,
-                             env_kwargs=env_kwargs, progress=progress)
+                             env_kwargs=env_kwargs, progress=progress, done_rows=done_rows,
+                             on_row=append_row if chunked else None,
+                             max_seconds=None if max_minutes is None else 60.0 * max_minutes)
     summary.update(world=args.world, agent=args.agent, seed=args.seed, action_set=args.action_set)
     if args.json:
         print(json.dumps(summary))
     else:
         for k, v in summary.items():
             print(f"{k:>20}: {v}")
-    if args.rows:
+    if args.rows and not chunked:
         with open(args.rows, "w") as fh:
             for r in rows:
                 fh.write(json.dumps(r) + "\n")
