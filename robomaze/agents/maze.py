@@ -210,6 +210,11 @@ def evaluate(env_id: str, agent: str, *, seed: int, budget: int | None = None, m
     else:
         episodes = [(i, {"unsolvable": False if i < mazes else unsolvable_kind(i - mazes)})
                     for i in range(mazes + unsolvable)]
+    if max_seconds is not None:
+        # A chunk that may stop early draws the unsolvable mazes first: refusing costs
+        # no physics, and the refusal rates are then known after the first chunk.
+        episodes = [e for e in episodes if e[1].get("unsolvable")] + [e for e in episodes
+                                                                     if not e[1].get("unsolvable")]
     env = None
     for i, options in episodes:
         if i in done:
@@ -247,6 +252,7 @@ def evaluate(env_id: str, agent: str, *, seed: int, budget: int | None = None, m
         env.close()
     elif layouts is None:
         difficulty = (env_kwargs.get("difficulty") or "hard") if done else None
+    rows.sort(key=lambda r: r["index"])
     chunked = bool(done) or pending > 0
     wall = sum(r["wall_time_s"] for r in rows) if chunked else time.perf_counter() - t0
     extra = {"mazes_pending": pending} if chunked else {}

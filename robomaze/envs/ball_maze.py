@@ -136,7 +136,9 @@ class BallMazeEnv(gym.Env):
     ``difficulty`` and ``unsolvable``. ``info`` always carries ``ball_cell``,
     ``ball_xy``, ``moves``, ``solvable``, ``optimal_moves``, ``max_steps``,
     ``layout_hash`` and ``sim_time``; a macro step adds ``executed``, ``path``, ``settled``,
-    ``mdp_rest_cell`` (the tilt MDP's prediction) and ``mdp_agrees``.
+    ``mdp_rest_cell`` (the tilt MDP's prediction), ``mdp_agrees`` and
+    ``mdp_from_rest`` (the episode's first tilt: the ball at rest on the start
+    cell's centre; eval's ``mdp_agreement_rest``).
     ``env.unwrapped.sim_time`` is the simulated time since reset and
     ``env.unwrapped.dt`` the simulated time of a continuous step.
 
@@ -305,7 +307,8 @@ class BallMazeEnv(gym.Env):
         r_step = 0.0 if res.captured else -self.step_cost
         info = self._info()
         info.update(executed=name, path=res.path, settled=res.settled, mdp_rest_cell=expected,
-                    mdp_agrees=res.rest_cell == expected, reward_goal=r_goal, reward_step=r_step,
+                    mdp_agrees=res.rest_cell == expected, mdp_from_rest=self.moves == 1,
+                    reward_goal=r_goal, reward_step=r_step,
                     reward_progress=0.0)
         trunc = not res.captured and self.moves >= self.max_steps
         return self._obs(), r_goal + r_step, res.captured, trunc, info
