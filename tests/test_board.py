@@ -334,3 +334,21 @@ def test_segment_square_test_behind_continuous_capture():
     assert not _segment_hits_square(-2, -1.5, -0.5, 1.6, 0.4)
     assert not _segment_hits_square(2, 2, 3, 3, 1.0)
     assert _segment_hits_square(0.1, 0.1, 0.2, 0.2, 1.0)  # wholly inside
+
+
+def test_pulse_brakes_the_drag_free_ball_to_rest_one_cell_on_and_not_back_off_a_wall():
+    from robomaze.maze.pulse import BRAKE_REST_SPEED, calibrate_hold, pulse_tilt
+
+    world = BallMazeWorld(_open_board(16))
+    hold = calibrate_hold(world)
+    start = (8, 8)
+    world.reset(ball_xy=world.geo.cell_center(start))
+    res = pulse_tilt(world, (0, 1), hold=hold)
+    assert res.settled and res.rest_cell == (8, 9)
+    assert float(np.hypot(*world.ball_vel)) < BRAKE_REST_SPEED
+    world.step(int(1.0 / world.model.opt.timestep))  # a second on the level board: it stays in its cell
+    assert world.ball_cell == (8, 9)
+    # Into the wall next to it: the brake does not throw the ball back across the board.
+    world.reset(ball_xy=world.geo.cell_center((8, 14)))
+    res = pulse_tilt(world, (0, 1), hold=hold)
+    assert res.settled and res.rest_cell == (8, 14)
