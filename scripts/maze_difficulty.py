@@ -55,6 +55,33 @@ def write_table(out: list[dict], command: str, note: str = "") -> None:
         fh.write("\n".join(lines) + "\n")
 
 
+def replace_physics_rows(path: str, tag: str = "physics") -> None:
+    from robomaze.agents.maze import summarize
+
+    with open(os.path.join(HERE, "difficulty.json")) as fh:
+        out = [r for r in json.load(fh) if r["world"] != "physics"]
+    with open(path) as fh:
+        rows = [json.loads(line) for line in fh if line.strip()]
+    rows = [r for r in rows if r["tag"] == tag]
+    for size in sorted({r["size"] for r in rows}):
+        some = [r for r in rows if r["size"] == size]
+        summary = summarize(some, wall_time_s=sum(r["wall_time_s"] for r in some))
+        opt = [r["optimal_moves"] for r in some if r["optimal_moves"] is not None]
+        row = {"world": "physics", "size": size, "difficulty": some[0]["difficulty"], "mazes": len(some),
+               "random_solve_rate": summary["solve_rate"], "optimal_moves": opt,
+               "optimal_moves_mean": float(np.mean(opt)), "optimal_moves_median": float(np.median(opt)),
+               "wall_time_per_maze_s": summary["wall_time_per_maze_s"],
+               "mdp_agreement": summary.get("mdp_agreement")}
+        at = max([i for i, r in enumerate(out) if r["size"] == size] or [len(out) - 1]) + 1
+        out.insert(at, row)
+    with open(os.path.join(HERE, "difficulty.json"), "w") as fh:
+        json.dump(out, fh, indent=1)
+    grid_cmd = "MUJOCO_GL=egl python scripts/maze_difficulty.py --grid-mazes 60 --physics-mazes 6 --seed 0"
+    write_table(out, grid_cmd, f" The physics rows come from `python scripts/maze_difficulty.py --physics-rows {path}`, the "
+                "random agent's rows measured by `MUJOCO_GL=egl python scripts/ballmaze_random.py --size N "
+                f"--mazes 30 --tag physics --rows {path}` (the same mazes and loop as `robomaze eval`, seed 0).")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--grid-mazes", type=int, default=100)
@@ -62,7 +89,14 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--from-log", metavar="FILE",
                     help="render the table from the JSON lines an earlier (stopped) run printed; no histogram")
+    ap.add_argument("--physics-rows", metavar="FILE.jsonl",
+                    help="replace the physics rows of difficulty.json by the random agent's rows that "
+                         "scripts/ballmaze_random.py measured (resumable chunks) and rewrite the table; "
+                         "the grid rows and the histogram stay as they are")
     args = ap.parse_args()
+    if args.physics_rows:
+        replace_physics_rows(args.physics_rows)
+        return
     command = (f"MUJOCO_GL=egl python scripts/maze_difficulty.py --grid-mazes {args.grid_mazes} "
                f"--physics-mazes {args.physics_mazes} --seed {args.seed}")
     if args.from_log:

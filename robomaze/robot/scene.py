@@ -248,6 +248,8 @@ class IcubBoardWorld(BoardBall):
         self._qrot = int(m.jnt_qposadr[rot]) if rot >= 0 else None
         self._vrot = int(m.jnt_dofadr[rot]) if rot >= 0 else None
         self._board = m.body("board").id
+        self._qbx, self._qby = int(self._qb[0]), int(self._qb[1])
+        self._h2, self._w2, self._cell = maze.shape[0] / 2.0, maze.shape[1] / 2.0, float(self.geo.cell)
         self._centre_site = m.site("board_center").id
         self._ball_mass = float(m.body_mass[m.body("ball").id])
         self._walls = np.array([g for g in range(m.ngeom) if (m.geom(g).name or "").startswith(("wall", "rim"))])
@@ -360,7 +362,11 @@ class IcubBoardWorld(BoardBall):
 
     @property
     def ball_cell(self) -> Cell:
-        return self.geo.cell_of(self.ball_xy)
+        # BoardGeometry.cell_of's arithmetic, inlined (the same floats): this runs every
+        # control period of every macro tilt, on the planner's twin too.
+        q = self.data.qpos
+        x, y = float(q[self._qbx]), float(q[self._qby])
+        return int(math.floor(self._h2 - y / self._cell)), int(math.floor(x / self._cell + self._w2))
 
     @property
     def arm_q(self) -> np.ndarray:
@@ -395,7 +401,10 @@ class IcubBoardWorld(BoardBall):
         t0 = self.time
         c0 = self.board_center
         path = [self.ball_cell]
-        state = {"captured": self.capture_check(), "drift": 0.0, "tilt": 0.0, "next_frame": t0}
+        # "normal_z": the lowest vertical component of the board's normal so far; the largest
+        # tilt is its arccos, taken once at the end (arccos falls monotonically).
+        state = {"captured": self.capture_check(), "drift": 0.0, "normal_z": 1.0, "next_frame": t0}
+        xmat = d.xmat
 
         err = None if joint_error is None else np.asarray(joint_error, dtype=float)
         if err is not None and err.shape != (7,):
@@ -416,7 +425,7 @@ class IcubBoardWorld(BoardBall):
             if not state["captured"] and self.capture_check():
                 state["captured"] = True
             state["drift"] = max(state["drift"], float(np.linalg.norm(self.board_center - c0)))
-            state["tilt"] = max(state["tilt"], self.board_tilt_deg())
+            state["normal_z"] = min(state["normal_z"], float(xmat[self._board, 8]))
             if on_frame is not None and self.time >= state["next_frame"] - 1e-9:
                 state["next_frame"] += frame_dt
                 on_frame(self)
@@ -444,7 +453,8 @@ class IcubBoardWorld(BoardBall):
         captured = state["captured"]
         self.last_stats = {"tilt_s": t_tilted - t0, "wait_s": t_wait - t_tilted, "level_s": self.time - t_wait,
                            "duration_s": self.time - t0, "centre_drift_m": state["drift"],
-                           "max_tilt_deg": state["tilt"], "max_torque_nm": state["torque"],
+                           "max_tilt_deg": float(np.degrees(np.arccos(np.clip(state["normal_z"], -1.0, 1.0)))),
+                           "max_torque_nm": state["torque"],
                            "settled": settled or captured}
         return MacroResult(rest_cell=goal if captured else self.ball_cell, path=path, captured=captured,
                            settled=settled or captured, duration=self.time - t0)
