@@ -31,8 +31,9 @@ class BallMazeEnv(gym.Env):
     the ball's centre enters it. Walls are merged boxes, a rim and an invisible
     lid keep the ball on the board. The ball meets BRIO-like rolling resistance
     (0.00118, MuJoCo dry friction on its slides) and no viscous drag, so on a
-    level board it coasts to the next wall; walls return about a tenth of a
-    head-on impact's speed (`robomaze.maze.board` gives the measured spread). At
+    level board it coasts to the next wall; walls return 0.05-0.4 of a head-on
+    impact's speed (BRIO-like 0.11 at 0.2 m/s on a 16 x 16 board;
+    `robomaze.maze.board` gives the measured spread). At
     the fastest rolls extreme random tilts produce (0.5-0.6 m/s) the soft wall
     contact at the 6.25 ms time step lets the ball's centre dip just inside a
     wall cell for a step or two; it never passes a wall (tested over 10^5 steps
