@@ -419,7 +419,8 @@ class IcubMazeEnv(gym.Env):
 
     def _overlay(self, eye: np.ndarray) -> np.ndarray:
         """The eye's view with the vision's grid, the ball it read and the policy's arrows."""
-        img = cv2.resize(eye, (self.render_width, self.render_height), interpolation=cv2.INTER_AREA)
+        img = eye if eye.shape[:2] == (self.render_height, self.render_width) else \
+            cv2.resize(eye, (self.render_width, self.render_height), interpolation=cv2.INTER_AREA)
         reading = self._last_reading if self._last_reading is not None else self.pipeline.offline
         if reading is None:
             return img
@@ -456,7 +457,12 @@ class IcubMazeEnv(gym.Env):
 
     def _composite(self, world) -> np.ndarray:
         scene = world.render("scene", self.render_width, self.render_height)
-        eye = world.render("eye", self.width, self.height)
+        # The video's eye half is rendered at its own size, not at the vision's resolution
+        # and then shrunk: the same camera and projection (the overlay scales the vision's
+        # pixel coordinates by render/vision size either way), 0.44x the pixels. Off-screen
+        # rendering was 70 % of the README command's time (profiled). Frames only: the
+        # vision still reads full-size eye frames (`_eye`).
+        eye = world.render("eye", self.render_width, self.render_height)
         return np.concatenate([scene, self._overlay(eye)], axis=1)
 
     # ----------------------------------------------------------------- obs / info
