@@ -29,10 +29,15 @@ class BallMazeEnv(gym.Env):
     on a mount that tilts the board about two axes with position servos
     (`robomaze.maze.physics`). The goal cell is a pocket; the episode ends when
     the ball's centre enters it. Walls are merged boxes, a rim and an invisible
-    lid keep the ball on the board, and the 6.25 ms time step keeps the ball's
-    centre out of every wall cell even at the fastest rolls that extreme random
-    tilts produce, so it never passes a wall (tested over 10^5 steps of random
-    tilts).
+    lid keep the ball on the board. The ball meets BRIO-like rolling resistance
+    (0.00118, MuJoCo dry friction on its slides) and no viscous drag, so on a
+    level board it coasts to the next wall; walls return 0.05-0.4 of a head-on
+    impact's speed (BRIO-like 0.11 at 0.2 m/s on a 16 x 16 board;
+    `robomaze.maze.board` gives the measured spread). At
+    the fastest rolls extreme random tilts produce (0.5-0.6 m/s) the soft wall
+    contact at the 6.25 ms time step lets the ball's centre dip just inside a
+    wall cell for a step or two; it never passes a wall (tested over 10^5 steps
+    of random tilts) and never rests in one.
 
     ## Action Space
 
@@ -46,8 +51,9 @@ class BallMazeEnv(gym.Env):
     until the ball rests (speed below 1 cm/s for 0.1 s) or ``max_wait``
     seconds pass, and levels the board. A pulse (`robomaze.maze.pulse`) tilts
     by half ``tilt_deg`` along half a sine of a fixed duration calibrated once
-    per board so that a ball at rest rolls one cell, levels, and waits for
-    the ball to stop: the ball can stop mid-corridor.
+    per board so that a ball at rest rolls one cell, then brakes the ball (tilts
+    against its velocity until it is still) and levels: the ball can stop
+    mid-corridor.
 
     ``action_mode="continuous"``: ``Box(-1, 1, (2,))``, target tilt rates
     (CyberRunner-style): component 0 lowers the east side, component 1 the north
@@ -125,13 +131,15 @@ class BallMazeEnv(gym.Env):
     ``render_dt`` (1/8 s: in macro mode ``render()`` returns the frames taken
     every ``render_dt`` simulated seconds during the last tilt);
     ``goal_reward``, ``step_cost``, ``time_cost``;
-    ``board_size`` (0.30 m); ``timestep`` (0.002 s); ``max_steps`` (None).
+    ``board_size`` (0.30 m); ``timestep`` (0.00625 s); ``max_steps`` (None).
 
     ``reset(options=...)`` accepts ``layout`` (same shape), ``kind``,
     ``difficulty`` and ``unsolvable``. ``info`` always carries ``ball_cell``,
     ``ball_xy``, ``moves``, ``solvable``, ``optimal_moves``, ``max_steps``,
     ``layout_hash`` and ``sim_time``; a macro step adds ``executed``, ``path``, ``settled``,
-    ``mdp_rest_cell`` (the tilt MDP's prediction) and ``mdp_agrees``.
+    ``mdp_rest_cell`` (the tilt MDP's prediction), ``mdp_agrees`` and
+    ``mdp_from_rest`` (the episode's first tilt: the ball at rest on the start
+    cell's centre; eval's ``mdp_agreement_rest``).
     ``env.unwrapped.sim_time`` is the simulated time since reset and
     ``env.unwrapped.dt`` the simulated time of a continuous step.
 
@@ -300,7 +308,8 @@ class BallMazeEnv(gym.Env):
         r_step = 0.0 if res.captured else -self.step_cost
         info = self._info()
         info.update(executed=name, path=res.path, settled=res.settled, mdp_rest_cell=expected,
-                    mdp_agrees=res.rest_cell == expected, reward_goal=r_goal, reward_step=r_step,
+                    mdp_agrees=res.rest_cell == expected, mdp_from_rest=self.moves == 1,
+                    reward_goal=r_goal, reward_step=r_step,
                     reward_progress=0.0)
         trunc = not res.captured and self.moves >= self.max_steps
         return self._obs(), r_goal + r_step, res.captured, trunc, info
