@@ -245,3 +245,20 @@ def test_walkable_goal_the_diagonals_miss_is_reached_by_the_random_axis_tilt():
     assert moves_to_goal(m)[m.start] == -1
     assert solvable(m) and optimal_moves(m) > 1
     assert solvable(m, action_set="all") and optimal_moves(m, action_set="all") == 1
+
+
+@pytest.mark.parametrize("action_set", ["diagonal", "all", "pulse"])
+def test_goal_free_rolls_give_the_same_model_as_tilt_model_for_any_goal(action_set):
+    from robomaze.maze.tilt import goal_free_rolls, tilt_model_for_goal
+
+    rng = np.random.default_rng(0)
+    for kind, size in (("perfect", 16), ("rooms", 17), ("braided", 12), ("division", 15)):
+        m = generate(size, kind=kind, seed=3)
+        rolls = goal_free_rolls(m.walls, action_set)
+        free = [tuple(int(v) for v in p) for p in np.argwhere(~m.walls)]
+        for j in rng.choice(len(free), 5, replace=False):
+            goal = free[j]
+            start = free[(j + 1) % len(free)]
+            a = tilt_model(Maze(m.walls, start, goal), action_set=action_set)
+            b = tilt_model_for_goal(m.walls, goal, rolls, action_set=action_set)
+            assert (a.succ == b.succ).all() and (a.prob == b.prob).all() and (a.reward == b.reward).all()

@@ -49,7 +49,8 @@ import functools
 import numpy as np
 
 from .layout import Maze, bfs_distances
-from .tilt import expected_moves_model, finish_probability, greedy_policy, step_limit, tilt_model
+from .tilt import expected_moves_model, finish_probability, goal_free_rolls, greedy_policy, step_limit, \
+    tilt_model_for_goal
 
 KINDS = ("perfect", "rooms", "braided", "kruskal", "division")
 DIFFICULTIES = ("easy", "medium", "hard")
@@ -244,10 +245,9 @@ def _generate(size: int, kind: str, seed: int, difficulty: str, min_moves: int |
         goals = [tuple(int(v) for v in free[i]) for i in rng.choice(len(free), size=min(n_goals, len(free)),
                                                                    replace=False)]
         placed = None
+        rolls = goal_free_rolls(walls, action_set)  # one roll per layout, whatever the goal
         for goal in goals:
-            other = tuple(free[0]) if tuple(free[0]) != goal else tuple(free[1])
-            probe = Maze(walls, other, goal)
-            model = tilt_model(probe, action_set=action_set)
+            model = tilt_model_for_goal(walls, goal, rolls, action_set=action_set)
             value = expected_moves_model(model)
             dist = np.full(walls.shape, np.nan)
             dist[model.cells[:, 0], model.cells[:, 1]] = value

@@ -240,6 +240,85 @@ def roll_all(walls: np.ndarray, goal: Cell, direction, max_cells: int | None = N
     return np.stack([r.reshape(h, w), c.reshape(h, w)], axis=-1)
 
 
+def roll_all_visits(walls: np.ndarray, direction) -> tuple[np.ndarray, np.ndarray]:
+    """Goal-free `roll_all` that also records the cells each roll passes: ``(rest, visited)``.
+
+    ``rest`` (H, W, 2) is where the ball rests with no goal pocket on the board;
+    ``visited[i, j]`` says the roll from flat cell ``i`` passes flat cell ``j``
+    (start and rest included). A goal only cuts a roll short (the ball is
+    captured where it enters the pocket), so the rest cell for a goal ``g`` is
+    ``g`` where ``visited[:, g]`` and ``rest`` elsewhere (`rest_for_goal`); the
+    generator uses this to try many goals on one layout for the price of one roll.
+    """
+    h, w = walls.shape
+    rest = roll_all(walls, (-1, -1), direction)  # no cell is the goal
+    visited = np.zeros((h * w, h * w), dtype=bool)
+    # Re-run the roll step by step to record the path (same rule as roll_all).
+    if isinstance(direction, Move):
+        direction, max_cells = direction.direction, direction.cells
+    else:
+        max_cells = None
+    pad = np.ones((h + 2, w + 2), dtype=bool)
+    pad[1:-1, 1:-1] = walls
+    rr, cc = np.meshgrid(np.arange(h), np.arange(w), indexing="ij")
+    r = rr.ravel().copy()
+    c = cc.ravel().copy()
+    src = np.arange(h * w)
+    active = ~walls.ravel()
+    visited[src[active], (r * w + c)[active]] = True
+    last_h = np.zeros_like(active)
+    dr, dc = direction
+    for _ in range(h + w + 2 if max_cells is None else int(max_cells)):
+        if not active.any():
+            break
+        idx = np.flatnonzero(active)
+        ri, ci = r[idx], c[idx]
+        v = (~pad[ri + 1 + dr, ci + 1]) if dr != 0 else np.zeros(idx.size, bool)
+        hz = (~pad[ri + 1, ci + 1 + dc]) if dc != 0 else np.zeros(idx.size, bool)
+        if dr != 0 and dc != 0:
+            d = ~pad[ri + 1 + dr, ci + 1 + dc]
+            diag = v & hz & d
+            tie = v & hz & ~d
+            go_h = (hz & ~v) | (tie & last_h[idx])
+            go_v = (v & ~hz) | (tie & ~last_h[idx])
+            move_r = np.where(diag | go_v, dr, 0)
+            move_c = np.where(diag | go_h, dc, 0)
+            last_h[idx] = np.where(go_h, True, np.where(go_v, False, last_h[idx]))
+        else:
+            move_r = np.where(v, dr, 0)
+            move_c = np.where(hz, dc, 0)
+        moved = (move_r != 0) | (move_c != 0)
+        r[idx] = ri + move_r
+        c[idx] = ci + move_c
+        visited[idx[moved], r[idx[moved]] * w + c[idx[moved]]] = True
+        active[idx] = moved
+    if not (np.stack([r.reshape(h, w), c.reshape(h, w)], axis=-1) == rest).all():
+        raise RuntimeError("roll_all_visits disagrees with roll_all")  # one rule, two loops: keep them in step
+    return rest, visited
+
+
+def goal_free_rolls(walls: np.ndarray, action_set: str = "diagonal") -> list[tuple[np.ndarray, np.ndarray]]:
+    """`roll_all_visits` for every primitive move of ``action_set`` (the order of `rest_table`)."""
+    return [roll_all_visits(walls, mv) for mv in primitive_moves(action_set)]
+
+
+def tilt_model_for_goal(walls: np.ndarray, goal: Cell, rolls, *, action_set: str = "diagonal",
+                        slip: float = 0.0, goal_reward: float = 1.0, step_cost: float = 0.01) -> TabularModel:
+    """`tilt_model` of the layout ``walls`` with goal ``goal``, from `goal_free_rolls` (identical; tested)."""
+    h, w = walls.shape
+    index = np.full(walls.shape, -1, dtype=np.int64)
+    free = np.argwhere(~walls)
+    index[free[:, 0], free[:, 1]] = np.arange(len(free))
+    flat = free[:, 0] * w + free[:, 1]
+    g = int(goal[0]) * w + int(goal[1])
+    det = np.empty((len(free), len(rolls)), dtype=np.int64)
+    for k, (rest, visited) in enumerate(rolls):
+        to = index[rest[free[:, 0], free[:, 1], 0], rest[free[:, 0], free[:, 1], 1]]
+        det[:, k] = np.where(visited[flat, g], index[goal], to)
+    return model_from_moves(det, action_mixture(action_set, slip), free, index, int(index[goal]),
+                            goal_reward=goal_reward, step_cost=step_cost)
+
+
 @dataclass
 class TabularModel:
     """A finite MDP over the free cells of a maze.
