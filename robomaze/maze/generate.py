@@ -22,19 +22,33 @@ action 0's random axis tilt included):
 * ``difficulty="easy"``: a random goal, the start from the harder half of the
   cells that reach it almost surely, at least ``min_moves`` (4) tilts away
   (robomaze's behaviour before difficulties existed);
-* ``"medium"``: the start from the hardest quarter, at least 6 tilts;
-* ``"hard"`` (the default of the envs and of `robomaze eval`): over
-  ``_HARD_GOALS`` random goals per layout, the start/goal pair with the most
-  expected tilts, at least 8 (the random agent's solve rate at this setting is
+* ``"medium"``: the start from the hardest quarter, at least 5 tilts;
+* ``"hard"`` (the default of the envs and of `robomaze eval`): the start/goal
+  pair with the most expected tilts over a batch of ``_HARD_GOALS`` (8) random
+  goals per layout, at least 6 (up to ``_HARD_BATCHES`` (4) batches per layout
+  before the next layout; the random agent's solve rate at this setting is
   published on envs/maze/README.md).
 
-Medium and hard starts are *reliable*: from there the optimal policy
-finishes within the episode's step limit (3x its expected tilts) with
-probability >= 0.95 (`robomaze.maze.tilt.finish_probability`, exact on the
-chain). Without this rule the hardest starts are those from which only a
-lucky random tilt leads on; their tilt counts are heavy-tailed (median about
-3/4 of the mean), so even the optimal policy would miss the step limit a few
-times in a hundred and "hard" would score luck, not planning.
+Medium and hard starts are *reliable*: from there the optimal policy finishes
+within the episode's step limit (3x its expected tilts, at least 10) with
+probability >= 1 - 1e-4 (`_RELIABLE`; `robomaze.maze.tilt.finish_probability`,
+exact on the chain), so a 500-maze evaluation expects at most 0.05 misses of
+the optimum itself. Why: the rest of a maze's difficulty is luck, not planning.
+The hardest starts by expected tilts are those from which the optimum must
+wait on action 0's random axis tilt (one chance in four per try, sometimes in
+a trap it must retry from); their tilt counts are heavy-tailed, so the step
+limit cuts the *optimal* policy off a few times in a hundred: with the earlier
+bar of 0.95, the exact miss probability of the optimum summed to 5.2 over the
+500 mazes of ``robomaze eval --world grid --mazes 500 --seed 0`` (5 misses
+measured), and no agent can do better -- the policy that maximises the
+probability of finishing within the remaining steps (finite-horizon DP) gained
+0.01 miss per 20 mazes over the optimum. A time-aware agent is therefore no
+fix; the mazes are. The price: hard 16 x 16 mazes now need 6-8 expected tilts
+(mean 6.3 over seeds 0-9; 17 before), because on 16 x 16 boards reliable
+starts beyond that are rare (about 3 % of random goals offer one of 8 or
+more); 32 x 32 hard mazes need 6-15 (mean 8.1). The random agent's exact solve
+rate stays low: 0.047 (16) and 0.034 (32) over 30 hard mazes each
+(envs/maze/README.md).
 
 An explicit ``min_moves`` raises the floor of any difficulty. Unsolvable mazes
 (``unsolvable=`` ``"sealed"``: the goal's four neighbours walled; ``"cut"``: one
@@ -56,9 +70,12 @@ KINDS = ("perfect", "rooms", "braided", "kruskal", "division")
 DIFFICULTIES = ("easy", "medium", "hard")
 UNSOLVABLE_KINDS = ("sealed", "cut")
 # Fewest expected tilts between start and goal per difficulty.
-MIN_MOVES = {"easy": 4, "medium": 6, "hard": 8}
-_HARD_GOALS = 8
-_RELIABLE = 0.95  # medium / hard: P(optimal policy solves within the step limit)
+MIN_MOVES = {"easy": 4, "medium": 5, "hard": 6}
+_HARD_GOALS = 8  # goals per batch; hard keeps the hardest pair of the first batch that reaches the floor
+_HARD_BATCHES = 4  # batches per layout before the next layout is tried
+# medium / hard: P(the optimal policy finishes within the step limit) >= _RELIABLE, so that a
+# 500-maze check expects at most 0.05 misses of the optimum itself (module docstring).
+_RELIABLE = 1.0 - 1e-4
 _MAX_TRIES = 64
 
 
@@ -241,12 +258,14 @@ def _generate(size: int, kind: str, seed: int, difficulty: str, min_moves: int |
         free = np.argwhere(~walls)
         if len(free) < 4:
             continue
-        n_goals = _HARD_GOALS if difficulty == "hard" else 1
+        n_goals = _HARD_GOALS * _HARD_BATCHES if difficulty == "hard" else 1
         goals = [tuple(int(v) for v in free[i]) for i in rng.choice(len(free), size=min(n_goals, len(free)),
                                                                    replace=False)]
         placed = None
         rolls = goal_free_rolls(walls, action_set)  # one roll per layout, whatever the goal
-        for goal in goals:
+        for j, goal in enumerate(goals):
+            if placed is not None and j % _HARD_GOALS == 0:
+                break  # hard: the hardest pair of the first batch of goals that reaches the floor
             model = tilt_model_for_goal(walls, goal, rolls, action_set=action_set)
             value = expected_moves_model(model)
             dist = np.full(walls.shape, np.nan)
@@ -255,11 +274,8 @@ def _generate(size: int, kind: str, seed: int, difficulty: str, min_moves: int |
             if not ok.any():
                 continue
             if difficulty != "easy":
-                # Reliable starts only: the optimal policy finishes within the episode's
-                # step limit (3x its expected tilts) with probability >= _RELIABLE. The
-                # hardest starts are otherwise those where only a lucky random tilt leads
-                # on; their tilt counts are heavy-tailed (median about 3/4 of the mean),
-                # so "hard" would score luck rather than planning.
+                # Reliable starts only (module docstring): the optimal policy finishes
+                # within the episode's step limit with probability >= _RELIABLE.
                 limits = np.array([step_limit(float(v)) for v in value[np.isfinite(value)]])
                 f = finish_probability(model, greedy_policy(model, value), int(limits.max()))
                 fin = np.zeros(model.n_states, dtype=bool)
