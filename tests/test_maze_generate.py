@@ -70,3 +70,22 @@ def test_bad_arguments_name_the_problem(kwargs, match):
 def test_a_maze_too_small_for_the_difficulty_says_what_is_possible():
     with pytest.raises(ValueError, match=r"cannot hold difficulty 'hard'.*most found in 64 layouts is \d"):
         generate(7, difficulty="hard")
+
+
+def test_medium_and_hard_starts_let_the_optimum_finish_within_the_step_limit():
+    # The generator's guarantee: from a medium or hard start the optimal policy finishes
+    # within the episode's step limit (3x its expected tilts, >= 10) with probability
+    # >= 1 - 1e-4, exactly on the chain -- so the limit never turns the optimum into a
+    # lottery. Checked here through the library's own exact recursion, on a fresh model.
+    from robomaze.maze import step_limit, tilt_model
+    from robomaze.maze.tilt import expected_moves_model, finish_probability, greedy_policy
+
+    for size, d, seed in ((16, "hard", 0), (16, "hard", 5), (16, "medium", 2), (32, "hard", 1)):
+        m = generate(size, seed=seed, difficulty=d)
+        model = tilt_model(m)
+        value = expected_moves_model(model)
+        s0 = model.state(m.start)
+        limit = step_limit(float(value[s0]))
+        assert value[s0] >= MIN_MOVES[d]
+        p = finish_probability(model, greedy_policy(model, value), limit)[limit, s0]
+        assert p >= 1 - 1e-4, (size, d, seed, p)

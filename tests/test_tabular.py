@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 from robomaze.agents.tabular import q_learning, rollout, sarsa, smooth_policy, value_iteration
-from robomaze.maze import KINDS, generate, optimal_moves, tilt_model
+from robomaze.maze import KINDS, generate, optimal_moves, step_limit, tilt_model
 
 
 def test_value_iteration_is_optimal_on_many_mazes():
@@ -140,3 +140,43 @@ def test_replanning_folds_a_random_tilt_as_one_draw():
     assert p(folded, 0, s_far) == pytest.approx(base0 * 4 / 5 + 1 / 5)
     with pytest.raises(ValueError, match="random_prior"):
         ReplanningPolicy(model, random_prior=0.0)
+
+
+def _exact_solve_rate(model, actions_by_state, start, steps):
+    from robomaze.maze.tilt import finish_probability
+
+    return float(finish_probability(model, actions_by_state, steps)[steps, start])
+
+
+def test_td_learners_beat_random_on_a_hard_maze_where_the_optimum_bets_on_the_random_tilt():
+    # A fixed hard maze whose optimum uses action 0 (a stochastic MDP). The learned
+    # policies' exact probability of solving within the env's step limit must be
+    # near the optimum's; the random agent's (uniform over actions 1..4) is low.
+    from robomaze.maze.tilt import expected_moves_model, greedy_policy
+
+    m = generate(16, seed=1, difficulty="hard")
+    model = tilt_model(m)
+    s0 = model.state(m.start)
+    limit = step_limit(optimal_moves(m))
+    assert (greedy_policy(model, expected_moves_model(model)) == 0).any()
+    f = model.terminal.astype(float)
+    for _ in range(limit):
+        f = np.where(model.terminal, 1.0, (model.prob[:, 1:] * f[model.succ[:, 1:]]).sum(axis=2).mean(axis=1))
+    random_rate = float(f[s0])
+    assert random_rate < 0.2
+    for learn in (sarsa, q_learning):
+        pol = learn(model, s0, episodes=10**6, step_budget=10_000, seed=1)
+        acts = pol.actions[model.cells[:, 0], model.cells[:, 1]]
+        assert _exact_solve_rate(model, acts, s0, limit) >= 0.95, learn.__name__
+    # The constant step size (the thesis's 0.99 read literally) follows the last draw
+    # of the random tilt and does not learn this maze (robomaze.agents.tabular).
+    pol = sarsa(model, s0, episodes=10**6, step_budget=10_000, seed=1, alpha_decay=0.0)
+    acts = pol.actions[model.cells[:, 0], model.cells[:, 1]]
+    assert _exact_solve_rate(model, acts, s0, limit) < 0.9
+
+
+def test_td_step_size_schedule_is_validated():
+    m = generate(12, seed=1)
+    model = tilt_model(m)
+    with pytest.raises(ValueError, match="alpha_decay"):
+        q_learning(model, 0, alpha_decay=1.5)

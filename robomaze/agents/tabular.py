@@ -7,6 +7,24 @@ by every env of the ball-maze family, whatever world produced the ball's cell.
 Defaults follow the thesis (chapter 4): alpha = gamma = 0.99, epsilon-greedy
 exploration. The thesis leaves the exploration constant unreadable in its
 transcription; robomaze uses epsilon = 0.2 decayed to 0.01 (a documented choice).
+
+Step size. alpha = 0.99 is each state-action pair's *first* step size; the n-th
+update of a pair uses ``alpha / n**alpha_decay`` with ``alpha_decay = 0.7`` (a
+polynomial schedule in the Robbins-Monro range (0.5, 1], Even-Dar & Mansour
+2003). Why: action 0 is a random axis tilt, so the maze is a stochastic MDP, and
+the hard mazes' optimum bets on that tilt. A constant step size of 0.99 makes
+Q(s, 0) the last draw's outcome: one unlucky draw wipes what a lucky one
+taught, the +1 of the goal never settles more than a few tilts back, and the
+greedy policy ends in cycles. Measured (exact solve probability of the learned
+policy within the step limit, 50 000 tilts, hard 16 x 16 mazes of the previous
+generator, 3 mazes): SARSA / Q-learning 0.00 / 0.70 at constant 0.99, 0.99 /
+0.99 with the schedule (the 20-maze eval had measured 0.25 / 0.70). On the
+current generator, 6 mazes, 20 000 tilts: 0.83 / 0.92 constant, 1.00 / 0.99
+scheduled. On a deterministic model the schedule only slows the first
+back-ups. The thesis also says its learners were "modified ... to reduce the
+number of iterations it takes to converge" without saying how; this is
+robomaze's documented reading. ``alpha_decay=0`` is the constant step size
+(the thesis's 0.99 read literally).
 """
 
 from __future__ import annotations
@@ -96,14 +114,18 @@ def value_iteration(model: TabularModel, *, gamma: float = 0.99, tol: float = 1e
 def _td_learn(model: TabularModel, start: int, *, on_policy: bool, episodes: int, alpha: float,
               gamma: float, epsilon: float, epsilon_min: float, max_steps: int,
               rng: np.random.Generator, q0: np.ndarray | None = None,
-              step_budget: int | None = None) -> TabularPolicy:
+              step_budget: int | None = None, alpha_decay: float = 0.0) -> TabularPolicy:
     if episodes < 1:
         raise ValueError(f"episodes must be >= 1, got {episodes}")
     for name, val in (("alpha", alpha), ("gamma", gamma)):
         if not 0.0 < val <= 1.0:
             raise ValueError(f"{name} must lie in (0, 1], got {val}")
+    if not 0.0 <= alpha_decay <= 1.0:
+        raise ValueError(f"alpha_decay must lie in [0, 1], got {alpha_decay}")
     n_s, n_a = model.n_states, model.n_actions
     q = np.zeros((n_s, n_a)) if q0 is None else q0.astype(float).copy()
+    # Step size of the n-th update of a pair: alpha / n**alpha_decay (0: constant alpha).
+    visits = np.zeros((n_s, n_a))
     succ, prob, reward, terminal = model.succ, model.prob, model.reward, model.terminal
     # Cumulative successor probabilities: one uniform draw picks the successor.
     cdf = np.cumsum(prob, axis=2)
@@ -152,12 +174,14 @@ def _td_learn(model: TabularModel, start: int, *, on_policy: bool, episodes: int
             r = float(reward[s, a, k])
             g += disc * r
             disc *= gamma
+            visits[s, a] += 1.0
+            lr = alpha if alpha_decay == 0.0 else alpha / visits[s, a] ** alpha_decay
             if terminal[s2]:
-                q[s, a] += alpha * (r - q[s, a])
+                q[s, a] += lr * (r - q[s, a])
                 break
             a2 = choose(s2, x, y)
             target = q[s2, a2] if on_policy else q[s2].max()
-            q[s, a] += alpha * (r + gamma * target - q[s, a])
+            q[s, a] += lr * (r + gamma * target - q[s, a])
             s, a = s2, a2
         returns[ep] = g
         lengths[ep] = t
@@ -171,24 +195,29 @@ def _td_learn(model: TabularModel, start: int, *, on_policy: bool, episodes: int
 def q_learning(model: TabularModel, start: int, *, episodes: int = 2000, alpha: float = 0.99,
                gamma: float = 0.99, epsilon: float = 0.2, epsilon_min: float = 0.01, max_steps: int = 200,
                seed: int | None = 0, rng: np.random.Generator | None = None,
-               step_budget: int | None = None) -> TabularPolicy:
+               step_budget: int | None = None, alpha_decay: float = 0.7) -> TabularPolicy:
     """Off-policy TD control (thesis eq. 4.1) from ``start`` on a tabular model.
 
     Learning stops after ``episodes`` episodes or once ``step_budget`` simulated
-    tilts have been spent, whichever comes first; epsilon decays over ``episodes``.
+    tilts have been spent, whichever comes first; epsilon decays over ``episodes``
+    (or 70 % of the budget). The n-th update of a pair steps ``alpha / n**alpha_decay``
+    (module docstring; 0 = constant ``alpha``).
     """
     return _td_learn(model, start, on_policy=False, episodes=episodes, alpha=alpha, gamma=gamma,
                      epsilon=epsilon, epsilon_min=epsilon_min, max_steps=max_steps,
-                     rng=rng if rng is not None else np.random.default_rng(seed), step_budget=step_budget)
+                     rng=rng if rng is not None else np.random.default_rng(seed), step_budget=step_budget,
+                     alpha_decay=alpha_decay)
 
 
 def sarsa(model: TabularModel, start: int, *, episodes: int = 2000, alpha: float = 0.99, gamma: float = 0.99,
           epsilon: float = 0.2, epsilon_min: float = 0.01, max_steps: int = 200, seed: int | None = 0,
-          rng: np.random.Generator | None = None, step_budget: int | None = None) -> TabularPolicy:
+          rng: np.random.Generator | None = None, step_budget: int | None = None,
+          alpha_decay: float = 0.7) -> TabularPolicy:
     """On-policy TD control, SARSA (thesis eq. 4.2), epsilon-greedy; stopping as `q_learning`."""
     return _td_learn(model, start, on_policy=True, episodes=episodes, alpha=alpha, gamma=gamma,
                      epsilon=epsilon, epsilon_min=epsilon_min, max_steps=max_steps,
-                     rng=rng if rng is not None else np.random.default_rng(seed), step_budget=step_budget)
+                     rng=rng if rng is not None else np.random.default_rng(seed), step_budget=step_budget,
+                     alpha_decay=alpha_decay)
 
 
 def smooth_policy(policy: TabularPolicy, *, radius: int = 1, tolerance: float = 1e-3) -> TabularPolicy:
