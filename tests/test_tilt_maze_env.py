@@ -2,6 +2,8 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
+from robomaze.maze.generate import MIN_MOVES
+
 import robomaze  # noqa: F401
 from robomaze.agents.maze import evaluate
 from robomaze.maze import Maze, generate
@@ -83,9 +85,11 @@ def test_value_iteration_is_exact_where_the_optimum_is_deterministic_and_refuses
 def test_value_iteration_on_the_stochastic_default_stays_near_its_expected_optimum():
     summary, rows = evaluate("robomaze/TiltMaze-v0", "value-iteration", seed=0, mazes=8,
                              env_kwargs={"size": 12})
-    assert summary["solve_rate"] >= 7 / 8
+    # Hard starts let the optimum finish within the step limit almost surely
+    # (robomaze.maze.generate), so value iteration must solve every one.
+    assert summary["solve_rate"] == 1.0
     assert 0.5 < summary["moves_over_optimal"] < 1.5
-    assert summary["optimal_moves_mean"] >= 8  # hard: at least 8 expected tilts
+    assert summary["optimal_moves_mean"] >= MIN_MOVES["hard"]
 
 
 def test_layouts_of_different_sizes(tmp_path):
