@@ -11,6 +11,7 @@ import robomaze  # noqa: F401  (registers the envs)
 from robomaze.agents.maze import plan, run_episode
 from robomaze.envs.ball_maze import BallMazeEnv
 from robomaze.maze import Maze, generate
+from robomaze.maze.generate import MIN_MOVES
 
 SMALL = Maze.from_text("""
 #########
@@ -57,7 +58,7 @@ def test_unsolvable_maze_is_reported_and_reset_options_work():
     assert info["solvable"] is False and not env.maze.connected
     _, info = env.reset(seed=3, options={"unsolvable": False})
     # a hard maze: the step limit is 3x its expected optimum
-    assert info["optimal_moves"] >= 8 and info["max_steps"] == max(10, int(np.ceil(3 * info["optimal_moves"])))
+    assert info["optimal_moves"] >= MIN_MOVES["hard"] and info["max_steps"] == max(10, int(np.ceil(3 * info["optimal_moves"])))
     env.close()
     env = BallMazeEnv(size=9, difficulty="easy")
     _, info = env.reset(seed=1, options={"unsolvable": False, "kind": "braided"})

@@ -7,6 +7,7 @@ import sys
 import pytest
 
 from robomaze.cli import main
+from robomaze.maze.generate import MIN_MOVES
 
 
 def run_cli(capsys, *argv):
@@ -24,7 +25,7 @@ def test_solve_json_keys(capsys):
         assert key in row
     # all 8 tilts: a deterministic optimum, realised exactly
     assert row["solved"] and row["moves"] == row["optimal_moves"] and not row["refused"]
-    assert row["optimal_moves"] >= 8  # the hard default
+    assert row["optimal_moves"] >= MIN_MOVES["hard"]  # the hard default
 
 
 def test_solve_text_prints_path(capsys):
@@ -87,7 +88,7 @@ def test_eval_json_keys(capsys):
 def test_bad_difficulty_and_too_small_maze_are_one_line_exit_2(capsys):
     code, _, err = run_cli(capsys, "eval", "--difficulty", "brutal")
     assert code == 2 and err.count("\n") == 1 and "unknown difficulty 'brutal'" in err
-    # 7x7 with the thesis's 5 actions cannot hold 8 expected tilts: the error says what was found
+    # 7x7 with the thesis's 5 actions cannot hold a hard maze: the error says what was found
     code, _, err = run_cli(capsys, "solve", "--size", "7", "--difficulty", "hard")
     assert code == 2 and err.count("\n") == 1 and "cannot hold difficulty 'hard'" in err and "most found" in err
 
