@@ -33,18 +33,19 @@ Medium and hard starts are *reliable*: from there the optimal policy finishes
 within the episode's step limit (3x its expected tilts, at least 10) with
 probability >= 1 - 1e-4 (`_RELIABLE`; `robomaze.maze.tilt.finish_probability`,
 exact on the chain), so a 500-maze evaluation expects at most 0.05 misses of
-the optimum itself. Why: the rest of a maze's difficulty is luck, not planning.
+the optimum itself. Why: what the old, looser bar added was luck, not planning.
 The hardest starts by expected tilts are those from which the optimum must
 wait on action 0's random axis tilt (one chance in four per try, sometimes in
 a trap it must retry from); their tilt counts are heavy-tailed, so the step
-limit cuts the *optimal* policy off a few times in a hundred: with the earlier
-bar of 0.95, the exact miss probability of the optimum summed to 5.2 over the
-500 mazes of ``robomaze eval --world grid --mazes 500 --seed 0`` (5 misses
-measured), and no agent can do better -- the policy that maximises the
-probability of finishing within the remaining steps (finite-horizon DP) gained
-0.01 miss per 20 mazes over the optimum. A time-aware agent is therefore no
-fix; the mazes are. The price: hard 16 x 16 mazes now need 6-8 expected tilts
-(mean 6.3 over seeds 0-9; 17 before), because on 16 x 16 boards reliable
+limit cuts the *optimal* policy off a few times in a hundred. With the earlier
+bar of 0.95 (and hard >= 8), ``robomaze eval --world grid --mazes 500 --seed 0``
+solved 495; replayed exactly, its 5 misses (mazes 132, 208, 271, 328, 442)
+are mazes where the optimum's exact probability of finishing in time is
+0.97-0.99, and the misses expected of the optimum summed to 6.29 over the
+500. No agent can do better: the policy that maximises the probability of
+finishing within the remaining steps (finite-horizon DP) expects 6.16. A
+time-aware agent is therefore no fix; the mazes are. The price: hard 16 x 16
+mazes now need 6-8 expected tilts (mean 6.3 over seeds 0-9; 17 before), because on 16 x 16 boards reliable
 starts beyond that are rare (about 3 % of random goals offer one of 8 or
 more); 32 x 32 hard mazes need 6-15 (mean 8.1). The random agent's exact solve
 rate stays low: 0.047 (16) and 0.034 (32) over 30 hard mazes each
