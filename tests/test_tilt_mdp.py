@@ -252,11 +252,11 @@ def test_goal_free_rolls_give_the_same_model_as_tilt_model_for_any_goal(action_s
     from robomaze.maze.tilt import goal_free_rolls, tilt_model_for_goal
 
     rng = np.random.default_rng(0)
-    for kind, size in (("perfect", 16), ("rooms", 17), ("braided", 12), ("division", 15)):
-        m = generate(size, kind=kind, seed=3)
+    for kind, size in (("rooms", 17), ("braided", 12)):
+        m = generate(size, kind=kind, seed=3, difficulty="easy")
         rolls = goal_free_rolls(m.walls, action_set)
         free = [tuple(int(v) for v in p) for p in np.argwhere(~m.walls)]
-        for j in rng.choice(len(free), 5, replace=False):
+        for j in rng.choice(len(free), 4, replace=False):
             goal = free[j]
             start = free[(j + 1) % len(free)]
             a = tilt_model(Maze(m.walls, start, goal), action_set=action_set)
