@@ -73,9 +73,9 @@ def test_maze_set_matches_generate_and_the_cache(tmp_path, monkeypatch):
 
 # ----------------------------------------------------------------- grid observation
 def test_tilt_maze_grid_obs_passes_check_env_and_matches_the_dict():
-    env = gym.make("robomaze/TiltMaze-v0", size=SIZE, obs_mode="grid", min_moves=3)
+    env = gym.make("robomaze/TiltMaze-v0", size=SIZE, obs_mode="grid", min_moves=3, difficulty="easy")
     check_env(env.unwrapped, skip_render_check=True)
-    ref = gym.make("robomaze/TiltMaze-v0", size=SIZE, min_moves=3)
+    ref = gym.make("robomaze/TiltMaze-v0", size=SIZE, min_moves=3, difficulty="easy")
     g, _ = env.reset(seed=4)
     d, _ = ref.reset(seed=4)
     assert g.shape == (len(GRID_CHANNELS), SIZE, SIZE) and g.dtype == np.uint8
