@@ -39,7 +39,8 @@ wait on action 0's random axis tilt (one chance in four per try, sometimes in
 a trap it must retry from); their tilt counts are heavy-tailed, so the step
 limit cuts the *optimal* policy off a few times in a hundred. With the earlier
 bar of 0.95 (and hard >= 8), ``robomaze eval --world grid --mazes 500 --seed 0``
-solved 495; replayed exactly, its 5 misses (mazes 132, 208, 271, 328, 442)
+solved 495; replayed exactly (``python scripts/maze_limit_misses.py --mazes 500
+--old-generator``), its 5 misses (mazes 132, 208, 271, 328, 442)
 are mazes where the optimum's exact probability of finishing in time is
 0.97-0.99, and the misses expected of the optimum summed to 6.29 over the
 500. No agent can do better: the policy that maximises the probability of
@@ -49,7 +50,8 @@ mazes now need 6-8 expected tilts (mean 6.3 over seeds 0-9; 17 before), because 
 starts beyond that are rare (about 3 % of random goals offer one of 8 or
 more); 32 x 32 hard mazes need 6-15 (mean 8.1). The random agent's exact solve
 rate stays low: 0.047 (16) and 0.034 (32) over 30 hard mazes each
-(envs/maze/README.md).
+(``python scripts/maze_random_exact.py``; envs/maze/README.md). Boards below
+11 x 11 cannot hold a hard maze any more (the error says what they can).
 
 An explicit ``min_moves`` raises the floor of any difficulty. Unsolvable mazes
 (``unsolvable=`` ``"sealed"``: the goal's four neighbours walled; ``"cut"``: one
