@@ -89,3 +89,16 @@ def test_medium_and_hard_starts_let_the_optimum_finish_within_the_step_limit():
         assert value[s0] >= MIN_MOVES[d]
         p = finish_probability(model, greedy_policy(model, value), limit)[limit, s0]
         assert p >= 1 - 1e-4, (size, d, seed, p)
+
+
+def test_a_goal_with_no_reliable_start_is_skipped_not_an_error():
+    # Eval seed 3's mazes include a layout where one goal's cells reach it almost surely
+    # but none reliably within the limit; that goal must be skipped (it once raised).
+    import gymnasium as gym
+
+    import robomaze  # noqa: F401  (registers the envs)
+
+    env = gym.make("robomaze/TiltMaze-v0")
+    for i in range(10):
+        _, info = env.reset(seed=3 * 100_003 + i)
+        assert info["optimal_moves"] >= MIN_MOVES["hard"]

@@ -286,6 +286,8 @@ def _generate(size: int, kind: str, seed: int, difficulty: str, min_moves: int |
                 good = np.zeros(walls.shape, dtype=bool)
                 good[model.cells[:, 0], model.cells[:, 1]] = fin
                 ok &= good
+                if not ok.any():  # no reliable start for this goal
+                    continue
             top = float(dist[ok].max())
             best_seen = max(best_seen, top)
             if top < floor:
