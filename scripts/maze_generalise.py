@@ -3,7 +3,8 @@
     python scripts/maze_generalise.py run --agents imitation,vin --n 20,100,1000 --seeds 0,1 --test-mazes 1000
     python scripts/maze_generalise.py run --agents vin --n 1000 --seeds 0 --also-32     # + 32x32 transfer
     python scripts/maze_generalise.py run --agents vin --n 1000 --seeds 0 --ballmaze 20  # + BallMaze physics
-    python scripts/maze_generalise.py run --agents reference --seeds 0,1 --test-mazes 1000
+    python scripts/maze_generalise.py run --agents reference,exact --seeds 0,1 --test-mazes 1000
+    python scripts/maze_generalise.py run --agents vin --n 1000 --seeds 0 --max-wall 600   # resumable: rerun
     python scripts/maze_generalise.py page       # envs/maze/generalise.md and generalise.png from runs
 
 Each (agent, N, seed) run: the seed's `robomaze.maze.split.Split` (train seeds
@@ -12,7 +13,9 @@ train mazes (`robomaze.agents.generalise` and its vin / ppo modules), then
 greedy on the unseen test mazes through TiltMaze-v0 (the same
 `evaluate_mazes` for every learner). ``reference`` runs the per-maze planner
 (value iteration on each test maze's exact model: an oracle, not a learner) and
-uniformly random tilts on the same test mazes. A row (one JSON line in
+uniformly random actions on the same test mazes; ``exact`` runs the VIN's planner with
+the rolling rule's own gates (`robomaze.agents.generalise_vin.ExactGatePlanner`, an
+oracle: what a perfectly learned VIN does at K = 3 and 40 sweeps per cell). A row (one JSON line in
 envs/maze/generalise_runs.jsonl) keeps the metrics of `robomaze run ... --train-mazes N`,
 the split, the budget, the per-maze solved bits (for the bootstrap) and the code
 revision; a rerun of the same (agent, N, seed, size, budget) replaces its row.
@@ -40,6 +43,7 @@ PAGE = os.path.join(OUT, "generalise.md")
 FIG = os.path.join(OUT, "generalise.png")
 ENV = "robomaze/TiltMaze-v0"
 DEFAULT_BUDGETS = {"imitation": 200, "linear-q": 100_000, "vin": 1500, "ppo": 200_000}
+CKPT = os.path.join(os.path.expanduser(os.environ.get("ROBOMAZE_VIN_CKPT", "~/.cache/robomaze/vin")))
 
 
 def _fit_fn(agent: str):
@@ -91,8 +95,36 @@ def _row(agent, n, seed, size, env, budget, summary, rows, split, train_wall_s, 
             } | (extra or {})
 
 
+def _current(row) -> bool:
+    """A row of the current protocol (the split's default generator arguments)."""
+    from robomaze.maze.split import DEFAULT_GEN_KWARGS
+
+    return row.get("split", {}).get("gen_kwargs") == DEFAULT_GEN_KWARGS
+
+
+def _fit(agent, split, budget, seed, args):
+    """Fit one learner; vin trains in resumable chunks (``--max-wall``) with a validation curve."""
+    if agent != "vin":
+        return _fit_fn(agent)(split.train(), budget=budget, seed=seed)
+    from robomaze.agents.generalise_vin import Unfinished
+    from robomaze.maze.split import maze_set
+
+    os.makedirs(CKPT, exist_ok=True)
+    ck = os.path.join(CKPT, f"vin-n{split.n_train}-s{seed}-b{budget}-{split.record()['generator']}.pt")
+    # Validation mazes: the train range's next seeds, never trained on and never in the test set.
+    val = maze_set(range(split.train_start + split.n_train, split.train_start + split.n_train + args.validation),
+                   split.size, **split.gen_kwargs) if args.validation else None
+    try:
+        return _fit_fn(agent)(split.train(), budget=budget, seed=seed, checkpoint=ck, validation=val,
+                              max_wall_s=args.max_wall)
+    except Unfinished as e:
+        print(f"{e} (python {' '.join(sys.argv)})", flush=True)
+        raise SystemExit(3)
+
+
 def run(args):
     from robomaze.agents.generalise import OracleValueIteration, evaluate_mazes
+    from robomaze.agents.generalise_vin import ExactGatePlanner
     from robomaze.maze.split import Split, walls_hash
 
     agents = args.agents.split(",")
@@ -107,15 +139,26 @@ def run(args):
                         _append(_row(name, 0, seed, 16, ENV, 0, s, rows, split.record(), 0.0))
                         print(name, seed, s["solve_rate"], flush=True)
                     continue
+                if agent == "exact":
+                    for k in (3.0, 40.0):
+                        s, rows = evaluate_mazes(ENV, ExactGatePlanner(k), test, seed=seed)
+                        _append(_row(f"vin, exact gates, K = {k:g}(H+W) (oracle)", 0, seed, 16, ENV, 0, s, rows,
+                                     split.record(), 0.0))
+                        print("exact gates", k, seed, s["solve_rate"], flush=True)
+                    continue
                 budget = args.budget or DEFAULT_BUDGETS[agent]
                 t0 = time.perf_counter()
-                learner = _fit_fn(agent)(split.train(), budget=budget, seed=seed)
+                learner = _fit(agent, split, budget, seed, args)
                 train_wall_s = round(time.perf_counter() - t0, 2)
                 tr, _ = evaluate_mazes(ENV, learner, split.train()[:200], seed=seed)
                 both = evaluate_mazes(ENV, learner, test, seed=seed, modes=("sample", "greedy"))
                 (s, rows), (gs, grows) = both["sample"], both["greedy"]
                 extra = {"train_solve_rate": tr["solve_rate"], "generalisation_gap": tr["solve_rate"] - s["solve_rate"],
                          "test_greedy_solve_rate": gs["solve_rate"], "greedy_solved_bits": _bits(grows)}
+                if getattr(learner, "curve", None):  # vin: (step, train loss, validation label accuracy)
+                    extra["curve"] = learner.curve
+                    extra["k_eval_per_cell"] = learner.k_per_cell
+                    extra["validation_mazes"] = args.validation
                 _append(_row(agent, n, seed, 16, ENV, budget, s, rows, split.record(), train_wall_s, extra))
                 print(agent, n, seed, "train", tr["solve_rate"], "test", s["solve_rate"], f"{train_wall_s} s",
                       flush=True)
@@ -145,9 +188,10 @@ def _fmt(x, p=1):
 
 
 def page(args):
-    rows = _load()
+    every = _load()
+    rows = [r for r in every if _current(r)]
     if not rows:
-        raise SystemExit(f"no runs in {RUNS}: run `python scripts/maze_generalise.py run ...` first")
+        raise SystemExit(f"no runs of the current protocol in {RUNS}: run `python scripts/maze_generalise.py run ...`")
     groups: dict = {}
     for r in rows:
         groups.setdefault((r["env"], r["test_size"], r["agent"], r["train_mazes"]), []).append(r)
@@ -167,23 +211,30 @@ def page(args):
         "train seeds below 2^30, test seeds above, wall grids of the train set removed",
         "from the test set; each row records its seed ranges).",
         "",
-        "Protocol: 16x16 `perfect` mazes, start and goal at least 5 tilts apart",
-        "(`min_moves=5`, the generator's difficulty knob until issue 9's `difficulty=\"hard\"`",
-        "lands). A learner scores the four tilts at every cell of the maze it sees and",
-        "acts greedily without memory, within TiltMaze-v0's 100 tilts: a loop fails the",
-        "maze. Solve rate = test mazes whose goal captured the ball; the band is the 95 %",
-        "bootstrap interval of the mean over test mazes, stratified by seed.",
+        "Protocol: 16x16 `perfect` mazes at the generator's `difficulty=\"hard\"`, the envs' default",
+        "(`robomaze.maze.split.DEFAULT_GEN_KWARGS`: over 8 goals per layout the start/goal pair",
+        "with the most expected tilts, at least 8, from which the optimal policy finishes within",
+        "the step limit with probability >= 0.95). No hard start reaches its goal by the four",
+        "diagonal tilts alone, so every learner scores all five actions, action 0 (the random",
+        "axis tilt) included, and is fit to the optimal actions of the exact MDP with it",
+        "(`robomaze.agents.generalise.vi_labels`). A learner scores the five actions at every",
+        "cell of the maze it sees and acts without memory within TiltMaze-v0's per-maze step",
+        "limit (3x the optimal expected tilts). Solve rate = test mazes whose goal captured the",
+        "ball; the band is the 95 % bootstrap interval of the mean over test mazes, stratified",
+        "by seed.",
         "",
-        "Floors and reference, on the same test mazes: uniformly random tilts solve many",
-        "of these mazes within 100 tilts (it searches, at many times the optimal",
-        "number of tilts); value iteration on each test maze's exact model is an oracle",
-        "(it is handed the model), the ceiling, never ranked with the learners.",
+        "Floors and references, on the same test mazes: uniformly random actions (the floor);",
+        "value iteration on each test maze's exact model, an oracle (it is handed the model): the",
+        "ceiling, which the step limit holds below 100 %; and the VIN's own planner run with the",
+        "rolling rule's exact gates at K = 3 and 40 sweeps per cell (an oracle too: what a",
+        "perfectly learned VIN would do at that K). None of them is ranked with the learners.",
         "",
         "| world | size | agent | N train | seeds | test mazes | test solve rate [95 % CI] | greedy | train solve rate | "
         "gap | solved in fewest tilts | moves / optimal | train wall s | budget |",
         "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
-    order = {"vin": 0, "imitation": 1, "linear-q": 2, "ppo": 3, "value-iteration (oracle)": 4, "random": 5}
+    order = {"vin": 0, "imitation": 1, "linear-q": 2, "ppo": 3, "value-iteration (oracle)": 4, "random": 5,
+             "vin, exact gates, K = 40(H+W) (oracle)": 6, "vin, exact gates, K = 3(H+W) (oracle)": 7}
     for key in sorted(groups, key=lambda k: (k[0], k[1], order.get(k[2], 9), k[3])):
         env, size, agent, n = key
         g = groups[key]
@@ -205,11 +256,22 @@ def page(args):
             f"{g[0]['budget']} |")
     revs = sorted({r.get("git_rev") or "?" for r in rows})
     # A run started before its code was committed records the parent revision.
-    lines += ["", f"Rows: `envs/maze/generalise_runs.jsonl` ({len(rows)} runs, code revisions {', '.join(revs)}).",
+    lines += ["", f"Rows: `envs/maze/generalise_runs.jsonl` ({len(rows)} runs, code revisions {', '.join(revs)}; "
+              f"{len(every) - len(rows)} older rows of an earlier protocol kept there, not shown).",
               "Budgets: imitation = boosting iterations, linear-q and ppo = env tilts, vin = gradient steps;",
               "'train wall s' is the fit's wall time on the (shared, 2-core) machine that made the row."]
     _figure(groups)
     lines += ["", "![test solve rate against training mazes](generalise.png)", ""]
+    for r in rows:
+        if r.get("curve"):
+            lines += ["", f"Learning curve of `{r['agent']}`, N = {r['train_mazes']}, seed {r['seed']} "
+                      f"({r['test_size']}x{r['test_size']} test row): training loss (cross entropy on the cells "
+                      "it trains on) and validation label accuracy (optimal action ranked first, every labelled "
+                      f"cell of {r.get('validation_mazes', 'the')} validation mazes: train-range seeds after the N "
+                      f"train seeds; acting K = {r.get('k_eval_per_cell', '?')}(H+W)).", "",
+                      "| gradient steps | train loss | validation label accuracy |", "|---|---|---|"]
+            lines += [f"| {st} | {lo:.3f} | {_fmt(acc)} |" for st, lo, acc in r["curve"]]
+            break
     if os.path.exists(PAGE_NOTES):
         with open(PAGE_NOTES) as fh:
             lines += ["", fh.read().rstrip(), ""]
@@ -263,6 +325,10 @@ def main():
     r.add_argument("--budget", type=int, default=None, help="override the agent's default budget")
     r.add_argument("--also-32", action="store_true", help="also evaluate on 32x32 test mazes")
     r.add_argument("--ballmaze", type=int, default=0, metavar="K", help="also run K test mazes on BallMaze-v0")
+    r.add_argument("--max-wall", type=float, default=None, metavar="S",
+                   help="vin: checkpoint and exit 3 after about S s of training; rerun to resume")
+    r.add_argument("--validation", type=int, default=100, metavar="K",
+                   help="vin: validation mazes (train range, after the N train seeds) for the learning curve")
     sub.add_parser("page")
     args = p.parse_args()
     if args.cmd == "run":

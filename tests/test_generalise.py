@@ -14,7 +14,7 @@ from robomaze.maze.grid_obs import GRID_CHANNELS, grid_array, grid_from_reading,
 from robomaze.maze.split import BLOCK, TEST_SEED_BASE, Split, maze_set, walls_hash
 
 SIZE = 9  # small mazes: seconds, not minutes
-GEN = {"min_moves": 3}  # what a 9x9 maze allows
+GEN = {"difficulty": "easy", "min_moves": 3}  # what a 9x9 maze allows (hard needs 8 expected tilts)
 
 
 @pytest.fixture(autouse=True)
@@ -61,12 +61,12 @@ def test_split_refuses_overlap_and_empty_sets(kwargs, match):
 
 
 def test_maze_set_matches_generate_and_the_cache(tmp_path, monkeypatch):
-    direct = maze_set([3, 4], SIZE, min_moves=3)
-    assert direct[0] == generate(SIZE, seed=3, min_moves=3)
+    direct = maze_set([3, 4], SIZE, **GEN)
+    assert direct[0] == generate(SIZE, seed=3, **GEN)
     monkeypatch.setenv("ROBOMAZE_MAZE_CACHE", str(tmp_path))
     monkeypatch.setattr("robomaze.maze.split._CHUNK", 4)
-    cached = maze_set([3, 4], SIZE, min_moves=3)
-    reread = maze_set([3, 4], SIZE, min_moves=3)  # from the npz this time
+    cached = maze_set([3, 4], SIZE, **GEN)
+    reread = maze_set([3, 4], SIZE, **GEN)  # from the npz this time
     assert list(tmp_path.rglob("*.npz"))
     assert [m.layout_hash for m in cached] == [m.layout_hash for m in direct] == [m.layout_hash for m in reread]
 
@@ -116,30 +116,39 @@ def test_a_world_without_a_grid_is_refused():
 
 
 # ----------------------------------------------------------------- labels
-def test_vi_labels_are_the_diagonal_tilts_one_tilt_closer_to_the_goal():
-    # The labels are value iteration's greedy tilts on the deterministic diagonal MDP
-    # (the random tilt left out): checked here cell by cell against the scalar roll and
-    # the breadth-first tilt distances, an implementation independent of rest_table.
-    from robomaze.maze import moves_to_goal, roll
-    from robomaze.maze.tilt import DIAGONAL_DIRECTIONS
+def test_the_hard_default_needs_the_random_tilt():
+    # Why the learners score action 0 too: from a hard maze's start no diagonal route reaches the goal.
+    from robomaze.maze import moves_to_goal
 
-    m = generate(SIZE, seed=2, min_moves=3)
+    m = generate(16, seed=TEST_SEED_BASE, difficulty="hard")
+    assert moves_to_goal(m, action_set="diagonal")[m.start] == -1
     labels, mask = G.vi_labels(m)
-    assert labels.shape == (4, *m.shape) and mask.any()
-    dist = moves_to_goal(m, action_set="diagonal")
+    assert mask[m.start] and labels[:, m.start[0], m.start[1]].any()
+
+
+def test_vi_labels_are_the_actions_of_fewest_expected_tilts():
+    # Checked cell by cell against the scalar roll and the expected tilts of every cell:
+    # a diagonal costs 1 + E(rest cell), action 0 1 + the mean over the four axis rolls.
+    from robomaze.maze import roll
+    from robomaze.maze.tilt import AXIS_DIRECTIONS, DIAGONAL_DIRECTIONS, expected_moves
+
+    m = generate(SIZE, seed=2, **GEN)
+    labels, mask = G.vi_labels(m)
+    assert labels.shape == (5, *m.shape) and mask.any()
+    e = expected_moves(m)
     for r, c in zip(*np.nonzero(mask)):
-        want = set()
-        for k, d in enumerate(DIAGONAL_DIRECTIONS):
+        def after(d):  # a tilt that leaves the ball where it is costs a tilt and gains nothing
             (r2, c2), _, _ = roll(m, (int(r), int(c)), d)
-            if (r2, c2) != (r, c) and dist[r2, c2] >= 0 and dist[r2, c2] == dist[r, c] - 1:
-                want.add(k)
-        assert want and want == set(np.flatnonzero(labels[:, r, c])), (r, c)
+            return e[r2, c2]
+        q = [1 + np.mean([after(d) for d in AXIS_DIRECTIONS])] + [1 + after(d) for d in DIAGONAL_DIRECTIONS]
+        want = {k for k, v in enumerate(q) if v <= min(q) + 1e-6 * max(1.0, min(q))}
+        assert np.isclose(min(q), e[r, c]) and want == set(np.flatnonzero(labels[:, r, c])), (r, c)
 
 
 # ----------------------------------------------------------------- learners
 def _run(runner, **kw):
     base = dict(seed=0, train_mazes=4, test_mazes=4, size=SIZE, train_eval_mazes=2,
-                gen_kwargs={"min_moves": 3})
+                gen_kwargs=GEN)
     return runner("robomaze/TiltMaze-v0", **(base | kw))
 
 
@@ -193,8 +202,45 @@ def test_vin_smoke():
     pytest.importorskip("torch")
     from robomaze.agents.generalise_vin import run_vin
 
-    m = _run(run_vin, budget=3, batch=2, hidden=8, k_per_cell=1.0)["metrics"]
+    m = _run(run_vin, budget=3, batch=2, hidden=8, k_per_cell=1.0, k_eval=1.0)["metrics"]
     assert METRICS <= set(m) and m["train_wall_s"] > 0
+
+
+def test_vin_exact_gates_carry_every_roll_of_the_rule():
+    # The roll-VIN's recursion can represent the rolling rule exactly (the wall-corner
+    # tie-break included, through its memory of the last orthogonal move): with the
+    # rule's own gates and V held fixed, each Q is V at the cell the tilt rests in.
+    torch = pytest.importorskip("torch")
+    from robomaze.agents.generalise_vin import _shift_kernels, exact_gates, plan
+    from robomaze.maze.tilt import rest_table
+
+    m = generate(16, seed=TEST_SEED_BASE, difficulty="hard")
+    gd, ga = exact_gates(m.walls, m.goal)
+    v = torch.rand(1, *m.shape)
+    q = plan(torch.tensor(gd[None], dtype=torch.float32), torch.tensor(ga[None], dtype=torch.float32), v,
+             torch.ones(1, *m.shape), 1e-12, 60, *_shift_kernels())[0].numpy()
+    rest, vn, free = rest_table(m), v[0].numpy(), ~m.walls
+    at = [vn[rest[k, ..., 0], rest[k, ..., 1]] for k in range(8)]  # the 4 diagonals, then the 4 axis tilts
+    assert np.allclose(q[1:][:, free], np.stack(at[:4])[:, free], atol=1e-6)
+    assert np.allclose(q[0][free], np.mean(at[4:], axis=0)[free], atol=1e-6)
+
+
+def test_vin_training_resumes_from_its_checkpoint(tmp_path):
+    pytest.importorskip("torch")
+    from robomaze.agents.generalise_vin import Unfinished, fit_vin
+
+    train = maze_set(range(6), SIZE, **GEN)
+    kw = dict(budget=4, seed=0, batch=2, hidden=4, k_per_cell=0.5, k_eval=1.0, curve_every=2, validation=train[:2])
+    whole = fit_vin(train, **kw)
+    ck = str(tmp_path / "vin.pt")
+    with pytest.raises(Unfinished, match="step 2 of 4"):
+        fit_vin(train, checkpoint=ck, max_wall_s=0.0, **kw)
+    resumed = fit_vin(train, checkpoint=ck, **kw)
+    for a, b in zip(whole.net.state_dict().values(), resumed.net.state_dict().values()):
+        assert np.array_equal(a.numpy(), b.numpy())
+    assert [c[0] for c in resumed.curve] == [2, 4] and resumed.curve == whole.curve
+    with pytest.raises(ValueError, match="another run"):
+        fit_vin(train, checkpoint=ck, **(kw | {"seed": 1}))
 
 
 def test_ppo_smoke():

@@ -20,24 +20,26 @@ further learning and without the maze's model, on the split's unseen test mazes:
 * ``ppo`` -- stable-baselines3 PPO with a small CNN on ``obs_mode="grid"``
   (`robomaze.agents.generalise_ppo`).
 
-The labels (`vi_labels`) are value iteration's greedy tilts on the exact,
-deterministic tilt MDP: with a step cost and deterministic rolls, value
-iteration's fixed point ranks tilts by the fewest tilts left to the goal, so the
-labels are every tilt that lowers `robomaze.maze.moves_to_goal` by one (all of
-them, when several tie; tested against `robomaze.agents.tabular.value_iteration`).
+The labels (`vi_labels`) are the optimal actions of the exact tilt MDP with
+action 0 (the random axis tilt) in it: for every cell that reaches the goal
+almost surely, every action whose expected number of tilts to the goal
+(`robomaze.maze.tilt.expected_moves`, one tilt plus the expected optimum after
+it) ties the optimum. Action 0 cannot be left out: on the generator's hard
+mazes (the envs' default, `robomaze.maze.generate`) no start reaches its goal by
+diagonal tilts alone (25 of 25 test mazes checked), so a learner over the four
+diagonals solves none of them.
 
-Acting: a learner scores the four diagonal tilts at every cell of a maze from
-what the agent observes (walls, goal, start; `grid_of`), once per episode, as
-logits; the policy then acts at the ball's cell without memory (`TablePolicy`),
-within the env's 100-tilt limit, in two modes measured on the same mazes:
-``sample`` (a tilt drawn from softmax(logits): the learner's own action
-distribution; the headline ``test_solve_rate``) and ``greedy`` (the best tilt;
+Acting: a learner scores the five actions (the random tilt and the four
+diagonals: TiltMaze-v0's action space) at every cell of a maze from what the
+agent observes (walls, goal, start; `grid_of`), once per episode, as logits;
+the policy then acts at the ball's cell without memory (`TablePolicy`), within
+the env's per-maze step limit (3x the optimal expected tilts,
+`robomaze.maze.tilt.step_limit`), in two modes measured on the same mazes:
+``sample`` (an action drawn from softmax(logits): the learner's own action
+distribution; the headline ``test_solve_rate``) and ``greedy`` (the best action;
 ``test_greedy_solve_rate``: a policy that sends the ball round a loop fails).
-Uniformly random tilts solve many small mazes within 100 tilts by search alone
-(55 % of 16x16 test mazes, at about 9x the optimal tilts), so the rates to read
-beside the solve rate are ``test_optimal_rate`` (solved in the fewest tilts)
-and ``test_moves_over_optimal``. The learners use only the four tilts, never
-action 0 (the random tilt).
+Read ``test_optimal_rate`` (solved in at most the optimal expected number of
+tilts, rounded up) and ``test_moves_over_optimal`` beside the solve rate.
 """
 
 from __future__ import annotations
@@ -48,13 +50,14 @@ import gymnasium as gym
 import numpy as np
 
 from robomaze.agents.maze import run_episode, summarize
-from robomaze.maze import ACTION_NAMES, Maze, moves_to_goal
+from robomaze.maze import ACTION_NAMES, Maze
 from robomaze.maze.grid_obs import GRID_CHANNELS, grid_array
 from robomaze.maze.split import Split, walls_hash
-from robomaze.maze.tilt import DIAGONAL_DIRECTIONS, rest_table
+from robomaze.maze.tilt import almost_sure_states, expected_moves_model, tilt_model
 
-# The four tilts the learners score, in robomaze.maze.tilt's direction order.
-DIR_NAMES = ("NE", "NW", "SW", "SE")
+# The actions the learners score: TiltMaze-v0's whole (diagonal) action set, action 0 first.
+ACT_NAMES = ("random", "NE", "NW", "SW", "SE")
+N_ACT = len(ACT_NAMES)
 LEARNERS = ("imitation", "linear-q", "vin", "ppo")
 DEFAULT_TRAIN_MAZES = 20  # the thesis's protocol
 DEFAULT_TEST_MAZES = 1000
@@ -68,28 +71,42 @@ def _one_thread():
     return threadpool_limits(1)
 
 
-def direction_actions() -> np.ndarray:
-    """Env action id of each direction (looked up by name, so a renumbered action space follows)."""
-    return np.array([ACTION_NAMES.index(n) for n in DIR_NAMES])
+def policy_actions() -> np.ndarray:
+    """Env action id of each scored action (looked up by name, so a renumbered action space follows)."""
+    return np.array([ACTION_NAMES.index(n) for n in ACT_NAMES])
 
 
 # ----------------------------------------------------------------- labels
-def vi_labels(maze: Maze) -> tuple[np.ndarray, np.ndarray]:
-    """``(labels (4, H, W) bool, mask (H, W) bool)``: the optimal tilts at every free cell.
+def q_values(maze: Maze) -> tuple[np.ndarray, np.ndarray]:
+    """``(q (5, H, W), mask (H, W))``: expected tilts to the goal after each action of
+    `ACT_NAMES` and acting optimally from then on (inf where the action may leave the
+    cells that reach the goal almost surely); ``mask`` marks the cells that have a
+    label (free, not the goal, the goal reached almost surely)."""
+    model = tilt_model(maze)  # the diagonal action set: actions 0..4, in ACTION_NAMES order
+    value = expected_moves_model(model)
+    ok, allowed = almost_sure_states(model)
+    vs = np.where(np.isfinite(value), value, 0.0)
+    q = np.where(allowed, 1.0 + (model.prob * vs[model.succ]).sum(axis=2), np.inf)  # (S, 5)
+    order = [ACTION_NAMES.index(n) for n in ACT_NAMES]
+    out = np.full((N_ACT,) + maze.shape, np.inf)
+    rr, cc = model.cells[:, 0], model.cells[:, 1]
+    out[:, rr, cc] = q[:, order].T
+    mask = np.zeros(maze.shape, dtype=bool)
+    mask[rr, cc] = ok & ~model.terminal
+    return out, mask
 
-    ``mask`` marks the cells that have a label (free, not the goal, goal reachable).
-    """
-    dist = moves_to_goal(maze, action_set="diagonal")
-    # rest_table lists the set's own moves first (the four diagonals), then action 0's
-    # axis tilts: the labels are over the diagonals only.
-    rest = rest_table(maze, "diagonal")[:4]  # (4, H, W, 2)
-    nd = dist[rest[..., 0], rest[..., 1]]
-    h, w = dist.shape
-    rr, cc = np.meshgrid(np.arange(h), np.arange(w), indexing="ij")
-    moved = (rest[..., 0] != rr) | (rest[..., 1] != cc)
-    mask = dist > 0
-    labels = moved & (nd >= 0) & (nd == dist[None] - 1) & mask[None]
-    return labels, mask
+
+def vi_labels(maze: Maze) -> tuple[np.ndarray, np.ndarray]:
+    """``(labels (5, H, W) bool, mask (H, W) bool)``: the optimal actions at every labelled cell
+    (every action within 1e-6 relative of the fewest expected tilts; ties all kept)."""
+    q, mask = q_values(maze)
+    return optimal_actions(q, mask), mask
+
+
+def optimal_actions(q: np.ndarray, mask: np.ndarray) -> np.ndarray:
+    """The labels of `vi_labels` from `q_values`' output."""
+    best = q.min(axis=0)
+    return (q <= best + 1e-6 * np.maximum(1.0, best)) & mask[None]
 
 
 # ----------------------------------------------------------------- features
@@ -165,7 +182,7 @@ class TablePolicy:
         p = np.exp(z - z.max(axis=0, keepdims=True))
         self.cdf = np.cumsum(p / p.sum(axis=0, keepdims=True), axis=0)
         self.mode, self.rng = mode, rng if rng is not None else np.random.default_rng(0)
-        self.actions = direction_actions()
+        self.actions = policy_actions()
 
     def __call__(self, obs, info=None) -> int:
         if isinstance(obs, np.ndarray):
@@ -174,7 +191,7 @@ class TablePolicy:
             r, c = (int(v) for v in obs["ball"])
         if self.mode == "greedy":
             return int(self.actions[self.best[r, c]])
-        k = min(int(np.searchsorted(self.cdf[:, r, c], self.rng.random(), side="right")), 3)
+        k = min(int(np.searchsorted(self.cdf[:, r, c], self.rng.random(), side="right")), N_ACT - 1)
         return int(self.actions[k])
 
 
@@ -221,7 +238,7 @@ def evaluate_mazes(env_id: str, learner, mazes: list[Maze], *, seed: int = 0, en
                 g = grids_of_mazes(mazes[i:i + batch])
                 cache[i] = (g, learner.scores(g))
             if learner == "random":  # the floor: uniform over the four tilts
-                acts = direction_actions()
+                acts = policy_actions()
                 policy = (lambda rng_: (lambda obs, info: int(rng_.choice(acts))))(rng)
             else:
                 exp = None
@@ -239,9 +256,11 @@ def evaluate_mazes(env_id: str, learner, mazes: list[Maze], *, seed: int = 0, en
 
 # ----------------------------------------------------------------- the protocol
 def _optimal_rate(rows: list[dict]) -> float | None:
-    """Fraction of solvable mazes solved in the fewest tilts."""
+    """Fraction of solvable mazes solved within the optimal policy's expected number of tilts
+    (rounded up: the optimum is an expectation over action 0's draws)."""
     ok = [r for r in rows if r["solvable"]]
-    return sum(bool(r["solved"]) and r["moves"] == r["optimal_moves"] for r in ok) / len(ok) if ok else None
+    return sum(bool(r["solved"]) and r["moves"] <= np.ceil(r["optimal_moves"] - 1e-9)
+               for r in ok) / len(ok) if ok else None
 
 
 def protocol_runner(name: str, fit, *, budget_unit: str, default_budget: int):
@@ -326,9 +345,9 @@ class ImitationLearner:
         feats = np.stack([window_features(g[0].astype(bool), _goal_of(g), self.radius) for g in grids])
         with _one_thread():
             proba = self.clf.predict_proba(feats.reshape(-1, feats.shape[-1]))
-        out = np.zeros((b * h * w, 4))
+        out = np.zeros((b * h * w, N_ACT))
         out[:, self.clf.classes_] = proba
-        return np.log(out + 1e-9).reshape(b, h, w, 4).transpose(0, 3, 1, 2)  # log-probabilities
+        return np.log(out + 1e-9).reshape(b, h, w, N_ACT).transpose(0, 3, 1, 2)  # log-probabilities
 
 
 def _cell_of(grid: np.ndarray, channel: int) -> tuple[int, int]:
@@ -347,7 +366,7 @@ def labelled_cells(mazes: list[Maze], radius: int) -> tuple[np.ndarray, np.ndarr
         labels, mask = vi_labels(m)
         f = window_features(m.walls, m.goal, radius)
         n_opt = labels.sum(axis=0)
-        for d in range(4):
+        for d in range(N_ACT):
             sel = labels[d] & mask
             xs.append(f[sel])
             ys.append(np.full(int(sel.sum()), d))
@@ -384,7 +403,7 @@ class LinearQLearner:
 
     def q_table(self, feats: np.ndarray) -> np.ndarray:
         flat = feats.reshape(-1, feats.shape[-1])
-        return np.stack([r.predict(flat) for r in self.regs], axis=-1).reshape(feats.shape[:-1] + (4,))
+        return np.stack([r.predict(flat) for r in self.regs], axis=-1).reshape(feats.shape[:-1] + (N_ACT,))
 
     def scores(self, grids: np.ndarray) -> np.ndarray:
         feats = np.stack([window_features(g[0].astype(bool), _goal_of(g), self.radius) for g in grids])
@@ -405,13 +424,13 @@ def fit_linear_q(train: list[Maze], *, budget: int, seed: int, gamma: float = 0.
 
     rng = np.random.default_rng(seed)
     regs = [SGDRegressor(learning_rate="constant", eta0=eta0, alpha=alpha, random_state=seed + d)
-            for d in range(4)]
+            for d in range(N_ACT)]
     if temperature <= 0:
         raise ValueError(f"temperature must be > 0, got {temperature}")
     learner = LinearQLearner(regs, temperature)
     feats = {}
     env = gym.make(env_id, layout=train[0])
-    actions = direction_actions()
+    actions = policy_actions()
     n_f = window_features(train[0].walls, train[0].goal, LinearQLearner.radius).shape[-1]
     for r in regs:  # start from Q = 0
         r.partial_fit(np.zeros((1, n_f)), [0.0])
@@ -434,7 +453,7 @@ def fit_linear_q(train: list[Maze], *, budget: int, seed: int, gamma: float = 0.
             cell = tuple(int(v) for v in obs["ball"])
             eps = eps_start + (eps_end - eps_start) * steps / budget
             if rng.random() < eps:
-                d = int(rng.integers(4))
+                d = int(rng.integers(N_ACT))
             else:
                 d = int(np.argmax(learner.q_table(f[cell][None])[0]))
             obs, rew, term, trunc, info = env.step(int(actions[d]))
@@ -448,7 +467,7 @@ def fit_linear_q(train: list[Maze], *, budget: int, seed: int, gamma: float = 0.
                 idx = rng.integers(min(n, replay), size=batch)
                 q2 = learner.q_table(buf_s2[idx]).max(axis=1)
                 target = buf_r[idx] + np.where(buf_done[idx], 0.0, gamma * q2)
-                for d2 in range(4):
+                for d2 in range(N_ACT):
                     sel = buf_a[idx] == d2
                     if sel.any():
                         regs[d2].partial_fit(buf_s[idx][sel], target[sel])
@@ -461,26 +480,17 @@ run_linear_q = protocol_runner("linear-q", fit_linear_q, budget_unit="env steps 
 
 # ----------------------------------------------------------------- references on the same split
 class OracleValueIteration:
-    """The per-maze planner on the same mazes: scores = minus the fewest tilts left after each
-    tilt, from the exact tilt model of the maze it sees. An oracle (it is handed the model), the
-    reference, never a learner."""
+    """The per-maze planner on the same mazes: scores = minus 10x the expected tilts left after
+    each action (`q_values`), from the exact tilt model of the maze it sees. An oracle (it is
+    handed the model), the reference, never a learner."""
 
     oracle = True
 
     def scores(self, grids: np.ndarray) -> np.ndarray:
         out = []
         for g in grids:
-            walls = g[0].astype(bool)
-            goal = _goal_of(g)
-            m = Maze(walls, _cell_of(g, 3), goal)
-            dist = moves_to_goal(m).astype(float)
-            dist[dist < 0] = np.inf
-            rest = rest_table(m)
-            nd = dist[rest[..., 0], rest[..., 1]]
-            h, w = walls.shape
-            rr, cc = np.meshgrid(np.arange(h), np.arange(w), indexing="ij")
-            moved = (rest[..., 0] != rr) | (rest[..., 1] != cc)
-            out.append(np.where(moved, -10.0 * nd, -np.inf))  # sampled, still all but greedy
+            q, _ = q_values(Maze(g[0].astype(bool), _cell_of(g, 3), _goal_of(g)))
+            out.append(-10.0 * q)  # sampled, still all but greedy
         return np.nan_to_num(np.stack(out), neginf=-1e9)
 
 
@@ -489,4 +499,3 @@ def uses_train_mazes(agent: str) -> bool:
     return agent in LEARNERS
 
 
-assert len(DIAGONAL_DIRECTIONS) == len(DIR_NAMES)

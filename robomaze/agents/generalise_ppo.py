@@ -2,9 +2,9 @@
 
 The standard deep-RL baseline of maze generalisation (as in Procgen): PPO plays
 episodes on the train set only -- each reset draws one of the split's train
-mazes (`TrainMazes`) -- with the env's reward (goal 1, step -0.01) and the four
-diagonal tilts as its actions (`TiltActions`; the other learners use the same
-four). The policy is `SmallGridCNN`: three 3x3 convolutions and a linear layer
+mazes (`TrainMazes`) -- with the env's reward (goal 1, step -0.01) and the
+env's five actions, the random tilt and the four diagonals, as its actions
+(`TiltActions`, in `robomaze.agents.generalise.ACT_NAMES` order, as every learner). The policy is `SmallGridCNN`: three 3x3 convolutions and a linear layer
 on the ``(4, H, W)`` grid (SB3's NatureCNN needs images of 36+ pixels), so it runs
 only on mazes of its training size. ``budget`` counts env steps summed over
 ``n_envs``; torch runs on one CPU thread.
@@ -20,7 +20,7 @@ from __future__ import annotations
 import gymnasium as gym
 import numpy as np
 
-from robomaze.agents.generalise import direction_actions, protocol_runner
+from robomaze.agents.generalise import policy_actions, protocol_runner
 
 
 class TrainMazes(gym.Wrapper):
@@ -41,12 +41,12 @@ class TrainMazes(gym.Wrapper):
 
 
 class TiltActions(gym.ActionWrapper):
-    """``Discrete(4)``: the four diagonal tilts (NE, NW, SW, SE) of the env's action space."""
+    """``Discrete(5)``: the random tilt and the four diagonals (`ACT_NAMES`), mapped by name to the env's ids."""
 
     def __init__(self, env):
         super().__init__(env)
-        self.action_space = gym.spaces.Discrete(4)
-        self._map = direction_actions()
+        self._map = policy_actions()
+        self.action_space = gym.spaces.Discrete(len(self._map))
 
     def action(self, action):
         return int(self._map[int(action)])
@@ -84,7 +84,7 @@ class PPOLearner:
         if (h, w) != self.shape:
             raise ValueError(f"this PPO policy was trained on {self.shape[0]}x{self.shape[1]} grids; its CNN "
                              f"cannot read {h}x{w}")
-        out = np.full((b, 4, h, w), -np.inf)
+        out = np.full((b, len(policy_actions()), h, w), -np.inf)
         pol = self.model.policy
         for i, g in enumerate(grids):
             cells = np.argwhere(g[0] == 0)

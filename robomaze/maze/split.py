@@ -12,12 +12,14 @@ Two generator seeds can still yield the same walls (likely only in small mazes),
 test mazes whose wall grid also occurs in the train set are dropped and
 replaced by the next test seed; `Split.record` reports how many.
 
-Difficulty: until the generator takes ``difficulty=`` (issue 9), the knob is
-``min_moves`` (fewest deterministic tilts from start to goal).
-`DEFAULT_GEN_KWARGS` is the one place to switch to ``{"difficulty": "hard"}``.
+Difficulty: `DEFAULT_GEN_KWARGS` is the envs' default, ``perfect`` mazes at the
+generator's ``difficulty="hard"`` (issue 9: over 8 goals per layout, the
+start/goal pair with the most expected tilts, at least 8, from which the optimal
+policy finishes within the step limit with probability >= 0.95).
 
-Generating a 16x16 maze costs 30-150 ms (labmaze, plus the start/goal search),
-so sets are cached on disk in chunks (``ROBOMAZE_MAZE_CACHE``, default
+Generating a hard 16x16 maze costs about 0.4 s (labmaze, plus the start/goal
+search over expected tilts), so sets are cached on disk in chunks of ``_CHUNK``
+seeds counted from the start of their range (``ROBOMAZE_MAZE_CACHE``, default
 ``~/.cache/robomaze/mazes``; ``none`` disables it). A chunk is keyed by the size,
 the generator arguments and a hash of the generator's source files, so a change
 to the generator never serves stale mazes.
@@ -40,10 +42,8 @@ TEST_SEED_BASE = 2**30  # first seed of the test range; train seeds lie below it
 SEED_LIMIT = 2**31 - 1  # generate()'s seeds are 31-bit
 BLOCK = 100_000  # seeds per run seed in each range: at most BLOCK train (or test) mazes per run
 SIZES = (16, 32)
-# The difficulty knob meanwhile (issue 9 replaces it by difficulty="hard"): at
-# min_moves 5 every seed we tried at 16 and 32 gives a maze (6 fails for ~5 % of seeds).
-DEFAULT_GEN_KWARGS: dict = {"kind": "perfect", "min_moves": 5}
-_CHUNK = 250
+DEFAULT_GEN_KWARGS: dict = {"kind": "perfect", "difficulty": "hard"}  # the envs' default mazes
+_CHUNK = 100
 
 
 def walls_hash(maze: Maze) -> str:
@@ -67,22 +67,25 @@ def _cache_dir() -> Path | None:
     return Path(value).expanduser()
 
 
-def _chunk_path(root: Path, size: int, gen_kwargs: dict, chunk: int) -> Path:
+def _chunk_of(seed: int) -> range:
+    """The cache chunk holding ``seed``: ``_CHUNK`` seeds counted from the start of its range
+    (train or test), so a test set starting at ``TEST_SEED_BASE`` generates no train seeds."""
+    base, end = (TEST_SEED_BASE, SEED_LIMIT) if seed >= TEST_SEED_BASE else (0, TEST_SEED_BASE)
+    start = base + (seed - base) // _CHUNK * _CHUNK
+    return range(start, min(start + _CHUNK, end))
+
+
+def _chunk_path(root: Path, size: int, gen_kwargs: dict, chunk: range) -> Path:
     key = json.dumps({"size": size, **gen_kwargs}, sort_keys=True)
     tag = hashlib.sha1((key + _generator_fingerprint()).encode()).hexdigest()[:12]
-    return root / f"s{size}-{tag}" / f"{chunk}.npz"
+    return root / f"s{size}-{tag}" / f"{chunk.start}-{len(chunk)}.npz"
 
 
-def _generate_chunk(size: int, gen_kwargs: dict, chunk: int) -> dict[int, Maze]:
-    out = {}
-    for seed in range(chunk * _CHUNK, (chunk + 1) * _CHUNK):
-        if seed >= SEED_LIMIT:
-            break
-        out[seed] = generate(size, seed=seed, **gen_kwargs)
-    return out
+def _generate_chunk(size: int, gen_kwargs: dict, chunk: range) -> dict[int, Maze]:
+    return {seed: generate(size, seed=seed, **gen_kwargs) for seed in chunk}
 
 
-def _load_chunk(size: int, gen_kwargs: dict, chunk: int) -> dict[int, Maze]:
+def _load_chunk(size: int, gen_kwargs: dict, chunk: range) -> dict[int, Maze]:
     root = _cache_dir()
     path = _chunk_path(root, size, gen_kwargs, chunk)  # root is set: maze_set generates directly without it
     if path.exists():
@@ -117,10 +120,10 @@ def maze_set(seeds, size: int = 16, **gen_kwargs) -> list[Maze]:
     chunks: dict[int, dict[int, Maze]] = {}
     out = []
     for s in seeds:
-        c = s // _CHUNK
-        if c not in chunks:
-            chunks[c] = _load_chunk(int(size), kwargs, c)
-        out.append(chunks[c][s])
+        c = _chunk_of(s)
+        if c.start not in chunks:
+            chunks[c.start] = _load_chunk(int(size), kwargs, c)
+        out.append(chunks[c.start][s])
     return out
 
 
