@@ -150,7 +150,7 @@ def run(args):
                 t0 = time.perf_counter()
                 learner = _fit(agent, split, budget, seed, args)
                 train_wall_s = round(time.perf_counter() - t0, 2)
-                tr, _ = evaluate_mazes(ENV, learner, split.train()[:200], seed=seed)
+                tr, _ = evaluate_mazes(ENV, learner, split.train()[:args.train_eval], seed=seed)
                 both = evaluate_mazes(ENV, learner, test, seed=seed, modes=("sample", "greedy"))
                 (s, rows), (gs, grows) = both["sample"], both["greedy"]
                 extra = {"train_solve_rate": tr["solve_rate"], "generalisation_gap": tr["solve_rate"] - s["solve_rate"],
@@ -325,6 +325,7 @@ def main():
     r.add_argument("--budget", type=int, default=None, help="override the agent's default budget")
     r.add_argument("--also-32", action="store_true", help="also evaluate on 32x32 test mazes")
     r.add_argument("--ballmaze", type=int, default=0, metavar="K", help="also run K test mazes on BallMaze-v0")
+    r.add_argument("--train-eval", type=int, default=200, metavar="K", help="train mazes replayed for the train rate")
     r.add_argument("--max-wall", type=float, default=None, metavar="S",
                    help="vin: checkpoint and exit 3 after about S s of training; rerun to resume")
     r.add_argument("--validation", type=int, default=100, metavar="K",

@@ -69,21 +69,27 @@ def _shift_kernels():
     return diag, axis
 
 
-def plan(gd, ga, r, not_goal, gamma: float, iters: int, shift_d, shift_a, tol: float | None = None):
+def plan(gd, ga, r, not_goal, gamma: float, iters: int, shift_d, shift_a, tol: float | None = None, state0=None,
+         with_state: bool = False):
     """The roll-VIN recursion. ``gd`` (B, 4, 2, 4, H, W): gate probabilities per diagonal tilt,
     memory (last orthogonal move vertical or none / horizontal) and option (diag, vert, hor,
     stop); ``ga`` (B, 4, 2, H, W) per axis tilt (on, stop); ``r``, ``not_goal`` (B, H, W)
     -> Q (B, 5, H, W), in `robomaze.agents.generalise.ACT_NAMES` order (action 0 first).
     A tilt starts from rest with memory "vertical or none". With ``tol`` (acting, no gradient)
-    the sweeps stop early once no value changes by more than ``tol`` over 16 sweeps."""
+    the sweeps stop early once no value changes by more than ``tol`` over 16 sweeps. ``state0``:
+    start from this state (V and the three roll values, (B, 13, H, W)) instead of V = ``r`` (a
+    warm start); ``with_state``: return (Q, state)."""
     import torch
     from torch.nn import functional as F
 
     b, h, w = r.shape
-    v = r
-    uv = v.unsqueeze(1).expand(b, 4, h, w)  # memory: vertical / none
-    uh = uv  # memory: horizontal
-    ua = uv
+    if state0 is None:
+        v = r
+        uv = v.unsqueeze(1).expand(b, 4, h, w)  # memory: vertical / none
+        uh = uv  # memory: horizontal
+        ua = uv
+    else:
+        v, uv, uh, ua = state0[:, 0], state0[:, 1:5], state0[:, 5:9], state0[:, 9:13]
     q = None
     gv, gh = gd[:, :, 0], gd[:, :, 1]
     v_check = v
@@ -105,7 +111,7 @@ def plan(gd, ga, r, not_goal, gamma: float, iters: int, shift_d, shift_a, tol: f
             if float((v - v_check).abs().max()) <= tol:
                 break
             v_check = v
-    return q
+    return (q, torch.cat([v.unsqueeze(1), uv, uh, ua], 1)) if with_state else q
 
 
 def _build(hidden: int, gamma: float):
@@ -129,8 +135,9 @@ def _build(hidden: int, gamma: float):
             self.register_buffer("shift_d", shift_d)
             self.register_buffer("shift_a", shift_a)
 
-        def forward(self, walls, goal, k_per_cell: float = 1.0, tol: float | None = None):
-            """walls, goal: (B, H, W) float -> action logits (B, 5, H, W)."""
+        def forward(self, walls, goal, k_per_cell: float = 1.0, tol: float | None = None, state0=None,
+                    with_state: bool = False):
+            """walls, goal: (B, H, W) float -> action logits (B, 5, H, W) (and `plan`'s state)."""
             b, h, w = walls.shape
             x = torch.stack([walls, goal], 1)
             xp = F.pad(x[:, :1], (1, 1, 1, 1), value=1.0)  # outside the grid is wall
@@ -140,9 +147,12 @@ def _build(hidden: int, gamma: float):
             gd = torch.softmax(z[:, :nd].reshape(b, 4, N_MEMORY, N_DIAG_OPT, h, w), dim=3)
             ga = torch.softmax(z[:, nd:].reshape(b, 4, N_AXIS_OPT, h, w), dim=2)
             r = self.reward(x)[:, 0]
-            q = plan(gd, ga, r, 1.0 - goal, self.gamma, round(k_per_cell * (h + w)), self.shift_d, self.shift_a,
-                     tol)
-            return self.log_beta.exp() * q
+            if state0 is not None:  # NaN: no warm start for that maze yet
+                state0 = torch.where(torch.isnan(state0), r.unsqueeze(1), state0)
+            out = plan(gd, ga, r, 1.0 - goal, self.gamma, round(k_per_cell * (h + w)), self.shift_d, self.shift_a,
+                       tol, state0, with_state)
+            q, st = out if with_state else (out, None)
+            return (self.log_beta.exp() * q, st) if with_state else self.log_beta.exp() * q
 
     return RollVIN()
 
@@ -255,35 +265,55 @@ class Unfinished(RuntimeError):
         self.step, self.budget, self.path = step, budget, path
 
 
-def arrived_cells(mazes, iters: int) -> tuple[np.ndarray, np.ndarray]:
-    """(labels (B, 5, H, W), cells (B, H, W)): the `vi_labels` and the labelled cells whose value a planner with the exact gates has already carried in
-    ``iters`` sweeps (its best Q within 0.5 + 10 % of minus the fewest expected tilts, and an
-    optimal action ranked first). Training at K sweeps is asked to act right only there: elsewhere no
-    planner of K sweeps can know the answer, and fitting those labels would teach the gates
-    wrong rolls. Uses the rolling rule, as the labels themselves do (`vi_labels`)."""
+def arrival_chunks(mazes, iters: int, max_chunks: int) -> tuple[np.ndarray, np.ndarray]:
+    """(labels (B, 5, H, W), chunks (B, H, W)): the `vi_labels`, and per labelled cell the fewest
+    warm-started chunks of ``iters`` sweeps after which a planner with the exact gates has carried
+    its value in (best Q within 0.5 + 10 % of minus the fewest expected tilts) and ranks an optimal
+    action first; inf when not within ``max_chunks``. Training, which warm-starts each maze's
+    values from its previous visit, is asked to act right at a cell only from that visit on:
+    before, no planner of that many sweeps can know the answer, and fitting those labels would
+    teach the gates wrong rolls. Uses the rolling rule, as the labels themselves do."""
+    import torch
+
     qs = [q_values(m) for m in mazes]
     labels = np.stack([optimal_actions(q, mk) for q, mk in qs])
     mask = np.stack([mk for _, mk in qs])
     best = np.stack([q.min(0) for q, _ in qs])
-    q = exact_q(np.stack([m.walls for m in mazes]), [m.goal for m in mazes], iters)
-    # exact_q's Q is the value after the tilt (minus the expected tilts from where it rests); q_values counts the tilt.
-    arrived = np.abs(q.max(1) + best - 1.0) <= 0.5 + 0.1 * np.where(np.isfinite(best), best, 0.0)
-    return labels, mask & arrived & ranked_right(q, labels)
+    best = np.where(np.isfinite(best), best, 0.0)
+    gates = [exact_gates(m.walls, m.goal) for m in mazes]
+    goal = np.zeros((len(mazes),) + mazes[0].shape, np.float32)
+    for i, m in enumerate(mazes):
+        goal[(i,) + tuple(m.goal)] = 1.0
+    t = lambda a: torch.as_tensor(np.asarray(a), dtype=torch.float32)  # noqa: E731
+    gd, ga, r, ng = t([g[0] for g in gates]), t([g[1] for g in gates]), t(goal - 1.0), t(1 - goal)
+    shifts = _shift_kernels()
+    chunks = np.full(mask.shape, np.inf)
+    st = None
+    with torch.no_grad():
+        for k in range(1, int(max_chunks) + 1):
+            q, st = plan(gd, ga, r, ng, 1.0, iters, *shifts, state0=st, with_state=True)
+            qn = q.numpy()
+            # Q here is the value after the tilt (minus the expected tilts from where it rests).
+            ok = mask & (np.abs(qn.max(1) + best - 1.0) <= 0.5 + 0.1 * best) & ranked_right(qn, labels)
+            chunks[ok & ~np.isfinite(chunks)] = k
+            if np.isfinite(chunks[mask]).all():
+                break
+    return labels, np.where(mask, chunks, np.inf)
 
 
-def _tensors(mazes, iters: int | None = None):
+def _tensors(mazes, labels: bool = True):
+    """walls, goal, labels, mask of a maze set as tensors (labels and mask None without ``labels``)."""
     import torch
 
     walls = torch.as_tensor(np.stack([m.walls for m in mazes]), dtype=torch.float32)
     goal = torch.zeros_like(walls)
     for i, m in enumerate(mazes):
         goal[i, m.goal[0], m.goal[1]] = 1.0
-    if iters is None:
-        lab = [vi_labels(m) for m in mazes]
-        labels, mask = np.stack([l for l, _ in lab]), np.stack([mk for _, mk in lab])
-    else:
-        labels, mask = arrived_cells(mazes, iters)
-    return walls, goal, torch.as_tensor(labels), torch.as_tensor(mask, dtype=torch.float32)
+    if not labels:
+        return walls, goal, None, None
+    lab = [vi_labels(m) for m in mazes]
+    labs, mask = np.stack([l for l, _ in lab]), np.stack([mk for _, mk in lab])
+    return walls, goal, torch.as_tensor(labs), torch.as_tensor(mask, dtype=torch.float32)
 
 
 def label_accuracy(net, walls, goal, labels, mask, k_per_cell: float) -> float:
@@ -299,11 +329,14 @@ def label_accuracy(net, walls, goal, labels, mask, k_per_cell: float) -> float:
 def fit_vin(train, *, budget: int, seed: int, batch: int = 16, lr: float = 1e-2, hidden: int = 32,
             gamma: float = 0.99, k_per_cell: float = 1.0, k_eval: float | None = 40.0, train_cells: str = "arrived",
             threads: int = 1, checkpoint: str | None = None, max_wall_s: float | None = None, validation=None,
-            curve_every: int = 250) -> VINLearner:
+            curve_every: int = 250, max_chunks: int = 40) -> VINLearner:
     """Train on ``train`` mazes with ``k_per_cell * (H + W)`` sweeps; act with ``k_eval`` per cell
     (None: ``k_per_cell``), stopping early once the values settle.
 
-    ``train_cells``: ``"arrived"`` (`arrived_cells` at the training K) or ``"all"`` labelled cells.
+    Each maze's values are warm-started from its previous visit (amortised value
+    iteration: a maze seen ``n`` times has had ``n`` K sweeps; the gradient flows through
+    the last K only). ``train_cells``: ``"arrived"`` (a cell's label counts from the visit
+    `arrival_chunks` says its value can have arrived by, up to ``max_chunks``) or ``"all"``.
 
     ``validation`` (mazes, never the test set) gives the learning curve: label
     accuracy every ``curve_every`` steps, in ``learner.curve`` as (step, loss, accuracy).
@@ -325,36 +358,50 @@ def fit_vin(train, *, budget: int, seed: int, batch: int = 16, lr: float = 1e-2,
     if train_cells not in ("arrived", "all"):
         raise ValueError(f"train_cells must be 'arrived' or 'all', got {train_cells!r}")
     k_train = round(k_per_cell * sum(train[0].shape))
-    walls, goal, labels, mask = _tensors(train, k_train if train_cells == "arrived" else None)
+    state = torch.load(checkpoint, weights_only=False) if checkpoint and os.path.exists(checkpoint) else None
+    if state is not None and (state["n_train"] != len(train) or state["seed"] != seed or state["hidden"] != hidden):
+        raise ValueError(f"checkpoint {checkpoint} is of another run (n_train, seed, hidden = "
+                         f"{state['n_train']}, {state['seed']}, {state['hidden']})")
+    walls, goal, labels, mask = _tensors(train, labels=state is None or train_cells != "arrived")
+    if state is not None and train_cells == "arrived":
+        labels, due = state["labels"], state["due"]
+    elif train_cells == "arrived":
+        labels, due = arrival_chunks(train, k_train, max_chunks)
+        labels, due = torch.as_tensor(labels), torch.as_tensor(due, dtype=torch.float32)
+    else:
+        due = torch.where(mask > 0, 1.0, float("inf"))
+    values = torch.full((len(train), 13) + walls.shape[1:], float("nan"))  # each maze's plan state after its last visit
+    visits = torch.zeros(len(train))
     target = labels.float() / labels.float().sum(1, keepdim=True).clamp(min=1.0)
     val = _tensors(validation) if validation else None
     net = _build(hidden, gamma)
     opt = torch.optim.Adam(net.parameters(), lr=lr)
     step, curve, losses = 0, [], []
-    if checkpoint and os.path.exists(checkpoint):
-        state = torch.load(checkpoint, weights_only=False)
-        if state["n_train"] != len(train) or state["seed"] != seed or state["hidden"] != hidden:
-            raise ValueError(f"checkpoint {checkpoint} is of another run (n_train, seed, hidden = "
-                             f"{state['n_train']}, {state['seed']}, {state['hidden']})")
+    if state is not None:
         net.load_state_dict(state["net"])
         opt.load_state_dict(state["opt"])
         rng.bit_generator.state = state["rng"]
         torch.set_rng_state(state["torch_rng"])
         step, curve = state["step"], state["curve"]
+        values, visits = state["values"], state["visits"]
 
     def save():
         if checkpoint:
             tmp = checkpoint + ".tmp"
             torch.save({"net": net.state_dict(), "opt": opt.state_dict(), "rng": rng.bit_generator.state,
                         "torch_rng": torch.get_rng_state(), "step": step, "curve": curve,
+                        "values": values, "visits": visits, "labels": labels, "due": due,
                         "n_train": len(train), "seed": seed, "hidden": hidden}, tmp)
             os.replace(tmp, checkpoint)
 
     while step < int(budget):
         idx = torch.as_tensor(rng.integers(len(train), size=min(batch, len(train))))
-        logits = net(walls[idx], goal[idx], k_per_cell)
+        visits[idx] += 1
+        logits, st = net(walls[idx], goal[idx], k_per_cell, state0=values[idx], with_state=True)
+        values[idx] = st.detach()
         logp = torch.log_softmax(logits, dim=1)
-        m = mask[idx]
+        # A cell's label counts once this maze has had enough sweeps for its value to arrive.
+        m = (due[idx] <= visits[idx].view(-1, 1, 1)).float()  # inf: no label
         loss = -(target[idx] * logp).sum(1).mul(m).sum() / m.sum().clamp(min=1.0)
         opt.zero_grad()
         loss.backward()
