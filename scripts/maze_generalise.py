@@ -84,12 +84,13 @@ def _load():
 
 
 def _row(agent, n, seed, size, env, budget, summary, rows, split, train_wall_s, extra=None):
+    from robomaze.agents.generalise import _optimal_rate
     from robomaze.bench.run import git_revision
 
     return {"agent": agent, "train_mazes": n, "seed": seed, "test_size": size, "env": env, "budget": budget,
             "test_solve_rate": summary["solve_rate"], "test_moves_over_optimal": summary["moves_over_optimal"],
             "test_mean_return": summary["mean_return"], "test_mazes": summary["n"],
-            "test_optimal_rate": sum(r["solved"] and r["moves"] == r["optimal_moves"] for r in rows) / len(rows),
+            "test_optimal_rate": _optimal_rate(rows),
             "solved_bits": _bits(rows), "train_wall_s": train_wall_s, "eval_wall_s": summary["wall_time_s"],
             "split": split, "git_rev": git_revision(), "at": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())
             } | (extra or {})
@@ -230,7 +231,7 @@ def page(args):
         "perfectly learned VIN would do at that K). None of them is ranked with the learners.",
         "",
         "| world | size | agent | N train | seeds | test mazes | test solve rate [95 % CI] | greedy | train solve rate | "
-        "gap | solved in fewest tilts | moves / optimal | train wall s | budget |",
+        "gap | solved within optimal tilts | moves / optimal | train wall s | budget |",
         "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     order = {"vin": 0, "imitation": 1, "linear-q": 2, "ppo": 3, "value-iteration (oracle)": 4, "random": 5,
