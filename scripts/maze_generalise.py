@@ -115,9 +115,10 @@ def _fit(agent, split, budget, seed, args):
     # Validation mazes: the train range's next seeds, never trained on and never in the test set.
     val = maze_set(range(split.train_start + split.n_train, split.train_start + split.n_train + args.validation),
                    split.size, **split.gen_kwargs) if args.validation else None
+    kw = {} if args.k_eval is None else {"k_eval": args.k_eval}
     try:
         return _fit_fn(agent)(split.train(), budget=budget, seed=seed, checkpoint=ck, validation=val,
-                              max_wall_s=args.max_wall)
+                              max_wall_s=args.max_wall, **kw)
     except Unfinished as e:
         print(f"{e} (python {' '.join(sys.argv)})", flush=True)
         raise SystemExit(3)
@@ -141,7 +142,7 @@ def run(args):
                         print(name, seed, s["solve_rate"], flush=True)
                     continue
                 if agent == "exact":
-                    for k in (3.0, 40.0):
+                    for k in [float(v) for v in args.exact_k.split(",")]:
                         s, rows = evaluate_mazes(ENV, ExactGatePlanner(k), test, seed=seed)
                         _append(_row(f"vin, exact gates, K = {k:g}(H+W) (oracle)", 0, seed, 16, ENV, 0, s, rows,
                                      split.record(), 0.0))
@@ -150,6 +151,9 @@ def run(args):
                 budget = args.budget or DEFAULT_BUDGETS[agent]
                 t0 = time.perf_counter()
                 learner = _fit(agent, split, budget, seed, args)
+                name = agent
+                if agent == "vin" and args.k_eval is not None and args.k_eval != 40.0:
+                    name = f"vin, acting K = {args.k_eval:g}(H+W)"  # the same training, another acting K
                 train_wall_s = round(time.perf_counter() - t0, 2)
                 tr, _ = evaluate_mazes(ENV, learner, split.train()[:args.train_eval], seed=seed)
                 both = evaluate_mazes(ENV, learner, test, seed=seed, modes=("sample", "greedy"))
@@ -160,19 +164,19 @@ def run(args):
                     extra["curve"] = learner.curve
                     extra["k_eval_per_cell"] = learner.k_per_cell
                     extra["validation_mazes"] = args.validation
-                _append(_row(agent, n, seed, 16, ENV, budget, s, rows, split.record(), train_wall_s, extra))
+                _append(_row(name, n, seed, 16, ENV, budget, s, rows, split.record(), train_wall_s, extra))
                 print(agent, n, seed, "train", tr["solve_rate"], "test", s["solve_rate"], f"{train_wall_s} s",
                       flush=True)
                 if args.also_32:
                     big = Split(seed=seed, n_train=n, n_test=args.test_mazes, size=32)
                     t32 = big.test(exclude={walls_hash(m) for m in split.train()})
                     s32, r32 = evaluate_mazes(ENV, learner, t32, seed=seed)  # sampled
-                    _append(_row(agent, n, seed, 32, ENV, budget, s32, r32, big.record(), train_wall_s,
+                    _append(_row(name, n, seed, 32, ENV, budget, s32, r32, big.record(), train_wall_s,
                                  {"train_size": 16}))
                     print("  32x32", s32["solve_rate"], flush=True)
                 if args.ballmaze:
                     sb, rb = evaluate_mazes("robomaze/BallMaze-v0", learner, test[: args.ballmaze], seed=seed)
-                    _append(_row(agent, n, seed, 16, "robomaze/BallMaze-v0", budget, sb, rb, split.record(),
+                    _append(_row(name, n, seed, 16, "robomaze/BallMaze-v0", budget, sb, rb, split.record(),
                                  train_wall_s, {"mdp_agreement": sb.get("mdp_agreement")}))
                     print("  BallMaze", sb["solve_rate"], flush=True)
 
@@ -326,6 +330,8 @@ def main():
     r.add_argument("--budget", type=int, default=None, help="override the agent's default budget")
     r.add_argument("--also-32", action="store_true", help="also evaluate on 32x32 test mazes")
     r.add_argument("--ballmaze", type=int, default=0, metavar="K", help="also run K test mazes on BallMaze-v0")
+    r.add_argument("--k-eval", type=float, default=None, help="vin: sweeps per cell when acting (default 40)")
+    r.add_argument("--exact-k", default="3,40", help="exact: sweeps per cell of the exact-gate planner rows")
     r.add_argument("--train-eval", type=int, default=200, metavar="K", help="train mazes replayed for the train rate")
     r.add_argument("--max-wall", type=float, default=None, metavar="S",
                    help="vin: checkpoint and exit 3 after about S s of training; rerun to resume")
