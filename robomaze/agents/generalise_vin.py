@@ -329,9 +329,12 @@ def label_accuracy(net, walls, goal, labels, mask, k_per_cell: float) -> float:
 def fit_vin(train, *, budget: int, seed: int, batch: int = 16, lr: float = 1e-2, hidden: int = 32,
             gamma: float = 0.99, k_per_cell: float = 1.0, k_eval: float | None = 40.0, train_cells: str = "arrived",
             threads: int = 1, checkpoint: str | None = None, max_wall_s: float | None = None, validation=None,
-            curve_every: int = 250, max_chunks: int = 40) -> VINLearner:
+            curve_every: int = 250, max_chunks: int = 40, lr_drop_at: float | None = None) -> VINLearner:
     """Train on ``train`` mazes with ``k_per_cell * (H + W)`` sweeps; act with ``k_eval`` per cell
     (None: ``k_per_cell``), stopping early once the values settle.
+
+    ``lr_drop_at``: from this fraction of the budget on, the learning rate is ``lr / 10``
+    (None: constant).
 
     Each maze's values are warm-started from its previous visit (amortised value
     iteration: a maze seen ``n`` times has had ``n`` K sweeps; the gradient flows through
@@ -395,6 +398,9 @@ def fit_vin(train, *, budget: int, seed: int, batch: int = 16, lr: float = 1e-2,
             os.replace(tmp, checkpoint)
 
     while step < int(budget):
+        if lr_drop_at is not None:
+            for group in opt.param_groups:
+                group["lr"] = lr / 10 if step >= lr_drop_at * int(budget) else lr
         idx = torch.as_tensor(rng.integers(len(train), size=min(batch, len(train))))
         visits[idx] += 1
         logits, st = net(walls[idx], goal[idx], k_per_cell, state0=values[idx], with_state=True)
