@@ -234,7 +234,7 @@ def page(args):
         "Floors and references, on the same test mazes: uniformly random actions (the floor);",
         "value iteration on each test maze's exact model, an oracle (it is handed the model): the",
         "ceiling, which the step limit holds below 100 %; and the VIN's own planner run with the",
-        "rolling rule's exact gates at K = 3 and 40 sweeps per cell (an oracle too: what a",
+        "rolling rule's exact gates at K = 3, 40 and 80 sweeps per cell (an oracle too: what a",
         "perfectly learned VIN would do at that K). None of them is ranked with the learners.",
         "",
         "| world | size | agent | N train | seeds | test mazes | test solve rate [95 % CI] | greedy | train solve rate | "
@@ -242,7 +242,8 @@ def page(args):
         "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     order = {"vin": 0, "imitation": 1, "linear-q": 2, "ppo": 3, "value-iteration (oracle)": 4, "random": 5,
-             "vin, exact gates, K = 40(H+W) (oracle)": 6, "vin, exact gates, K = 3(H+W) (oracle)": 7}
+             "vin, exact gates, K = 80(H+W) (oracle)": 6, "vin, exact gates, K = 40(H+W) (oracle)": 7,
+             "vin, exact gates, K = 3(H+W) (oracle)": 8}
     for key in sorted(groups, key=lambda k: (k[0], k[1], order.get(k[2], 9), k[3], k[4] or 0)):
         env, size, agent, n, _ = key
         g = groups[key]
