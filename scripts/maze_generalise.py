@@ -271,7 +271,7 @@ def page(args):
               "'train wall s' is the fit's wall time on the (shared, 2-core) machine that made the row."]
     _figure(groups)
     lines += ["", "![test solve rate against training mazes](generalise.png)", ""]
-    for r in rows:
+    for r in sorted(rows, key=lambda r: -len(r.get("curve") or [])):  # the longest learning curve
         if r.get("curve"):
             lines += ["", f"Learning curve of `{r['agent']}`, N = {r['train_mazes']}, seed {r['seed']} "
                       f"({r['test_size']}x{r['test_size']} test row): training loss (cross entropy on the cells "
@@ -322,7 +322,7 @@ def _figure(groups):
     ax.set_ylabel("unseen test mazes solved")
     ax.set_ylim(0, 1.08)
     ax.legend(fontsize=8, loc="lower right")
-    ax.set_title("TiltMaze-v0, 16x16, unseen mazes, tilts sampled from each policy (95 % bootstrap bands)", fontsize=9)
+    ax.set_title("TiltMaze-v0, 16x16, unseen hard mazes, actions sampled from each policy (95 % bootstrap bands)", fontsize=9)
     fig.tight_layout()
     fig.savefig(FIG, dpi=110)
     plt.close(fig)
