@@ -147,6 +147,26 @@ def test_a_move_into_a_standing_agent_slides_round_it():
     assert np.hypot(*(w.pos[0] - w.pos[1])) >= 0.6
 
 
+def test_a_walker_never_slides_back_against_its_own_move():
+    """Projecting the rest of a move on one contact after another can turn it
+    backwards (off a second disc, back past the first); in a greedy crowd of
+    90 at the door that was 6 % of all moves. A driven frictionless disc never
+    moves against its drive: every achieved move has a non-negative component
+    along the intended one."""
+    w = CrowdWorld(room(), 90)
+    w.reset(np.random.default_rng(2))
+    moves = 0
+    for _ in range(200):
+        before = w.active.copy()
+        w.step(w.greedy_actions())
+        m = before & w.active
+        intent = np.stack([np.cos(w.heading), np.sin(w.heading)], 1) * w.speed[:, None]
+        along = (w.vel[m] * intent[m]).sum(1)
+        assert along.min() >= -1e-9, along.min()
+        moves += m.sum()
+    assert moves > 10000  # the crowd stood at the door for most of it: many contact moves checked
+
+
 @pytest.mark.parametrize("keep_right", [True, False])
 def test_oncoming_agents_pass_on_their_right(keep_right):
     w = CrowdWorld(corridor(), 2, physics={"keep_right": keep_right})

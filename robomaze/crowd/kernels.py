@@ -13,6 +13,12 @@ against the walls and every other disc *where it stands now* (already moved
 this step or not yet), stops at the first contact (a gap of ``_GAP`` kept) and
 carries on with the tangential part of the rest of its move, i.e. it slides
 along the wall or round the other disc, for up to ``max_contacts`` contacts.
+A rest that projecting on one contact after another has turned against the
+walker's intended move is dropped: a frictionless disc driven one way never
+slides back against the drive (before issue 15's second pass 6 % of a greedy
+crowd's moves at the door went backwards that way, an artefact of the
+contact-by-contact projection; in a wedge of two contacts the exact
+projection is zero).
 Each move is checked against an overlap-free configuration, so no two discs
 ever overlap and no disc enters a wall; an exact final check keeps in place any
 move that floating point would let through. Every contact is a crash. Moving
@@ -174,13 +180,15 @@ def _move(i0, ux0, uy0, push_depth, pos, heading, speed, nbr, nbr_n, walls, near
     rw, ra = r + _GAP, 2.0 * r + _GAP
     # frames (push_depth + 1 of them, allocated once per step by the caller):
     # fi agent, fit contacts handled so far, fwho disc being pushed while the
-    # child frame runs, fs (px, py, ux, uy, rx, ry, nx, ny, ox, oy); each frame
+    # child frame runs, fs (px, py, ux, uy, rx, ry, nx, ny, ox, oy, intent x,
+    # intent y); each frame
     # scans only loc, the discs that can meet its move (within reach of the
     # move now, allowing for what pushes may still shift them: their budget)
     top = 0
     dodged = False  # the own move has gone round an oncoming disc
     fi[0], fit[0], fwho[0] = i0, 0, -1
     fs[0, 0], fs[0, 1], fs[0, 2], fs[0, 3] = pos[i0, 0], pos[i0, 1], ux0, uy0
+    fs[0, 10], fs[0, 11] = ux0, uy0
     loc_n[0] = _local(i0, ux0, uy0, pos, nbr, nbr_n, budget, ra, loc[0])
     while top >= 0:
         i = fi[top]
@@ -235,6 +243,7 @@ def _move(i0, ux0, uy0, push_depth, pos, heading, speed, nbr, nbr_n, walls, near
                         tx, ty = -tx, -ty
                     rest = np.sqrt(rx * rx + ry * ry)
                     ux, uy = rest * tx, rest * ty
+                    fs[top, 10], fs[top, 11] = ux, uy  # the dodge is the intent from here on
                     dodged = True
                     it += 1
                     continue
@@ -251,6 +260,7 @@ def _move(i0, ux0, uy0, push_depth, pos, heading, speed, nbr, nbr_n, walls, near
                     top += 1
                     fi[top], fit[top], fwho[top] = who, 0, -1
                     fs[top, 0], fs[top, 1], fs[top, 2], fs[top, 3] = pos[who, 0], pos[who, 1], -amt * nx, -amt * ny
+                    fs[top, 10], fs[top, 11] = -amt * nx, -amt * ny
                     loc_n[top] = _local(who, -amt * nx, -amt * ny, pos, nbr, nbr_n, budget, ra, loc[top])
                     child = True
                     break
@@ -260,6 +270,16 @@ def _move(i0, ux0, uy0, push_depth, pos, heading, speed, nbr, nbr_n, walls, near
             if into < 0.0:
                 rx -= into * nx
                 ry -= into * ny
+            # Projecting on one contact after another can turn the rest against
+            # the intended move (sliding off a second disc back past the first):
+            # a frictionless disc driven one way never moves back against the
+            # drive, so a rest with no component along the intent is dropped
+            # (in a wedge of two contacts that is the exact projection: zero).
+            # Only a walker's own move has a drive; a pushed disc (the
+            # push_depth option) is displaced and slides as it did before.
+            if own and rx * fs[top, 10] + ry * fs[top, 11] <= 0.0:
+                ux = uy = 0.0
+                break
             ux, uy = rx, ry
             it += 1
         if child:
@@ -423,7 +443,7 @@ def step_kernel(pos, heading, speed, vel, active, actions, walls, target, axis, 
     start = pos.copy()
     L = push_depth + 1
     fi, fit, fwho = np.empty(L, np.int64), np.empty(L, np.int64), np.empty(L, np.int64)
-    fs = np.empty((L, 10))
+    fs = np.empty((L, 12))
     loc, loc_n = np.empty((L, nbr.shape[1]), np.int64), np.zeros(L, np.int64)
     for q in range(m):
         i = order[q]

@@ -10,7 +10,8 @@ against everyone where they stand now, so no two discs ever overlap and no disc
 ever enters a wall. A move that meets a wall or a disc stops at the contact and
 the rest of the move *slides along the contact* (its tangential part; the part
 into the obstacle is lost): a frictionless contact, the same for every agent and
-every policy. Nothing else: nobody is pushed, nobody is steered round anybody.
+every policy. A slide never carries a walker back against its own move (what
+is left once the rest points backwards is lost too). Nothing else: nobody is pushed, nobody is steered round anybody.
 Avoiding, queueing and lane forming are the agents' job.
 
 Two helpers that make the world do some of that job are named physics options,
