@@ -3,7 +3,9 @@ of the agent-neutral world, not agents of the benchmark (nothing here is ranked)
 
     python scripts/crowd_door_probe.py [--seeds 3]
 
-Printed per crowd size (18 and 90 in the room, 700 decisions, the same starts):
+Printed first, for three greedy 90-crowds at decision 301: how many walkers did
+not move and how many of those had a free forward direction (0: a true jam,
+nothing the separation step held back). Then per crowd size (18 and 90 in the room, 700 decisions, the same starts):
 
 * the share of walkers' moves whose achieved displacement points *against* the
   intended move (a frictionless disc driven one way never slides back; 0 since
@@ -63,11 +65,48 @@ def run(n, seed, policy, arg=None):
     return float((~w.active).mean()), back / max(moves, 1)
 
 
+def free_but_stuck(seed, decisions=300):
+    """After ``decisions`` greedy decisions of 90 agents, one more: of the walkers
+    that did not move, how many had a direction within 90 degrees of their intended
+    move that all their contacts (discs and walls within 0.1 mm) allow, i.e. could
+    have moved forward. (stuck, of those free) - 0 free means a true jam."""
+    from robomaze.crowd.geometry import point_segment
+
+    w = CrowdWorld(room(), 90)
+    w.reset(np.random.default_rng(seed))
+    for _ in range(decisions):
+        w.step(w.greedy_actions())
+    p0 = w.pos.copy()
+    w.step(w.greedy_actions())
+    ang = np.linspace(-np.pi, np.pi, 7200, endpoint=False)
+    V = np.stack([np.cos(ang), np.sin(ang)], 1)
+    idx = np.flatnonzero(w.active)
+    stuck = free = 0
+    for i in idx:
+        if np.hypot(*(w.pos[i] - p0[i])) > 1e-9:
+            continue
+        stuck += 1
+        normals = [(w.pos[i] - w.pos[j]) / np.hypot(*(w.pos[i] - w.pos[j])) for j in idx
+                   if j != i and np.hypot(*(w.pos[i] - w.pos[j])) < 2 * w.r + 1e-4]
+        dist, cl = point_segment(w.pos[i][None], w._walls)
+        normals += [(w.pos[i] - cl[0, k]) / dist[0, k] for k in range(len(w._walls)) if dist[0, k] < w.r + 1e-4]
+        ok = np.ones(len(V), bool)
+        for nrm in normals:
+            ok &= V @ nrm >= -1e-9
+        u = np.array([np.cos(w.heading[i]), np.sin(w.heading[i])])
+        free += bool(ok.any() and (V[ok] @ u).max() > 0.05)
+    return stuck, int(len(idx)), free
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--seeds", type=int, default=3)
     args = ap.parse_args()
     seeds = range(args.seeds)
+    for s in seeds:
+        stuck, live, free = free_but_stuck(s)
+        print(f"room 90 agents, greedy, seed {s}, decision 301: {stuck} of {live} walkers did not move, "
+              f"{free} of them could have moved forward")
     rows = [("greedy", None), ("polite", 0.2), ("polite", 0.5), ("u-turn", 0.05), ("u-turn", 0.2)]
     for n in (18, 90):
         for pol, arg in rows:
