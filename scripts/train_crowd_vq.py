@@ -250,6 +250,9 @@ def main():
     ap.add_argument("--jobs", type=int, default=1, help="worker processes")
     ap.add_argument("--out", default=None, help="output folder (default envs/pedestrians)")
     ap.add_argument("--cache", default=None, help="folder keeping each finished run; a rerun reuses them")
+    ap.add_argument("--minutes", type=float, default=None,
+                    help="start no new run after this many minutes (runs finished so far are cached; "
+                         "rerun to resume); with --jobs 1 runs go one by one in this process")
     ap.add_argument("--only-cached", action="store_true",
                     help="train nothing: tabulate the runs of these settings already in --cache")
     args = ap.parse_args()
@@ -266,11 +269,14 @@ def main():
     a = {"episodes": args.episodes or VQ_DEFAULTS[scen]["episodes"], "prototypes": args.prototypes,
          "eval_episodes": args.eval_episodes, "seeds": seeds}
     scale = set(args.scale_schemes.split(","))
-    tasks = []
+    # the cheap baselines for every seed first, then the learners seed by seed,
+    # the slow social force last: a run cut by --minutes keeps whole seeds
+    base = [b for b in args.baselines.split(",") if b]
+    tasks = [(scen, seed, b, None, a) for b in BASELINES if b in base and b != "social-force" for seed in seeds]
     for seed in seeds:
-        tasks += [(scen, seed, b, None, a) for b in BASELINES if b in args.baselines.split(",")]
         tasks += [(scen, seed, s, sizes[0], a) for s in schemes]
         tasks += [(scen, seed, s, n, a) for n in sizes[1:] for s in schemes if s in scale]
+    tasks += [(scen, seed, "social-force", None, a) for seed in seeds if "social-force" in base]
     t0 = time.perf_counter()
     done, todo = [], []
     for t in tasks:
@@ -280,19 +286,32 @@ def main():
                 done.append(pickle.load(f))
         elif not args.only_cached:
             todo.append(t)
-    with ProcessPoolExecutor(max_workers=max(1, args.jobs)) as ex:
-        futs = [(t, ex.submit(_task, *t[:4], t[4])) for t in todo]
-        for t, f in futs:
-            r = f.result()
-            done.append(r)
-            path = _cache_path(args.cache, t)
-            if path:
-                with open(path, "wb") as fh:
-                    pickle.dump(r, fh)
-            sc = {n: round(m["score"], 3) for n, m in r["eval"].items()}
-            arr = {n: round(m["arrived_fraction"], 3) for n, m in r["eval"].items()}
-            print(f"{r['name']} ({r['train_agents']}) seed {r['seed']}: score {sc} arrived {arr} "
-                  f"({time.perf_counter() - t0:.0f} s)", flush=True)
+    def results():
+        if args.jobs <= 1:  # one by one, so a deadline can stop between runs
+            for t in todo:
+                if args.minutes is not None and time.perf_counter() - t0 > 60 * args.minutes:
+                    print(f"--minutes {args.minutes} reached: {len(todo) - len(done_now)} runs left for a rerun",
+                          flush=True)
+                    return
+                yield t, _task(*t[:4], t[4])
+            return
+        with ProcessPoolExecutor(max_workers=args.jobs) as ex:
+            futs = [(t, ex.submit(_task, *t[:4], t[4])) for t in todo]
+            for t, f in futs:
+                yield t, f.result()
+
+    done_now = []
+    for t, r in results():
+        done_now.append(t)
+        done.append(r)
+        path = _cache_path(args.cache, t)
+        if path:
+            with open(path, "wb") as fh:
+                pickle.dump(r, fh)
+        sc = {n: round(m["score"], 3) for n, m in r["eval"].items()}
+        arr = {n: round(m["arrived_fraction"], 3) for n, m in r["eval"].items()}
+        print(f"{r['name']} ({r['train_agents']}) seed {r['seed']}: score {sc} arrived {arr} "
+              f"({time.perf_counter() - t0:.0f} s)", flush=True)
     os.makedirs(OUT, exist_ok=True)
     res = _aggregate(scen, done, a)
     _figures(scen, done, seeds[0])
