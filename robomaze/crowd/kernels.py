@@ -221,7 +221,9 @@ def _move(i0, ux0, uy0, push_depth, pos, heading, speed, nbr, nbr_n, walls, near
             for q in range(loc_n[top]):
                 j = loc[top, q]
                 tj = _disc_toi(px, py, ux, uy, pos[j, 0], pos[j, 1], ra)
-                if tj < t:
+                # equal times (a disc already touching two others meets both at
+                # t = 0): the lower index first, so no candidate order matters
+                if tj < t or (tj == t and who >= 0 and j < who):
                     t, who = tj, j
             if t > 1.0:
                 px += ux
@@ -429,7 +431,9 @@ def step_kernel(pos, heading, speed, vel, active, actions, walls, target, axis, 
     move_max = 0.0
     for q in range(m):
         move_max = max(move_max, speed[idx[q]] * dt)
-    step_max = v_max * dt
+    # without pushing (the default) nobody is shifted by anyone else's move, so
+    # no push budget widens the reach: fewer candidate pairs, the same contacts
+    step_max = v_max * dt if push_depth > 0 else 0.0
     span = move_max + step_max
     nbr, nbr_n = _neighbour_lists(pos, idx, 2.0 * r + 2.0 * span + 1e-3)
     near_wall = np.zeros(n, np.bool_)
