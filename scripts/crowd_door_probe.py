@@ -17,7 +17,10 @@ nothing the separation step held back). Then per crowd size (18 and 90 in the ro
   probability ``p`` per decision (it writes the heading directly, which no
   action can do; it only asks whether a retreat breaks the jam).
 
-Each line: mean over the seeds and the per-seed values.
+Each line: mean over the seeds and the per-seed values. Last, the corridor
+(80 decisions, 10 episodes): crossing success of greedy and of a lane probe
+that heads for the goal in its own right-hand half (it reads positions from
+the world; a lane is something a walker can keep by itself).
 """
 
 from __future__ import annotations
@@ -98,6 +101,31 @@ def free_but_stuck(seed, decisions=300):
     return stuck, int(len(idx)), free
 
 
+def lanes(n, seed, mode):
+    """Corridor, 80 decisions: did every agent cross? ``mode`` "greedy", or
+    "lanes": a probe (it reads the world's positions, not an observation) that
+    heads for the goal but in its own right-hand half of the corridor."""
+    from robomaze.crowd.geometry import corridor
+
+    sc = corridor()
+    w = CrowdWorld(sc, n)
+    w.reset(np.random.default_rng(100 + seed))
+    east = w.group == 0
+    for _ in range(sc.decisions):
+        if mode == "greedy":
+            a = w.greedy_actions()
+        else:
+            dx = np.where(east, 13.0, 2.0) - w.pos[:, 0]
+            dy = np.where(east, 0.45, 1.55) - w.pos[:, 1]
+            err = (np.arctan2(dy, 0.5 * dx) - w.heading + np.pi) % (2 * np.pi) - np.pi
+            a = np.where(w.speed < 1.19, 0, 4)
+            a = np.where(err > np.pi / 16, 3, np.where(err < -np.pi / 16, 2, a))
+        w.step(a)
+        if not w.active.any():
+            break
+    return not w.active.any()
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--seeds", type=int, default=3)
@@ -115,6 +143,11 @@ def main():
             label = pol if arg is None else f"{pol} ({'gap' if pol == 'polite' else 'p'} {arg})"
             print(f"room {n:3d} agents  {label:18s} out {np.mean(out):.3f} {[round(o, 3) for o in out]}  "
                   f"backward moves {np.mean([r[1] for r in res]):.4f}")
+
+    for n in (4, 8, 12):
+        for mode in ("greedy", "lanes"):
+            ok = [lanes(n, s, mode) for s in range(10)]
+            print(f"corridor {n:2d} agents  {mode:7s} crossing success {np.mean(ok):.2f} (10 episodes)")
 
 
 if __name__ == "__main__":
