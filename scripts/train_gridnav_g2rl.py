@@ -1,53 +1,93 @@
-"""Train the g2rl (or g2rl-naive) policy in the background and keep its curve.
+"""Train the g2rl (or g2rl-naive) policy in resumable chunks and keep its learning curve.
 
-    python scripts/train_gridnav_g2rl.py --steps 200000 --minutes 40 --out /tmp/gridnav-g2rl.pt
+    # one chunk of at most 14 minutes; rerun the same line to go on where it stopped
+    /work/wt/tools/heavy python scripts/train_gridnav_g2rl.py --steps 200000 --minutes 14 \\
+        --state /tmp/gridnav-g2rl-state.pt --out /tmp/gridnav-g2rl.pt
 
-Saves the checkpoint (``--out``) and the learning curve next to it as JSON at
-every log point, so a run cut short still leaves its curve; the page
-(scripts/gridnav_results.py) reads both. The budget actually trained is
-``steps_done`` in the JSON.
+``--state`` holds everything needed to go on exactly (nets, optimiser, replay
+buffer, RNG states, counters, curve); when it exists the run resumes from it and
+the hyperparameters stored there win over the command line's (a warning names
+any that differ). ``--out`` is the policy alone, for evaluation and video; the
+curve goes to ``--curve`` (default: next to ``--out``, as JSON) at every log point,
+so a chunk cut short still leaves its curve. scripts/gridnav_results.py reads both.
+torch runs on one thread (the machine's heavy-slot rule).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
+import sys
 import time
 
-from robomaze.agents.gridnav_g2rl import PAPER, save, train_g2rl
+from robomaze.agents.gridnav_g2rl import PAPER, G2RLTrainer, save
 
 
-def main() -> None:
-    ap = argparse.ArgumentParser()
-    ap.add_argument("--steps", type=int, default=PAPER["eps_steps"])
-    ap.add_argument("--minutes", type=float, default=None, help="wall-clock cap")
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--steps", type=int, default=PAPER["eps_steps"], help="env steps in all, over every chunk")
+    ap.add_argument("--minutes", type=float, default=None, help="wall-clock cap of this chunk")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--naive", action="store_true")
     ap.add_argument("--lr", type=float, default=PAPER["lr"])
     ap.add_argument("--eps-steps", type=int, default=PAPER["eps_steps"])
     ap.add_argument("--learn-start", type=int, default=1000)
+    ap.add_argument("--train-every", type=int, default=4)
+    ap.add_argument("--target-every", type=int, default=2000)
+    ap.add_argument("--hidden", type=int, default=512, help="LSTM and FC width (the paper's 512)")
+    ap.add_argument("--width", type=int, default=32, help="first conv block's kernels (the paper's 32)")
+    ap.add_argument("--kinds", nargs="+", default=["random", "regular", "free"])
     ap.add_argument("--log-every", type=int, default=1000)
+    ap.add_argument("--val-every", type=int, default=5000, help="greedy validation every N steps (0: never)")
+    ap.add_argument("--val-pairs", type=int, default=10)
+    ap.add_argument("--state", default="/tmp/gridnav-g2rl-state.pt")
     ap.add_argument("--out", default="/tmp/gridnav-g2rl.pt")
-    args = ap.parse_args()
-    meta = {"lr": args.lr, "eps_steps": args.eps_steps, "seed": args.seed, "naive": args.naive,
-            "budget_steps": args.steps, "minutes": args.minutes, "started": time.strftime("%Y-%m-%d %H:%M:%S")}
+    ap.add_argument("--curve", default=None)
+    args = ap.parse_args(argv)
+    if args.val_every and args.val_every % args.log_every:
+        print("train_gridnav_g2rl: error: --val-every must be a multiple of --log-every", file=sys.stderr)
+        return 2
+    curve_path = args.curve or args.out.rsplit(".", 1)[0] + ".json"
+    import torch
 
-    def on_log(net, curve):
-        m = dict(meta, curve=curve, steps_done=curve[-1][0] if curve else 0)
-        save(net, args.out, m)
-        with open(args.out.rsplit(".", 1)[0] + ".json", "w") as fh:
+    torch.set_num_threads(1)
+    hp = {"seed": args.seed, "naive": args.naive, "lr": args.lr, "eps_steps": args.eps_steps,
+          "learn_start": args.learn_start, "train_every": args.train_every, "target_every": args.target_every,
+          "hidden": args.hidden, "width": args.width, "train_kinds": list(args.kinds), "log_every": args.log_every,
+          "val_every": args.val_every, "val_pairs": args.val_pairs, "threads": 1}
+    if os.path.exists(args.state):
+        tr = G2RLTrainer.load_state(args.state)
+        differ = {k: (v, tr.hp.get(k)) for k, v in hp.items() if tr.hp.get(k) != v}
+        if differ:
+            print(f"warning: resuming {args.state}: its settings win over {differ}", file=sys.stderr)
+        print(f"resumed at step {tr.t}, episode {tr.episode}", flush=True)
+    else:
+        tr = G2RLTrainer(**hp)
+    started = time.strftime("%Y-%m-%d %H:%M:%S")
+
+    def write(tr):
+        m = dict(tr.meta(), budget_steps=args.steps, chunk_minutes=args.minutes, last_chunk_started=started)
+        save(tr.net, args.out, {k: v for k, v in m.items() if k != "curve"})
+        with open(curve_path, "w") as fh:
             json.dump(m, fh, indent=1)
 
-    res = train_g2rl(steps=args.steps, seed=args.seed, naive=args.naive, lr=args.lr, eps_steps=args.eps_steps,
-                     learn_start=args.learn_start, log_every=args.log_every, log=lambda s: print(s, flush=True),
-                     time_limit_s=None if args.minutes is None else 60 * args.minutes, on_log=on_log)
-    m = dict(meta, curve=res["curve"], steps_done=res["steps_done"], episodes=res["episodes"],
-             train_seconds=res["train_seconds"], train_seeds=res["train_seeds"])
-    save(res["net"], args.out, m)
-    with open(args.out.rsplit(".", 1)[0] + ".json", "w") as fh:
-        json.dump(m, fh, indent=1)
-    print("done", res["steps_done"], "steps", res["episodes"], "episodes", flush=True)
+    last_save = [time.time()]
+
+    def on_log(tr):
+        write(tr)
+        if time.time() - last_save[0] > 300:  # the full state every 5 min, so a killed chunk loses little
+            tr.save_state(args.state)
+            last_save[0] = time.time()
+
+    tr.run(args.steps, time_limit_s=None if args.minutes is None else 60 * args.minutes,
+           log=lambda s: print(s, flush=True), on_log=on_log)
+    tr.save_state(args.state)
+    write(tr)
+    print(f"chunk done: {tr.t} of {args.steps} steps, {tr.episode} episodes, {tr.train_seconds:.0f} s trained in all",
+          flush=True)
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

@@ -141,6 +141,34 @@ def test_g2rl_smoke():
     assert m["episodes_d8"] == 1 and m["step_ms"] > 0
 
 
+def test_g2rl_resume_is_exact(tmp_path):
+    torch = pytest.importorskip("torch")
+    from robomaze.agents.gridnav_g2rl import G2RLTrainer
+
+    kw = dict(seed=0, size=20, train_kinds=("free",), learn_start=8, batch=4, train_every=2, target_every=10,
+              log_every=10, buffer=64, hidden=8, width=4, eps_steps=40)
+    a = G2RLTrainer(**kw).run(30)
+    a.save_state(str(tmp_path / "s.pt"))
+    b = G2RLTrainer.load_state(str(tmp_path / "s.pt"))
+    a.run(60)
+    b.run(60)
+    assert a.t == b.t == 60 and a.episode == b.episode
+    for x, y in zip(a.net.parameters(), b.net.parameters()):
+        assert torch.equal(x, y)
+    assert [dict(p, wall_s=0) for p in a.curve] == [dict(p, wall_s=0) for p in b.curve]
+
+
+def test_naive_reward_is_the_papers():
+    from robomaze.agents.gridnav_g2rl import naive_reward
+
+    env = GridNavEnv(map_kind="free", size=20, dynamic_density=0.0)
+    env.reset(seed=0, options={"start": (5, 5), "goal": (5, 9)})
+    _, _, _, _, info = env.step(4)  # along the path
+    assert naive_reward(env, info) == pytest.approx(0.01)
+    _, _, _, _, info = env.step(1)  # one cell off it
+    assert naive_reward(env, info) == pytest.approx(-0.01 - 0.03)
+
+
 def test_video_hook_films_a_planner(tmp_path):
     from robomaze.bench.video import record_agent_video
 

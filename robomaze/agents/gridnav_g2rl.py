@@ -1,24 +1,27 @@
 """G2RL (Wang, Liu, Li, Prorok, RA-L 2020): Double DQN with prioritised replay on the local view.
 
 * **Network** (the paper's): a CNN per frame (3 blocks: 32, 64, 128 kernels of 3 x 3,
-  ReLU; max-pooling after the first two, 15 -> 7 -> 3 -> 1), an LSTM of 512 over
-  the ``frames`` stacked views (oldest first), then 2 x FC 512 and the 5 action
-  values. Input channels: static obstacles, moving obstacles *and* other robots
-  merged (the paper treats other robots as dynamic obstacles, so a policy trained
-  alone runs on every robot of a team), and the local guidance.
+  ReLU, max-pooling, 15 -> 7 -> 3 -> 2 x 2), so each frame is the paper's 2 x 2 x 128
+  feature map, an LSTM of 512 over the ``frames`` stacked views (oldest first), then
+  2 x FC 512 and the 5 action values. Input channels: static obstacles, moving
+  obstacles *and* other robots merged (the paper treats other robots as dynamic
+  obstacles, so a policy trained alone runs on every robot of a team), the local
+  guidance, and a constant marker of the robot's own cell (robomaze's addition;
+  `build_net` says why). ``width`` / ``hidden`` shrink the net for small budgets.
 * **Learning**: Double DQN (online net picks, target net scores), proportional
-  prioritised replay in a sum tree (alpha 0.6, beta 0.4 -> 1, Schaul et al.
-  2016), RMSprop at ``lr`` = 3e-5, epsilon 1 -> 0.1 linearly over
+  prioritised replay in a sum tree (alpha 0.6, beta 0.4 -> 1 with epsilon's schedule,
+  Schaul et al. 2016), RMSprop at ``lr`` = 3e-5, epsilon 1 -> 0.1 linearly over
   ``eps_steps`` = 200 000 steps, gamma 0.99, Huber loss, hard target updates.
+  `G2RLTrainer` is resumable (scripts/train_gridnav_g2rl.py trains in chunks).
 * **Episodes**: GridNav-v0 (paper reward), a fresh map of a kind drawn from
   ``train_kinds`` each episode, training seeds ``seed * 10**6 + episode``
-  (all below the test seeds). The paper's training-time stops are the trainer's
-  options: ``nm_cap`` ends episode Ne after Nm = 50 + 10 Ne steps, ``stop_no_guidance``
-  ends it when no guidance cell is left in view.
-* ``g2rl-naive`` (the paper's ablation): the same learner on the naive reward,
-  r1 per step and r2 per conflict plus, on reaching the goal, a bonus equal to what
-  the guidance reward would have paid along the A* path (0.1 per path cell; the
-  bonus size is robomaze's choice), no guidance term.
+  (all below the test seeds; validation uses ``VAL_SEED`` + k, between the two).
+  The paper's training-time stops are the trainer's options: ``nm_cap`` ends
+  episode Ne after Nm = 50 + 10 Ne steps, ``stop_no_guidance`` ends it when no
+  guidance cell is left in view.
+* ``g2rl-naive`` (the paper's ablation): the same learner on the paper's naive
+  reward (`naive_reward`): +0.01 for a step onto the global path, else
+  r1 + D r4 (r1 = -0.01, r4 = -0.03, D the distance to the nearest path cell).
 
 torch is imported lazily (the ``deep`` extra).
 """
@@ -40,31 +43,49 @@ def _torch():
     return torch
 
 
-def build_net(frames: int = 4, fov: int = 15, hidden: int = 512):
-    """The paper's net; ``hidden`` (512) is the LSTM and FC width (tests shrink it)."""
+def build_net(frames: int = 4, fov: int = 15, hidden: int = 512, width: int = 32):
+    """The paper's net: ``width`` (32) kernels in the first conv block, doubling after; each
+    frame's features are a 2 x 2 x 4 ``width`` map (the paper's 4 x 2 x 2 x 128 for 4 frames),
+    flattened into the LSTM; ``hidden`` (512) is the LSTM and FC width. Tests shrink both.
+
+    Input channels: static obstacles; moving obstacles and other robots merged; the local
+    guidance; and (robomaze's addition) a constant channel marking the robot's own cell, the
+    centre. Without that marker the convolutions are translation-equivariant and the first
+    2 x 2 max-pool merges the robot's cell with a neighbour's, so a guidance cell just above
+    the robot and one just left of it give the same features: the net cannot tell which move
+    reaches the guidance (the distance-1 sanity check in tests/test_gridnav_envs.py stays at
+    chance without it). The 2 x 2 output map likewise keeps coarse direction (an earlier
+    version pooled it to 1 x 1)."""
     torch = _torch()
     nn = torch.nn
+    w = int(width)
 
     class G2RLNet(nn.Module):
         def __init__(self):
             super().__init__()
+            centre = torch.zeros(1, 1, 1, fov, fov)
+            centre[..., fov // 2, fov // 2] = 1.0
+            self.register_buffer("centre", centre, persistent=False)
             self.cnn = nn.Sequential(
-                nn.Conv2d(3, 32, 3, padding=1), nn.ReLU(), nn.MaxPool2d(2),
-                nn.Conv2d(32, 64, 3, padding=1), nn.ReLU(), nn.MaxPool2d(2),
-                nn.Conv2d(64, 128, 3, padding=1), nn.ReLU(), nn.AdaptiveMaxPool2d(1), nn.Flatten())
-            self.lstm = nn.LSTM(128, hidden, batch_first=True)
+                nn.Conv2d(4, w, 3, padding=1), nn.ReLU(), nn.MaxPool2d(2),
+                nn.Conv2d(w, 2 * w, 3, padding=1), nn.ReLU(), nn.MaxPool2d(2),
+                nn.Conv2d(2 * w, 4 * w, 3, padding=1), nn.ReLU(), nn.AdaptiveMaxPool2d(2), nn.Flatten())
+            self.lstm = nn.LSTM(16 * w, hidden, batch_first=True)
             self.head = nn.Sequential(nn.Linear(hidden, hidden), nn.ReLU(), nn.Linear(hidden, hidden), nn.ReLU(),
                                       nn.Linear(hidden, 5))
 
         def forward(self, x):  # x: (B, T, 4, F, F) uint8 or float
             x = x.float()
-            x = torch.stack([x[:, :, 0], torch.clamp(x[:, :, 1] + x[:, :, 2], max=1.0), x[:, :, 3]], dim=2)
             B, T = x.shape[:2]
+            x = torch.cat([x[:, :, 0:1], torch.clamp(x[:, :, 1:2] + x[:, :, 2:3], max=1.0), x[:, :, 3:4],
+                           self.centre.expand(B, T, 1, -1, -1)], dim=2)
             f = self.cnn(x.reshape(B * T, *x.shape[2:])).reshape(B, T, -1)
             out, _ = self.lstm(f)
             return self.head(out[:, -1])
 
-    return G2RLNet()
+    net = G2RLNet()
+    net.arch = {"frames": int(frames), "fov": int(fov), "hidden": int(hidden), "width": w}
+    return net
 
 
 class SumTree:
@@ -129,91 +150,223 @@ class PrioritisedReplay:
         self.tree.update(idx, p)
 
 
-def train_g2rl(*, steps: int, seed: int = 0, naive: bool = False, lr: float = PAPER["lr"],
-               gamma: float = PAPER["gamma"], eps_start: float = PAPER["eps_start"], eps_end: float = PAPER["eps_end"],
-               eps_steps: int = PAPER["eps_steps"], batch: int = 32, buffer: int = 50_000, learn_start: int = 1000,
-               train_every: int = 4, target_every: int = 2000, train_kinds=("random", "regular", "free"),
-               size: int = 100, distance: int | None = None, nm_cap: bool = True, stop_no_guidance: bool = True,
-               log_every: int = 2000, log=None, threads: int = 1, time_limit_s: float | None = None,
-               on_log=None, hidden: int = 512) -> dict:
-    """Train for ``steps`` env steps; returns {"net", "curve" [(step, mean return, success)], ...}."""
-    torch = _torch()
-    from robomaze.envs.gridnav import GridNavEnv
+VAL_SEED = 5 * 10**8  # validation instances: above the training seeds (< 10**8), below the test seeds (>= 10**9)
+R_NAIVE_ON, R_NAIVE_FAR = 0.01, -0.03  # the paper's naive reward: +0.01 on the path, else r1 + D r4
 
-    torch.set_num_threads(int(threads))
-    torch.manual_seed(seed)
-    rng = np.random.default_rng(seed)
-    envs = {k: GridNavEnv(map_kind=k, size=size, distance=distance) for k in train_kinds}
-    net = build_net(envs[train_kinds[0]].frames, envs[train_kinds[0]].fov, hidden)
-    tgt = build_net(envs[train_kinds[0]].frames, envs[train_kinds[0]].fov, hidden)
-    tgt.load_state_dict(net.state_dict())
-    opt = torch.optim.RMSprop(net.parameters(), lr=lr)
-    obs_shape = envs[train_kinds[0]].observation_space.shape
-    rb = PrioritisedReplay(buffer, obs_shape, rng)
-    curve, ep_returns, ep_success = [], [], []
-    t, episode, t0 = 0, 0, time.time()
-    while t < steps:
-        kind = train_kinds[int(rng.integers(len(train_kinds)))]
-        env = envs[kind]
-        obs, info = env.reset(seed=int(seed) * 10**6 + episode)
-        cap = 50 + 10 * episode if nm_cap else None
-        ret, n, term, trunc = 0.0, 0, False, False
-        while not (term or trunc) and t < steps:
-            eps = max(eps_end, eps_start - (eps_start - eps_end) * t / max(1, eps_steps))
-            if rng.random() < eps:
-                a = int(rng.integers(5))
-            else:
-                with torch.no_grad():
-                    a = int(net(torch.from_numpy(obs[None])).argmax(1).item())
-            obs2, r, term, trunc, info = env.step(a)
-            if naive:
-                r = info["reward_step"] + info["reward_conflict"] + (0.1 * info["astar_length"] if term else 0.0)
-            n += 1
-            t += 1
-            if cap is not None and n >= cap:
-                trunc = True
-            if stop_no_guidance and not term and obs2[-1, 3].sum() == 0:
-                trunc = True
-            rb.add(obs, a, r, obs2, float(term))
-            ret += r
-            obs = obs2
-            if t >= learn_start and t % train_every == 0:
-                beta = min(1.0, 0.4 + 0.6 * t / max(1, steps))
-                idx, w = rb.sample(batch, beta)
-                o = torch.from_numpy(rb.obs[idx])
-                o2 = torch.from_numpy(rb.nxt[idx])
-                with torch.no_grad():
-                    a2 = net(o2).argmax(1, keepdim=True)
-                    q2 = tgt(o2).gather(1, a2).squeeze(1)
-                    y = torch.from_numpy(rb.rew[idx]) + gamma * (1 - torch.from_numpy(rb.done[idx])) * q2
-                q = net(o).gather(1, torch.from_numpy(rb.act[idx])[:, None]).squeeze(1)
-                td = y - q
-                loss = (torch.from_numpy(w).float() * torch.nn.functional.smooth_l1_loss(q, y, reduction="none")).mean()
-                opt.zero_grad()
-                loss.backward()
-                torch.nn.utils.clip_grad_norm_(net.parameters(), 10.0)
-                opt.step()
-                rb.set_priorities(idx, td.detach().numpy())
-            if t % target_every == 0:
-                tgt.load_state_dict(net.state_dict())
-            if log_every and t % log_every == 0:
-                recent = slice(-50, None)
-                curve.append((t, float(np.mean(ep_returns[recent])) if ep_returns else None,
-                              float(np.mean(ep_success[recent])) if ep_success else None, episode,
-                              round(time.time() - t0, 1)))
-                if on_log is not None:
-                    on_log(net, curve)
-                if log:
-                    log(f"step {t} episodes {episode} eps {eps:.3f} return(50) {curve[-1][1]} "
-                        f"success(50) {curve[-1][2]} {curve[-1][4]} s")
-            if time_limit_s is not None and time.time() - t0 > time_limit_s:
-                steps = t  # out of wall time: stop here and say so (steps_done)
-        ep_returns.append(ret)
-        ep_success.append(float(term))
-        episode += 1
-    return {"net": net, "curve": curve, "episodes": episode, "steps_done": t, "train_seconds": time.time() - t0,
-            "naive": bool(naive), "lr": lr, "eps_steps": eps_steps, "train_kinds": list(train_kinds),
-            "train_seeds": f"{int(seed) * 10**6}..{int(seed) * 10**6 + episode - 1}"}
+
+def naive_reward(env, info) -> float:
+    """The paper's naive reward (its ablation): +0.01 when the robot's new cell is on the global
+    path, else r1 + D r4 with r1 = -0.01, r4 = -0.03 and D the Manhattan distance to the nearest
+    path cell (the survey's transcription drops the signs; "a substantial negative reward")."""
+    w = env.unwrapped.world
+    path = w.paths[0]
+    r, c = info["pos"]
+    d = int(np.min(np.abs(path // w.W - r) + np.abs(path % w.W - c)))
+    return R_NAIVE_ON if d == 0 else -0.01 + R_NAIVE_FAR * d
+
+
+class G2RLTrainer:
+    """The paper's training loop, resumable: ``run(steps)`` trains until ``steps`` env steps in
+    all (or a wall-clock cap), ``save_state`` / ``load_state`` keep everything needed to go on
+    exactly (nets, optimiser, replay buffer and sum tree, RNG states, counters, curve).
+
+    Every ``log_every`` steps the curve gets a point: the mean return and success of the last
+    50 training episodes (under exploration), the mean TD loss and max Q since the last point,
+    and, every ``val_every`` steps, the greedy policy on ``val_pairs`` fixed validation
+    instances (``val_kind`` map, Manhattan ``val_distance``, seeds ``VAL_SEED + k``)."""
+
+    def __init__(self, *, seed: int = 0, naive: bool = False, lr: float = PAPER["lr"],
+                 gamma: float = PAPER["gamma"], eps_start: float = PAPER["eps_start"],
+                 eps_end: float = PAPER["eps_end"], eps_steps: int = PAPER["eps_steps"], batch: int = 32,
+                 buffer: int = 50_000, learn_start: int = 1000, train_every: int = 4, target_every: int = 2000,
+                 train_kinds=("random", "regular", "free"), size: int = 100, distance: int | None = None,
+                 env_kwargs: dict | None = None, nm_cap: bool = True, stop_no_guidance: bool = True,
+                 hidden: int = 512, width: int = 32, threads: int = 1, log_every: int = 2000,
+                 val_every: int = 0, val_pairs: int = 10, val_distance: int = 50, val_kind: str = "random"):
+        torch = _torch()
+        from robomaze.envs.gridnav import GridNavEnv
+
+        self.hp = {"seed": int(seed), "naive": bool(naive), "lr": float(lr), "gamma": float(gamma),
+                   "eps_start": float(eps_start), "eps_end": float(eps_end), "eps_steps": int(eps_steps),
+                   "batch": int(batch), "buffer": int(buffer), "learn_start": int(learn_start),
+                   "train_every": int(train_every), "target_every": int(target_every),
+                   "train_kinds": list(train_kinds), "size": int(size), "distance": distance,
+                   "env_kwargs": dict(env_kwargs or {}), "nm_cap": bool(nm_cap),
+                   "stop_no_guidance": bool(stop_no_guidance), "hidden": int(hidden), "width": int(width),
+                   "threads": int(threads), "log_every": int(log_every), "val_every": int(val_every),
+                   "val_pairs": int(val_pairs), "val_distance": int(val_distance), "val_kind": val_kind}
+        torch.set_num_threads(int(threads))
+        torch.manual_seed(seed)
+        self.rng = np.random.default_rng(seed)
+        self.envs = {k: GridNavEnv(map_kind=k, size=size, distance=distance, **self.hp["env_kwargs"])
+                     for k in train_kinds}
+        e0 = self.envs[train_kinds[0]]
+        self.net = build_net(e0.frames, e0.fov, hidden, width)
+        self.tgt = build_net(e0.frames, e0.fov, hidden, width)
+        self.tgt.load_state_dict(self.net.state_dict())
+        self.opt = torch.optim.RMSprop(self.net.parameters(), lr=lr)
+        self.rb = PrioritisedReplay(buffer, e0.observation_space.shape, self.rng)
+        self.t, self.episode, self.train_seconds = 0, 0, 0.0
+        self.curve: list[dict] = []
+        self.ep_returns: list[float] = []
+        self.ep_success: list[float] = []
+        self._loss, self._q, self._n_upd = 0.0, 0.0, 0
+
+    # -- state -----------------------------------------------------------------------------------------
+    def save_state(self, path: str) -> None:
+        torch = _torch()
+        rb = self.rb
+        torch.save({"hp": self.hp, "net": self.net.state_dict(), "tgt": self.tgt.state_dict(),
+                    "opt": self.opt.state_dict(), "rng": self.rng.bit_generator.state,
+                    "torch_rng": torch.get_rng_state(), "t": self.t, "episode": self.episode,
+                    "train_seconds": self.train_seconds, "curve": self.curve, "ep_returns": self.ep_returns,
+                    "ep_success": self.ep_success,
+                    "rb": {"obs": rb.obs[:rb.n], "nxt": rb.nxt[:rb.n], "act": rb.act[:rb.n], "rew": rb.rew[:rb.n],
+                           "done": rb.done[:rb.n], "tree": rb.tree.tree, "n": rb.n, "head": rb.head,
+                           "max_p": rb.max_p}}, path)
+
+    @classmethod
+    def load_state(cls, path: str) -> "G2RLTrainer":
+        torch = _torch()
+        st = torch.load(path, map_location="cpu", weights_only=False)
+        self = cls(**st["hp"])
+        self.net.load_state_dict(st["net"])
+        self.tgt.load_state_dict(st["tgt"])
+        self.opt.load_state_dict(st["opt"])
+        self.rng.bit_generator.state = st["rng"]
+        torch.set_rng_state(st["torch_rng"])
+        self.t, self.episode, self.train_seconds = st["t"], st["episode"], st["train_seconds"]
+        self.curve, self.ep_returns, self.ep_success = st["curve"], st["ep_returns"], st["ep_success"]
+        rb, b = self.rb, st["rb"]
+        n = int(b["n"])
+        rb.obs[:n], rb.nxt[:n], rb.act[:n], rb.rew[:n], rb.done[:n] = b["obs"], b["nxt"], b["act"], b["rew"], b["done"]
+        rb.tree.tree[:] = b["tree"]
+        rb.n, rb.head, rb.max_p = n, int(b["head"]), float(b["max_p"])
+        rb.rng = self.rng
+        return self
+
+    def meta(self) -> dict:
+        s = self.hp["seed"] * 10**6
+        return {**self.hp, "steps_done": self.t, "episodes": self.episode, "train_seconds": round(self.train_seconds, 1),
+                "train_seeds": f"{s}..{s + self.episode - 1}", "arch": self.net.arch, "curve": self.curve}
+
+    # -- learning --------------------------------------------------------------------------------------
+    def epsilon(self) -> float:
+        h = self.hp
+        return max(h["eps_end"], h["eps_start"] - (h["eps_start"] - h["eps_end"]) * self.t / max(1, h["eps_steps"]))
+
+    def _update(self) -> None:
+        torch = _torch()
+        h, rb = self.hp, self.rb
+        beta = min(1.0, 0.4 + 0.6 * self.t / max(1, h["eps_steps"]))
+        idx, w = rb.sample(h["batch"], beta)
+        o, o2 = torch.from_numpy(rb.obs[idx]), torch.from_numpy(rb.nxt[idx])
+        with torch.no_grad():
+            a2 = self.net(o2).argmax(1, keepdim=True)  # Double DQN: the online net picks,
+            q2 = self.tgt(o2).gather(1, a2).squeeze(1)  # the target net scores
+            y = torch.from_numpy(rb.rew[idx]) + h["gamma"] * (1 - torch.from_numpy(rb.done[idx])) * q2
+        qa = self.net(o)
+        q = qa.gather(1, torch.from_numpy(rb.act[idx])[:, None]).squeeze(1)
+        td = y - q
+        loss = (torch.from_numpy(w).float() * torch.nn.functional.smooth_l1_loss(q, y, reduction="none")).mean()
+        self.opt.zero_grad()
+        loss.backward()
+        torch.nn.utils.clip_grad_norm_(self.net.parameters(), 10.0)
+        self.opt.step()
+        rb.set_priorities(idx, td.detach().numpy())
+        self._loss += float(loss.detach())
+        self._q += float(qa.detach().max(1).values.mean())
+        self._n_upd += 1
+
+    def validate(self) -> dict:
+        from robomaze.envs.gridnav import GridNavEnv
+
+        h = self.hp
+        env = GridNavEnv(map_kind=h["val_kind"], size=h["size"], distance=h["val_distance"], **h["env_kwargs"])
+        act = greedy_actor(self.net)(env)
+        ok, mc = [], []
+        for k in range(h["val_pairs"]):
+            obs, info = env.reset(seed=VAL_SEED + k)
+            steps, term, trunc = 0, False, False
+            while not (term or trunc):
+                obs, _, term, trunc, info = env.step(act(obs, info))
+                steps += 1
+            ok.append(float(term))
+            if term:
+                mc.append(steps / info["manhattan"])
+        self.net.train()
+        return {"val_success": float(np.mean(ok)), "val_moving_cost": float(np.mean(mc)) if mc else None}
+
+    def _log_point(self, log) -> None:
+        h = self.hp
+        last = slice(-50, None)
+        pt = {"step": self.t, "episodes": self.episode, "eps": round(self.epsilon(), 3),
+              "return50": float(np.mean(self.ep_returns[last])) if self.ep_returns else None,
+              "success50": float(np.mean(self.ep_success[last])) if self.ep_success else None,
+              "loss": self._loss / self._n_upd if self._n_upd else None,
+              "q_max": self._q / self._n_upd if self._n_upd else None}
+        self._loss, self._q, self._n_upd = 0.0, 0.0, 0
+        if h["val_every"] and self.t % h["val_every"] == 0:
+            pt.update(self.validate())
+        pt["wall_s"] = round(self.train_seconds + time.time() - self._t0, 1)
+        self.curve.append(pt)
+        if log:
+            log(" ".join(f"{k} {v:.4g}" if isinstance(v, float) else f"{k} {v}" for k, v in pt.items()))
+
+    def run(self, steps: int, *, time_limit_s: float | None = None, log=None, on_log=None) -> "G2RLTrainer":
+        """Train until ``steps`` env steps in all, or ``time_limit_s`` of wall time in this call
+        (an episode cut there is dropped; its transitions stay in the buffer)."""
+        torch = _torch()
+        h, rb = self.hp, self.rb
+        kinds = h["train_kinds"]
+        self._t0 = time.time()
+        stop = False
+        while self.t < steps and not stop:
+            env = self.envs[kinds[int(self.rng.integers(len(kinds)))]]
+            obs, info = env.reset(seed=h["seed"] * 10**6 + self.episode)
+            cap = 50 + 10 * self.episode if h["nm_cap"] else None
+            ret, n, term, trunc = 0.0, 0, False, False
+            while not (term or trunc) and self.t < steps:
+                if self.rng.random() < self.epsilon():
+                    a = int(self.rng.integers(5))
+                else:
+                    with torch.no_grad():
+                        a = int(self.net(torch.from_numpy(obs[None])).argmax(1).item())
+                obs2, r, term, trunc, info = env.step(a)
+                if h["naive"]:
+                    r = naive_reward(env, info)
+                n += 1
+                self.t += 1
+                if cap is not None and n >= cap:
+                    trunc = True
+                if h["stop_no_guidance"] and not term and obs2[-1, 3].sum() == 0:
+                    trunc = True
+                rb.add(obs, a, r, obs2, float(term))
+                ret += r
+                obs = obs2
+                if self.t >= h["learn_start"] and self.t % h["train_every"] == 0:
+                    self._update()
+                if self.t % h["target_every"] == 0:
+                    self.tgt.load_state_dict(self.net.state_dict())
+                if h["log_every"] and self.t % h["log_every"] == 0:
+                    self._log_point(log)
+                    if on_log is not None:
+                        on_log(self)
+                if time_limit_s is not None and time.time() - self._t0 > time_limit_s:
+                    stop = True
+                    break
+            if term or trunc:  # only whole episodes enter the curve; a cut one still uses up its seed
+                self.ep_returns.append(ret)
+                self.ep_success.append(float(term))
+            self.episode += 1
+        self.train_seconds += time.time() - self._t0
+        return self
+
+
+def train_g2rl(*, steps: int, time_limit_s: float | None = None, log=None, on_log=None, **kw) -> dict:
+    """Train a fresh `G2RLTrainer` for ``steps`` env steps; returns {"net", "curve", ...} (its meta)."""
+    tr = G2RLTrainer(**kw).run(steps, time_limit_s=time_limit_s, log=log, on_log=on_log)
+    return {"net": tr.net, "trainer": tr, **tr.meta()}
 
 
 def greedy_actor(net):
@@ -249,20 +402,23 @@ def team_actor(net):
 
 
 def save(net, path: str, meta: dict) -> None:
+    """The policy alone (for evaluation and video); ``meta["arch"]`` rebuilds its net."""
     torch = _torch()
-    torch.save({"state_dict": net.state_dict(), "meta": meta}, path)
+    torch.save({"state_dict": net.state_dict(), "meta": {**meta, "arch": net.arch}}, path)
 
 
 def load(path: str):
     torch = _torch()
     ck = torch.load(path, map_location="cpu", weights_only=False)
-    net = build_net()
+    meta = ck.get("meta", {})
+    net = build_net(**meta.get("arch", {}))
     net.load_state_dict(ck["state_dict"])
     return net, ck.get("meta", {})
 
 
-_TRAIN_KEYS = ("lr", "gamma", "eps_steps", "batch", "buffer", "learn_start", "train_every", "target_every",
-               "size", "nm_cap", "stop_no_guidance", "threads")
+_TRAIN_KEYS = ("lr", "gamma", "eps_start", "eps_end", "eps_steps", "batch", "buffer", "learn_start", "train_every",
+               "target_every", "train_kinds", "size", "distance", "nm_cap", "stop_no_guidance", "threads", "hidden",
+               "width")
 
 
 def _split(hp: dict):
@@ -277,7 +433,8 @@ def _run(naive: bool, seed: int, budget, hp: dict) -> dict:
     c = _pop_common(hp)
     if checkpoint:
         net, meta = load(checkpoint)
-        info = {"checkpoint": checkpoint, **{k: v for k, v in meta.items() if k != "curve"}}
+        info = {"checkpoint": checkpoint, **{k: meta[k] for k in ("steps_done", "episodes", "train_seconds",
+                                                                    "train_seeds", "lr", "eps_steps") if k in meta}}
         steps = int(meta.get("steps_done", 0))
     else:
         steps = int(budget if budget is not None else 2000)
@@ -320,5 +477,5 @@ def make_policy(env, agent: str, *, seed: int, budget: int | None = None, **hype
     return greedy_actor(net)(env)
 
 
-__all__ = ["ENV_ID", "build_net", "evaluate_multi", "greedy_actor", "run_g2rl", "run_g2rl_naive", "team_actor",
+__all__ = ["ENV_ID", "G2RLTrainer", "build_net", "naive_reward", "evaluate_multi", "greedy_actor", "run_g2rl", "run_g2rl_naive", "team_actor",
            "train_g2rl"]
