@@ -195,15 +195,28 @@ def curve_lines(path) -> list[str]:
         return ["No g2rl training curve recorded (scripts/train_gridnav_g2rl.py writes one)."]
     with open(path) as fh:
         meta = json.load(fh)
-    lines = [f"g2rl training run: {meta.get('steps_done')} env steps (budget asked {meta.get('budget_steps')}, "
-             f"wall cap {meta.get('minutes')} min), lr {meta.get('lr')}, epsilon 1 -> 0.1 over "
-             f"{meta.get('eps_steps')} steps, seed {meta.get('seed')}, started {meta.get('started')}; "
-             f"training seeds {meta.get('train_seeds', 'seed * 10**6 + episode')}.", "",
-             "| env steps | episodes | mean return (last 50 episodes) | success (last 50) | wall s |",
-             "|---|---|---|---|---|"]
-    for step, ret, succ, ep, wall in meta.get("curve", []):
-        lines.append(f"| {step} | {ep} | {'n/a' if ret is None else f'{ret:.2f}'} | "
-                     f"{'n/a' if succ is None else f'{succ:.2f}'} | {wall} |")
+    arch = meta.get("arch", {})
+    lines = [f"g2rl training run: {meta.get('steps_done')} env steps in {meta.get('train_seconds')} s of training "
+             f"(budget asked {meta.get('budget_steps')}; chunks of at most {meta.get('chunk_minutes')} min), "
+             f"{meta.get('episodes')} episodes on {', '.join(meta.get('train_kinds', []))} maps; net width "
+             f"{arch.get('width')} / hidden {arch.get('hidden')} (the paper's: 32 / 512), lr {meta.get('lr')}, "
+             f"epsilon 1 -> {meta.get('eps_end')} over {meta.get('eps_steps')} steps, learning from step "
+             f"{meta.get('learn_start')}, a gradient step every {meta.get('train_every')} env steps, target net "
+             f"every {meta.get('target_every')}, seed {meta.get('seed')}; training seeds {meta.get('train_seeds')}.",
+             "",
+             "| env steps | episodes | epsilon | return (last 50 episodes) | success (last 50, exploring) | TD loss | "
+             "max Q | greedy success (validation) | greedy moving cost | wall s |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
+
+    def f(v, d=2):
+        return "n/a" if v is None else (f"{v:.{d}f}" if isinstance(v, float) else str(v))
+
+    for p in meta.get("curve", []):
+        if not isinstance(p, dict):  # a curve from before the resumable trainer: (step, return, success, ep, wall)
+            p = dict(zip(("step", "return50", "success50", "episodes", "wall_s"), p))
+        lines.append(f"| {p['step']} | {p.get('episodes')} | {f(p.get('eps'))} | {f(p.get('return50'))} | "
+                     f"{f(p.get('success50'))} | {f(p.get('loss'), 5)} | {f(p.get('q_max'))} | "
+                     f"{f(p.get('val_success'))} | {f(p.get('val_moving_cost'))} | {p.get('wall_s')} |")
     return lines
 
 

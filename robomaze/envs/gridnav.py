@@ -160,6 +160,7 @@ class GridNavEnv(gym.Env):
         self.observation_space = spaces.Box(0, 1, (self.frames, 4, self.fov, self.fov), np.uint8)
         self.action_space = spaces.Discrete(5)
         self.world: GridWorld | None = None
+        self._act = np.zeros(1, np.int64)
         self._world_rng: np.random.Generator | None = None
 
     @property
@@ -212,7 +213,8 @@ class GridNavEnv(gym.Env):
         else:
             raise ValueError(f"action must be an integer in 0..4 (idle, up, down, left, right), got {action!r}")
         w = self.world
-        w.step(np.array([a], np.int64), self._world_rng)
+        self._act[0] = a
+        w.step(self._act, self._world_rng)
         code = int(w.code[0])
         r_conf = R_CONFLICT if code else 0.0
         if code:

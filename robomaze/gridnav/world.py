@@ -243,7 +243,10 @@ class GridWorld:
         # frames in a ring: slot ``head`` holds the newest; `stack` / `views` read them oldest first
         self.ring = np.zeros((R, self.frames, 4, self.fov, self.fov), np.uint8)
         self.head = 0
-        self._order = np.arange(1, self.frames + 1) % self.frames
+        # ring slots oldest first, per head position (a table: rebuilding it each step cost ~15 %
+        # of a single-robot step)
+        self._orders = (np.arange(1, self.frames + 1)[None, :] + np.arange(self.frames)[:, None]) % self.frames
+        self._order = self._orders[0]
         _render(self.static_flat, self.H, self.W, self.occ_o, self.occ_r, self.rpos, self.active,
                 self.path_idx, self.ptr, self.fov, self.ring, 0)
         self.ring[:] = self.ring[:, :1]
@@ -292,7 +295,7 @@ class GridWorld:
                     self.code, self._cnt, self.path_idx, self.ptr, self.gain, self.reached, self.leave_at_goal,
                     self.fov, self.ring, (self.head + 1) % self.frames)
         self.head = (self.head + 1) % self.frames
-        self._order = (np.arange(1, self.frames + 1) + self.head) % self.frames
+        self._order = self._orders[self.head]
         self.t += 1
 
     @property
