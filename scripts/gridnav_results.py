@@ -78,8 +78,9 @@ def run_single(args) -> None:
                         continue
                     rows: list = []
                     t0 = time.time()
+                    first = min(k for k in range(args.pairs) if (agent, kind, d, seed, k) not in done)
                     evaluate_single(_actor(agent, seed, net), map_kind=kind, distances=(d,), pairs=args.pairs,
-                                    seed=seed, episodes_out=rows)
+                                    seed=seed, episodes_out=rows, first=first)
                     rows = [dict(r, agent=agent) for r in rows if (agent, kind, d, seed, r["instance"]) not in done]
                     if agent.startswith("g2rl"):
                         for r in rows:

@@ -4,6 +4,9 @@
     /work/wt/tools/heavy python scripts/train_gridnav_g2rl.py --steps 200000 --minutes 14 \\
         --state /tmp/gridnav-g2rl-state.pt --out /tmp/gridnav-g2rl.pt
 
+``--sanity`` runs the distance-1 check (`robomaze.agents.gridnav_g2rl.sanity_check`)
+instead: does the TD loss fall and max Q approach its optimal 0.09 on a trivial map.
+
 ``--state`` holds everything needed to go on exactly (nets, optimiser, replay
 buffer, RNG states, counters, curve); when it exists the run resumes from it and
 the hyperparameters stored there win over the command line's (a warning names
@@ -44,7 +47,16 @@ def main(argv=None) -> int:
     ap.add_argument("--state", default="/tmp/gridnav-g2rl-state.pt")
     ap.add_argument("--out", default="/tmp/gridnav-g2rl.pt")
     ap.add_argument("--curve", default=None)
+    ap.add_argument("--sanity", action="store_true", help="run the distance-1 sanity check only and print it")
     args = ap.parse_args(argv)
+    if args.sanity:
+        import torch
+
+        from robomaze.agents.gridnav_g2rl import sanity_check
+
+        torch.set_num_threads(1)
+        print(json.dumps(sanity_check(seed=args.seed)))
+        return 0
     if args.val_every and args.val_every % args.log_every:
         print("train_gridnav_g2rl: error: --val-every must be a multiple of --log-every", file=sys.stderr)
         return 2

@@ -84,9 +84,9 @@ def run_episode(env, act, obs, info) -> dict:
 
 def evaluate_single(make_actor: Callable, *, map_kind: str = "random", distances=DISTANCES,
                     pairs: int = DEFAULT_PAIRS, seed: int = 0, size: int = 100, env_kwargs: dict | None = None,
-                    episodes_out: list | None = None) -> dict:
+                    episodes_out: list | None = None, first: int = 0) -> dict:
     """The paper's single-robot protocol (module docstring); ``episodes_out`` collects the
-    per-episode rows."""
+    per-episode rows; ``first`` skips the instances before it (a rerun adding pairs)."""
     from robomaze.envs.gridnav import GridNavEnv
 
     metrics: dict = {"map_kind": map_kind, "pairs_per_group": int(pairs), "size": int(size)}
@@ -94,7 +94,7 @@ def evaluate_single(make_actor: Callable, *, map_kind: str = "random", distances
     for d in distances:
         env = GridNavEnv(map_kind=map_kind, size=size, distance=int(d), **dict(env_kwargs or {}))
         rows = []
-        for k in range(pairs):
+        for k in range(int(first), pairs):
             obs, info = env.reset(seed=instance_seed(seed, d, k))
             act = make_actor(env)
             row = run_episode(env, act, obs, info)

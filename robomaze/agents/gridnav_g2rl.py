@@ -49,13 +49,15 @@ def build_net(frames: int = 4, fov: int = 15, hidden: int = 512, width: int = 32
     flattened into the LSTM; ``hidden`` (512) is the LSTM and FC width. Tests shrink both.
 
     Input channels: static obstacles; moving obstacles and other robots merged; the local
-    guidance; and (robomaze's addition) a constant channel marking the robot's own cell, the
-    centre. Without that marker the convolutions are translation-equivariant and the first
-    2 x 2 max-pool merges the robot's cell with a neighbour's, so a guidance cell just above
-    the robot and one just left of it give the same features: the net cannot tell which move
-    reaches the guidance (the distance-1 sanity check in tests/test_gridnav_envs.py stays at
-    chance without it). The 2 x 2 output map likewise keeps coarse direction (an earlier
-    version pooled it to 1 x 1)."""
+    guidance; and (robomaze's addition, not the paper's) a constant channel marking the
+    robot's own cell, the centre. The convolutions are translation-equivariant and the first
+    2 x 2 max-pool merges the robot's cell with a neighbour's, so without the marker the net
+    can tell "guidance just above me" from "just left of me" only through how each pixel's
+    response straddles the pooling grid; the marker puts the robot and its neighbours in
+    one 3 x 3 kernel. Measured on the distance-1 sanity check (`sanity_check`): 800 steps
+    of a small net reach 18 / 20 greedy successes with the marker and 0.8 without it, so
+    it helps little there; it is kept as cheap insurance. The 2 x 2 output map keeps coarse
+    direction (an earlier version pooled it to 1 x 1)."""
     torch = _torch()
     nn = torch.nn
     w = int(width)
@@ -363,6 +365,31 @@ class G2RLTrainer:
         return self
 
 
+def sanity_check(steps: int = 800, seed: int = 0, pairs: int = 20) -> dict:
+    """The learner on a trivial task: a free 15 x 15 map, no moving obstacles, goal one cell
+    away (time limit 2 steps), a small net (width 8, hidden 32) at lr 1e-3. The optimal first
+    move pays r1 + r3 = 0.09 and ends the episode, so max Q should approach 0.09 and the greedy
+    first move should reach the goal; the TD loss should fall. About 20 s on one core."""
+    torch = _torch()
+    from robomaze.envs.gridnav import GridNavEnv
+
+    tr = G2RLTrainer(seed=seed, size=15, distance=1, env_kwargs={"dynamic_density": 0.0}, train_kinds=("free",),
+                     hidden=32, width=8, lr=1e-3, eps_steps=steps // 3, learn_start=64, train_every=1,
+                     target_every=50, batch=16, buffer=2000, log_every=steps // 8, nm_cap=False)
+    tr.run(steps)
+    env = GridNavEnv(map_kind="free", size=15, distance=1, dynamic_density=0.0)
+    ok, qs = 0, []
+    for k in range(pairs):
+        obs, _ = env.reset(seed=VAL_SEED + k)
+        with torch.no_grad():
+            q = tr.net(torch.from_numpy(obs[None]))[0]
+        qs.append(float(q.max()))
+        ok += int(env.step(int(q.argmax()))[2])
+    losses = [p["loss"] for p in tr.curve if p["loss"] is not None]
+    return {"steps": steps, "loss_first": losses[0], "loss_last": losses[-1], "q_max_mean": float(np.mean(qs)),
+            "q_optimal": 0.09, "greedy_success": ok / pairs, "pairs": pairs}
+
+
 def train_g2rl(*, steps: int, time_limit_s: float | None = None, log=None, on_log=None, **kw) -> dict:
     """Train a fresh `G2RLTrainer` for ``steps`` env steps; returns {"net", "curve", ...} (its meta)."""
     tr = G2RLTrainer(**kw).run(steps, time_limit_s=time_limit_s, log=log, on_log=on_log)
@@ -477,5 +504,5 @@ def make_policy(env, agent: str, *, seed: int, budget: int | None = None, **hype
     return greedy_actor(net)(env)
 
 
-__all__ = ["ENV_ID", "G2RLTrainer", "build_net", "naive_reward", "evaluate_multi", "greedy_actor", "run_g2rl", "run_g2rl_naive", "team_actor",
+__all__ = ["ENV_ID", "G2RLTrainer", "sanity_check", "build_net", "naive_reward", "evaluate_multi", "greedy_actor", "run_g2rl", "run_g2rl_naive", "team_actor",
            "train_g2rl"]
