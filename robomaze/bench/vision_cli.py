@@ -37,7 +37,7 @@ def eval_command(args) -> int:
         summary, rows = evaluate(scenes=args.scenes, seed=args.seed, grid=args.grid, size=args.size, kind=args.kind,
                                  layouts=layouts, jitter_deg=args.camera_jitter,
                                  hide_marker_rate=args.hide_marker_rate, renderer=args.renderer, camera=args.camera,
-                                 conditions=args.conditions, progress=progress,
+                                 conditions=args.conditions, progress=progress, reread=args.reread,
                                  on_row=None if fh is None else (lambda r: (fh.write(json.dumps(r) + "\n"), fh.flush())))
     finally:
         if fh is not None:
@@ -165,6 +165,11 @@ def add_parsers(sub) -> None:
                    help="'real' (default: pose +-8 deg / 2 cm, light 0.5-1.5x with colour and shadows, noise "
                         "sigma 2-8, JPEG 50-95, board tilted +-10 deg turning at up to 40 deg/s, the hand) or "
                         "'clean' (the previous evaluation)")
+    p.add_argument("--reread", default="none",
+                   help="'none' (default: one view per scene, the issue's protocol) or 'tilt': a reading refused for "
+                        "the view (view_oblique, pad_hidden, grid_unverifiable, grid_inconsistent) is read again with "
+                        "the board tilted 10 degrees towards the camera, as the iCub does; 'single_view' in the JSON "
+                        "then holds the first view's figures")
     p.add_argument("--rows", metavar="FILE.jsonl", help="also write one JSON row per scene")
     p.add_argument("--json", action="store_true")
 

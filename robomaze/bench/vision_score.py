@@ -36,6 +36,8 @@ from robomaze.vision.conditions import NAMES as CONDITION_NAMES
 from robomaze.vision.scene import RenderedScene
 
 FRAME_SIZE = (640, 480)
+SINGLE_VIEW_KEYS = ("read_rate", "cell_accuracy", "exact_grid_rate", "ball_cell_accuracy", "start_goal_accuracy",
+                    "readable_failures", "read_wrong_grid")
 RENDERERS = ("mujoco", "synthetic")
 
 
@@ -51,8 +53,33 @@ def pad_correct(cell: tuple[int, int], truth: tuple[int, int], maze_shape: tuple
             ) == tuple(truth)
 
 
-def score_scene(scene: RenderedScene, n: int, *, repeats: int = 5) -> dict:
-    """Run the pipeline on one scene; a row of per-scene figures."""
+# Refusals that ask for another view: ``--reread tilt`` tilts the board towards the camera
+# and reads the scene again (what the iCub does; see envs/maze/vision.md).
+REREAD_REASONS = ("view_oblique", "pad_hidden", "grid_unverifiable", "grid_inconsistent")
+REREADS = ("none", "tilt")
+
+
+def score_scene(scene: RenderedScene, n: int, *, repeats: int = 5, reread: str = "none") -> dict:
+    """Run the pipeline on one scene; a row of per-scene figures.
+
+    ``reread="tilt"``: a refusal in `REREAD_REASONS` makes the scene re-rendered
+    with the board tilted towards the camera (``scene.reread()``) and read again;
+    the row keeps the first view's refusal as ``first_failure`` and is scored on
+    the second reading. Readability stays the first view's."""
+    if reread not in REREADS:
+        raise ValueError(f"unknown reread {reread!r}: expected one of {', '.join(REREADS)}")
+    row = _score_view(scene, n, repeats=repeats)
+    if reread == "tilt" and row["failure"] in REREAD_REASONS and scene.reread is not None:
+        again = _score_view(scene.reread(), n, repeats=repeats)
+        again.update(hidden_marker=row["hidden_marker"], markers_in_view=row["markers_in_view"],
+                     conditions=row["conditions"], first_failure=row["failure"], reread=True,
+                     view_deg_first=row.get("view_deg"))
+        return again
+    row["reread"] = False
+    return row
+
+
+def _score_view(scene: RenderedScene, n: int, *, repeats: int) -> dict:
     pipe = VisionPipeline(n, layout=scene.layout, camera=scene.camera)
     row: dict = {"maze": scene.maze.name, "size": int(scene.maze.shape[0]), "hidden_marker": scene.hidden_marker,
                  "markers_in_view": bool(scene.markers_in_view), "conditions": scene.conditions}
@@ -73,9 +100,10 @@ def score_scene(scene: RenderedScene, n: int, *, repeats: int = 5) -> dict:
         row["online_ms"] = float(np.median(walls_ms))
         row["online_cpu_ms"] = float(np.median(cpu_ms))
     except VisionError as exc:
-        row.update(failure=exc.reason, message=str(exc))
+        row.update(failure=exc.reason, message=str(exc), view_deg=pipe.view_deg)
         return row
     row["failure"] = None
+    row["view_deg"] = pipe.view_deg
     row["cell_accuracy"] = float((res.grid == truth).mean())
     row["exact_grid"] = bool((res.grid == truth).all())
     try:
@@ -144,7 +172,21 @@ def summarize(rows: list[dict]) -> dict:
         "out_of_view_reported_rate": (sum(r["failure"] is not None for r in out_of_view) / len(out_of_view))
         if out_of_view else None,
         "out_of_view_wrong_grid": wrong(out_of_view),
+        "n_reread": sum(1 for r in rows if r.get("reread")),
     }
+
+
+def single_view(rows: list[dict]) -> list[dict]:
+    """The rows as the first view alone read them: a re-read scene is its first refusal."""
+    out = []
+    for r in rows:
+        if r.get("reread"):
+            first = r["first_failure"]
+            r = {k: v for k, v in r.items() if k in ("maze", "size", "hidden_marker", "markers_in_view",
+                                                     "conditions", "index")}
+            r = dict(r, failure=first, reread=False)
+        out.append(r)
+    return out
 
 
 def parse_sizes(size) -> tuple[int, ...]:
@@ -177,8 +219,8 @@ def make_source(renderer: str, camera: str, conditions):
 
 def evaluate(*, scenes: int, seed: int, grid: int = 32, size=(16, 32), kind: str = "all", layouts=None,
              jitter_deg: float | None = None, hide_marker_rate: float = 0.0, renderer: str = "mujoco",
-             camera: str = "eye", conditions: str = "real", progress=None, source=None, on_row=None
-             ) -> tuple[dict, list[dict]]:
+             camera: str = "eye", conditions: str = "real", progress=None, source=None, on_row=None,
+             reread: str = "none") -> tuple[dict, list[dict]]:
     """N scenes scored; (summary, rows). ``jitter_deg`` None: the conditions' own
     (8° real, 5° clean); ``source`` overrides the scene maker (the figure script);
     ``on_row(row)`` sees each scene's row as soon as it is scored."""
@@ -196,6 +238,8 @@ def evaluate(*, scenes: int, seed: int, grid: int = 32, size=(16, 32), kind: str
         raise ValueError(f"unknown camera {camera!r}: expected one of {', '.join(CAMERA_NAMES)}")
     if isinstance(conditions, str) and conditions not in CONDITION_NAMES:
         raise ValueError(f"unknown conditions {conditions!r}: expected one of {', '.join(CONDITION_NAMES)}")
+    if reread not in REREADS:
+        raise ValueError(f"unknown --reread {reread!r}: expected one of {', '.join(REREADS)}")
     sizes = parse_sizes(size)
     if source is None:
         source = make_source(renderer, camera, conditions)
@@ -211,7 +255,7 @@ def evaluate(*, scenes: int, seed: int, grid: int = 32, size=(16, 32), kind: str
             maze = generate(sizes[i % len(sizes)], kind=k, seed=seed * 100_003 + i)
         hide = bool(rng.random() < hide_marker_rate)
         scene = source.render(maze, rng, jitter_deg=jitter_deg, hide_marker=hide)
-        row = score_scene(scene, grid)
+        row = score_scene(scene, grid, reread=reread)
         row["index"] = i
         rows.append(row)
         if on_row is not None:
@@ -219,7 +263,10 @@ def evaluate(*, scenes: int, seed: int, grid: int = 32, size=(16, 32), kind: str
         if progress is not None:
             progress(i + 1, scenes)
     summary = summarize(rows)
-    summary.update(grid=grid, seed=seed, camera_jitter_deg=jitter_deg, renderer=renderer,
+    if reread != "none":
+        first = summarize(single_view(rows))
+        summary["single_view"] = {k: first[k] for k in SINGLE_VIEW_KEYS}
+    summary.update(reread=reread, grid=grid, seed=seed, camera_jitter_deg=jitter_deg, renderer=renderer,
                    camera=camera if renderer == "mujoco" else "synthetic",
                    conditions=conditions if isinstance(conditions, str) else conditions.name,
                    sizes=list(sizes) if not layouts else None,
@@ -229,5 +276,5 @@ def evaluate(*, scenes: int, seed: int, grid: int = 32, size=(16, 32), kind: str
     return summary, rows
 
 
-__all__ = ["FRAME_SIZE", "evaluate", "make_source", "pad_correct", "parse_sizes", "score_scene", "summarize",
+__all__ = ["FRAME_SIZE", "REREAD_REASONS", "REREADS", "evaluate", "single_view", "make_source", "pad_correct", "parse_sizes", "score_scene", "summarize",
            "truth_cell"]

@@ -22,6 +22,7 @@ an evaluation tool of the world; it imports nothing above it.
 
 from __future__ import annotations
 
+import functools
 import math
 
 import mujoco
@@ -44,6 +45,7 @@ CAMERA_NAMES = ("top", "eye")
 # its darker mechanics; copied here so the board world needs no robot model.
 HAND_RGBA = (0.86, 0.86, 0.84, 1.0)
 KNUCKLE_RGBA = (0.60, 0.61, 0.64, 1.0)
+REREAD_TILT_DEG = 10.0  # the re-read tilts the board this far towards the camera: the mount's (and `real`'s) limit
 MAX_SUBFRAMES = 6
 SUBFRAME_DEG = 0.3  # motion blur: one sub-frame per this much board turn during the exposure
 
@@ -266,7 +268,48 @@ class MujocoScenes:
             fovy = float(m.cam_fovy[m.camera(self.camera).id])
             return RenderedScene(maze, off, on, _ball_grid(geo, *xy), hidden, BoardLayout.from_board_geometry(geo),
                                  CameraModel.from_fovy(fovy, *self.size), markers_in_view=in_view,
-                                 conditions=dict(draw.as_dict(), marker_px=np.round(truth_px, 3).tolist()))
+                                 conditions=dict(draw.as_dict(), marker_px=np.round(truth_px, 3).tolist()),
+                                 reread=functools.partial(self._render_reread, maze, draw, tuple(xy), hidden))
+        finally:
+            board.close()
+
+    def _render_reread(self, maze: Maze, draw: Draw, xy, hidden: int | None) -> RenderedScene:
+        """The scene again after the robot tilts the board ``REREAD_TILT_DEG`` towards its
+        camera (the direction from the board's centre to the camera, in the board's plane):
+        the same maze, pose, light, hand and turning rate (motion blur), fresh sensor noise
+        (its own RNG, seeded from the draw, so the scene stream is unchanged). Both frames
+        are re-rendered, the ball where it was drawn (held there: a simplification; a
+        real tilt would roll it to another rest)."""
+        from dataclasses import replace
+
+        board = _HandBoard(maze, self.size)
+        try:
+            geo, m = board.geo, board.model
+            if hidden is not None:
+                m.geom_rgba[m.geom(MARKER_NAMES[hidden]).id, 3] = 0.0
+            board.place_hand(draw)
+            board.light(draw)
+            board.set_camera(self.camera, draw)
+            board.set_state(xy, (0.0, 0.0))
+            cam = board.data.cam_xpos[m.camera(self.camera).id]
+            d = cam[:2] - board.data.xpos[m.body("board").id][:2]
+            u = d / max(float(np.hypot(*d)), 1e-9)
+            # tilt_x (outer, about x) then tilt_y (about the board's y): the normal is
+            # (sin b, -sin a cos b, cos a cos b), so b follows the camera's x, -a its y.
+            tilt = (-REREAD_TILT_DEG * float(u[1]), REREAD_TILT_DEG * float(u[0]))
+            again = replace(draw, tilt_deg=tilt)
+            off = board.render(self.camera, again, xy, with_ball=False)
+            on = board.render(self.camera, again, xy, with_ball=True)
+            in_view = board.markers_in_view(self.camera) and hidden is None
+            truth_px = marker_pixels(m, board.data, self.camera, self.size)
+            seed = [int(1e6 * abs(v)) for v in (draw.yaw_deg, draw.pitch_deg, draw.roll_deg, draw.light_gain)]
+            rng = np.random.default_rng([*seed, 14])
+            off, on = degrade(off, again, rng), degrade(on, again, rng)
+            fovy = float(m.cam_fovy[m.camera(self.camera).id])
+            return RenderedScene(maze, off, on, _ball_grid(geo, *xy), hidden, BoardLayout.from_board_geometry(geo),
+                                 CameraModel.from_fovy(fovy, *self.size), markers_in_view=in_view,
+                                 conditions=dict(again.as_dict(), marker_px=np.round(truth_px, 3).tolist(),
+                                                 reread=True))
         finally:
             board.close()
 

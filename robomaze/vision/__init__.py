@@ -7,11 +7,11 @@ from .errors import (BallNotFoundError, BoardNotFoundError, BoardOutOfViewError,
                      GridUnverifiableError,
                      GridUnverifiableError,
                      ImageFormatError, MarkerGeometryError, MarkersNotFoundError, NotCalibratedError, PadHiddenError,
-                     PadNotFoundError, SaturatedImageError, VisionError)
+                     PadNotFoundError, SaturatedImageError, ViewTooObliqueError, VisionError)
 from .pipeline import DEFAULT_GRID, GRID_SIZES, VisionPipeline, VisionResult, read_board
 
 __all__ = [
     "BallNotFoundError", "BoardNotFoundError", "BoardOutOfViewError", "GridInconsistentError", "GridUnverifiableError", "PadHiddenError", "DEFAULT_GRID", "EmptyImageError", "GRID_SIZES", "ImageFormatError",
     "MarkerGeometryError", "MarkersNotFoundError", "NotCalibratedError", "PadNotFoundError", "SaturatedImageError",
-    "VisionError", "VisionPipeline", "VisionResult", "read_board",
+    "ViewTooObliqueError", "VisionError", "VisionPipeline", "VisionResult", "read_board",
 ]

@@ -100,3 +100,13 @@ class GridUnverifiableError(VisionError):
     ``face_reach_cells``, ``face_top_ratio``). Another tilt or light can show it."""
 
     reason = "grid_unverifiable"
+
+class ViewTooObliqueError(VisionError):
+    """The camera looks at the board more than the pipeline's ``max_view_deg`` off its
+    normal (``details['view_deg']``, ``details['max_view_deg']``): walls then hide whole
+    corridors and pads, and on the eye camera most grids read from such a view and not
+    refused are wrong (envs/maze/vision.md). Tilt the board towards the camera and
+    re-read."""
+
+    reason = "view_oblique"
+

@@ -33,7 +33,8 @@ from .colour import PATH as PATH_CLASS
 from .colour import WALL as WALL_CLASS
 from .colour import RED as RED_CLASS
 from .errors import (BallNotFoundError, BoardNotFoundError, BoardOutOfViewError, MarkersNotFoundError, GridInconsistentError, MarkerGeometryError,
-                     GridUnverifiableError, NotCalibratedError, PadHiddenError, PadNotFoundError, VisionError)
+                     GridUnverifiableError, NotCalibratedError, PadHiddenError, PadNotFoundError, ViewTooObliqueError,
+                     VisionError)
 from .geometry import BoardLayout, CameraModel, camera_pose, metric_to_grid, plane_homography
 from .markers import (find_markers, match_expected, min_region_area, red_regions, red_regions_coarse,
                       split_markers_and_ball)
@@ -43,6 +44,9 @@ from .rectify import (BOARD_PX, cell_fractions, extract_grid, mark_wall_faces, f
 GRID_SIZES = (16, 32, 50)
 FLOOR_CLASSES = (PATH_CLASS, START_CLASS, GOAL_CLASS, RED_CLASS)  # what a visible floor shows
 DEFAULT_GRID = 32
+# Off the board's normal beyond this, the eye camera's grids were mostly wrong when not refused
+# (measured: 16 of the 21 silent wrong grids of 195 eye scenes lay beyond 38 degrees; see vision.md).
+MAX_VIEW_DEG = 38.0
 
 
 @dataclass(frozen=True, eq=False)
@@ -112,7 +116,7 @@ class VisionPipeline:
 
     def __init__(self, grid_size: int = DEFAULT_GRID, *, thresholds: ColourThresholds = DEFAULT_THRESHOLDS,
                  layout: BoardLayout | None = None, camera: CameraModel | None = None, cell_px: int | None = None,
-                 keep_images: bool = False):
+                 keep_images: bool = False, max_view_deg: float | None = MAX_VIEW_DEG):
         if int(grid_size) != grid_size or grid_size < 4:
             raise ValueError(f"grid_size must be an integer >= 4, got {grid_size!r}")
         if camera is not None and layout is None:
@@ -123,7 +127,11 @@ class VisionPipeline:
         self.cell_px = px_per_cell(self.grid_size) if cell_px is None else int(cell_px)
         if self.cell_px < 2:
             raise ValueError(f"cell_px must be >= 2, got {cell_px}")
+        if max_view_deg is not None and not 0.0 < max_view_deg <= 90.0:
+            raise ValueError(f"max_view_deg must lie in (0, 90] degrees or be None, got {max_view_deg!r}")
         self.keep_images = keep_images
+        self.max_view_deg = max_view_deg
+        self.view_deg: float | None = None  # the last frame's camera angle off the board's normal (camera mode)
         self.offline: VisionResult | None = None
         self.images: dict[str, np.ndarray] = {}
         self._marker_area: np.ndarray | None = None
@@ -145,6 +153,21 @@ class VisionPipeline:
                     "ball": to_grid @ plane_homography(rot, t, self.camera, lay.ball_radius)}
         h = grid_homography(marker_square_homography(corners, BOARD_PX), box, n)
         return {"grid": h, "floor": h, "ball": h}
+
+    def _check_view(self) -> None:
+        """Refuse a view further off the board's normal than ``max_view_deg`` (measured at
+        the maze's centre from this frame's camera pose): the board is then read from too
+        low a camera for its walls, and another tilt is needed (`ViewTooObliqueError`)."""
+        x0, y0, x1, y1 = self.layout.maze_rect
+        c = self._camera_centre
+        dx, dy = float(c[0]) - 0.5 * (x0 + x1), float(c[1]) - 0.5 * (y0 + y1)
+        self.view_deg = float(np.degrees(np.arctan2(np.hypot(dx, dy), -float(c[2]))))
+        if self.max_view_deg is not None and self.view_deg > self.max_view_deg:
+            raise ViewTooObliqueError(
+                f"the camera looks {self.view_deg:.1f} degrees off the board's normal (limit {self.max_view_deg:g}): "
+                "from this low a view walls hide whole corridors and pads; tilt the board towards the camera and "
+                "re-read", view_deg=round(self.view_deg, 2), max_view_deg=self.max_view_deg,
+                towards_camera=[round(dx, 4), round(dy, 4)])
 
     def _face_shift(self, n: int) -> np.ndarray:
         """Per pixel of the wall-top view, the (dx, dy) in pixels from a wall's top edge
@@ -188,6 +211,8 @@ class VisionPipeline:
             board = apply_gains(board, white_balance_gains(centre, classify(to_hsv(centre), th)))
             box = find_maze_box(board, th)
         hs = self._homographies(corners, box)
+        if self.camera is not None:
+            self._check_view()
         rect = warp_grid(frame, hs["grid"], n, self.cell_px)
         # White balance measured on the board's own path and wall tops, then
         # every colour test runs on the balanced views (see white_balance_gains).
@@ -241,7 +266,7 @@ class VisionPipeline:
         if start == goal:
             raise BoardNotFoundError(f"start and goal pads read as the same cell {start}")
         ms = 1e3 * (time.perf_counter() - t0)
-        diag.update(offline_ms=ms, marker_areas=[r.area for r in regions], start_pad_cells=start_area,
+        diag.update(offline_ms=ms, view_deg=self.view_deg, marker_areas=[r.area for r in regions], start_pad_cells=start_area,
                     goal_pad_cells=goal_area, n_red_regions=len(red_regions(mask, min_area=min_area)),
                     mode="camera+layout" if self.camera is not None else
                     ("layout" if self.layout is not None else "colour-crop"))

@@ -98,10 +98,21 @@ def warp_grid(frame: np.ndarray, h_grid: np.ndarray, n: int, px_per_cell: int) -
     return cv2.warpPerspective(frame, h, (side, side), flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
 
 
-def cell_fractions(labels: np.ndarray, n: int, classes) -> np.ndarray:
+def cell_fractions(labels: np.ndarray, n: int, classes, *, margin: float = 0.0) -> np.ndarray:
+    """Per cell, the share of its pixels in ``classes``; ``margin`` (a fraction of
+    the cell) leaves that much of each side out: only the cell's core votes."""
     k = labels.shape[0] // n
-    hit = np.isin(labels[: n * k, : n * k], classes).astype(np.float32)
-    return hit.reshape(n, k, n, k).mean(axis=(1, 3))
+    hit = np.isin(labels[: n * k, : n * k], classes).astype(np.float32).reshape(n, k, n, k)
+    m = int(round(margin * k))
+    if m and k - 2 * m >= 2:
+        hit = hit[:, m:k - m, :, m:k - m]
+    return hit.mean(axis=(1, 3))
+
+
+# Only a cell's core votes: blur, JPEG and a pose error of a pixel smear a wall top's
+# edges into its neighbours, and a one-cell pillar lost more than half its votes to
+# them (eye scenes: silent wrong grids 8 -> 3 of 50 with a 10 % margin; 20 % and 30 % did worse).
+CORE_MARGIN = 0.1
 
 
 def extract_grid(labels: np.ndarray, n: int, *, exclude: np.ndarray | None = None) -> tuple[np.ndarray, dict]:
@@ -109,6 +120,7 @@ def extract_grid(labels: np.ndarray, n: int, *, exclude: np.ndarray | None = Non
     as many as the open-floor pixels (path, pads, red) and wall-face pixels
     together; ties count as wall, as in `robomaze.maze.rasterize`.
 
+    Only each cell's core votes (`CORE_MARGIN` of its side left out at each edge).
     Wall faces vote against "wall" because every wall's top is in view from
     above (all walls have one height), so in the wall-top rectification a face
     always lies over a *neighbouring* cell; an oblique camera can hide a free
@@ -116,9 +128,9 @@ def extract_grid(labels: np.ndarray, n: int, *, exclude: np.ndarray | None = Non
     ``exclude`` (bool, same shape) marks pixels that do not vote (`face_shadow`).
     Returns (walls, diagnostics)."""
     votes = labels if exclude is None else np.where(exclude, OTHER, labels).astype(labels.dtype)
-    wall = cell_fractions(votes, n, (WALL,))
-    open_ = cell_fractions(votes, n, (PATH, START, GOAL, RED))
-    face = cell_fractions(votes, n, (SIDE,))
+    wall = cell_fractions(votes, n, (WALL,), margin=CORE_MARGIN)
+    open_ = cell_fractions(votes, n, (PATH, START, GOAL, RED), margin=CORE_MARGIN)
+    face = cell_fractions(votes, n, (SIDE,), margin=CORE_MARGIN)
     against = open_ + face
     walls = wall >= against
     seen = wall + against
@@ -149,7 +161,9 @@ def mark_wall_faces(labels: np.ndarray, shift: np.ndarray, *, step_px: float = 1
     cannot tell them apart. Faces do not vote in `extract_grid`.
     """
     wall = labels == WALL
-    wall_or_face = np.isin(labels, (WALL, SIDE)).astype(np.uint8)
+    # Not floor: a face in shadow can be too dark or grey for wall colour (OTHER, GOAL),
+    # but the floor in front of it is path (or a pad) whatever the light.
+    wall_or_face = (~np.isin(labels, (PATH, START))).astype(np.uint8)
     h, w = labels.shape
     gx, gy = np.meshgrid(np.arange(w, dtype=np.float32), np.arange(h, dtype=np.float32))
     sx, sy = shift[..., 0].astype(np.float32), shift[..., 1].astype(np.float32)

@@ -9,6 +9,7 @@ Made by the scene makers beside the worlds they render
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Callable
 
 import numpy as np
 
@@ -30,6 +31,9 @@ class RenderedScene:
     camera: CameraModel | None
     markers_in_view: bool = True  # every marker wholly inside both frames (and not hidden)
     conditions: dict = field(default_factory=dict)  # the drawn condition values (`Draw.as_dict`)
+    # The same scene with the board tilted towards the camera (a `RenderedScene`, made on
+    # call): what a robot does when the reading is refused for the view (``--reread tilt``).
+    reread: Callable[[], "RenderedScene"] | None = None
 
 
 __all__ = ["RenderedScene"]
