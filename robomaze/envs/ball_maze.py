@@ -16,7 +16,7 @@ from robomaze.maze.physics import CAMERAS, TIMESTEP, BallMazeWorld
 from robomaze.maze.tilt import draw_move, n_actions
 
 ACTION_MODES = ("macro", "continuous")
-OBS_MODES = ("state", "pixels")
+OBS_MODES = ("state", "pixels", "vision")
 MODELS = ("mdp", "reachable", "sampled")
 
 
@@ -63,6 +63,17 @@ class BallMazeEnv(gym.Env):
     (m/s), ``tilt`` (servo angles about x and y, rad) and ``goal_xy`` (m).
     ``obs_mode="pixels"``: ``Box(0, 255, (height, width, 3), uint8)`` from
     ``camera`` ("top" or "eye"), shadows off.
+    ``obs_mode="vision"`` (``action_mode="continuous"`` only): ``Dict`` with
+    ``ball_xy`` and ``ball_vel`` as the camera read them (a 640x480 frame of
+    ``camera`` per step through `robomaze.vision`'s `BallTracker`, a Kalman
+    filter; ``width`` / ``height`` are not used), ``measured`` (1 if this
+    frame showed the ball, 0 if the position is the filter's prediction),
+    ``tilt`` (servo angles, rad) and ``goal_xy`` (the goal pad the camera read
+    at reset on the empty board): `robomaze.envs.ball_maze_vision`. Frames
+    carry no sensor noise (a simplification; `robomaze vision-eval` measures
+    real conditions); a ball lost for 15 frames truncates the episode with
+    ``info["vision_failure"]``, an offline reading refused makes ``reset``
+    raise the `VisionError`.
 
     ## Rewards
 
@@ -162,6 +173,9 @@ class BallMazeEnv(gym.Env):
                                       ("render_camera", render_camera, tuple(CAMERAS))):
             if value not in allowed:
                 raise ValueError(f"unknown {label} {value!r}: expected one of {allowed}")
+        if obs_mode == "vision" and action_mode != "continuous":
+            raise ValueError("obs_mode='vision' reads the ball per frame for continuous control: it needs "
+                             "action_mode='continuous' (macro mode: obs_mode='pixels')")
         if int(frame_skip) != frame_skip or frame_skip < 1:
             raise ValueError(f"frame_skip must be an integer >= 1, got {frame_skip!r}")
         if max_tilt_rate <= 0:
@@ -218,8 +232,13 @@ class BallMazeEnv(gym.Env):
                 "goal": spaces.MultiDiscrete([h, w]),
                 "goal_xy": xy,
             })
+        elif obs_mode == "vision":
+            from robomaze.envs.ball_maze_vision import VisionObserver
+
+            self.observation_space = VisionObserver.space(hx, hy, probe.geo.rim, lim)
         else:
             self.observation_space = spaces.Box(0, 255, (self.height, self.width, 3), dtype=np.uint8)
+        self._vision = None
         self.world: BallMazeWorld | None = probe if self.fixed_layout is not None else None
         self.maze: Maze | None = None
         self.moves = 0
@@ -257,6 +276,13 @@ class BallMazeEnv(gym.Env):
         self.moves = 0
         self._captured = False
         self._frames = []
+        if self.obs_mode == "vision":
+            from robomaze.envs.ball_maze_vision import VisionObserver
+
+            self._vision = VisionObserver(self.camera, self.dt)
+            self._vision.calibrate(self.world)  # a refused reading raises: the episode cannot be seen
+            obs, extra = self._vision.observe(self.world, self.world._q[self.world._sqt])
+            return obs, dict(self._info(), **extra)
         return self._obs(), self._info()
 
     def step(self, action):
@@ -333,6 +359,10 @@ class BallMazeEnv(gym.Env):
                 "sim_time": float(w.data.time) - self._t0,
                 "reward_goal": r_goal, "reward_step": r_step, "reward_progress": r_prog}
         trunc = not captured and self.moves >= self.max_steps
+        if self._vision is not None:
+            obs, extra = self._vision.observe(w, obs["tilt"])
+            info.update(extra)
+            trunc = trunc or (not captured and extra["vision_failure"] is not None)
         return obs, r_goal + r_step + r_prog, captured, trunc, info
 
     def render(self):
