@@ -4,9 +4,13 @@ The summary is `robomaze.bench.vision_score.summarize` of the rows, the same
 figures `vision-eval --json` prints at the end; on a run still going (rows are
 written as each scene is scored) it summarises the scenes done so far, which
 are the first K scenes of that seed's sequence. ``--by-size`` adds one summary
-per maze size.
+per maze size. ``--single-view`` summarises a ``--reread tilt`` run as its
+first views alone read it. ``--by-view`` prints the outcome of each readable
+scene by the camera's angle off the board's normal (the pipeline's own
+estimate from the first view's markers; `robomaze.vision.pipeline.MAX_VIEW_DEG`):
+read right, each refusal, and what was read wrong.
 
-    python scripts/vision_rows_summary.py FILE.jsonl [--by-size] [--json]
+    python scripts/vision_rows_summary.py FILE.jsonl [--by-size] [--single-view] [--by-view] [--json]
 """
 
 from __future__ import annotations
@@ -18,18 +22,54 @@ import sys
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
 
-from robomaze.bench.vision_score import summarize  # noqa: E402
+from robomaze.bench.vision_score import single_view, summarize  # noqa: E402
+
+VIEW_BINS = (0, 30, 34, 38, 42, 46, 90)
+
+
+def outcome(r: dict) -> str:
+    """One readable scene's outcome: 'right', a refusal's reason, or what was read wrong."""
+    if r["failure"] is not None:
+        return r["failure"]
+    if not r["exact_grid"]:
+        return "grid wrong (read)"
+    if not r["ball_cell_ok"]:
+        return "ball cell wrong"
+    if not r["start_goal_ok"]:
+        return "pads wrong"
+    return "right"
+
+
+def by_view(rows: list[dict]) -> str:
+    """A markdown table: readable scenes per view-angle bin, by outcome."""
+    from collections import Counter
+
+    readable = [r for r in rows if r["hidden_marker"] is None and r.get("markers_in_view", True)]
+    angle = lambda r: r.get("view_deg_first") if r.get("reread") else r.get("view_deg")  # noqa: E731
+    names = sorted({outcome(r) for r in readable}, key=lambda k: (k != "right", k))
+    lines = ["| view off normal | scenes | " + " | ".join(names) + " |", "|---" * (len(names) + 2) + "|"]
+    bins = [(lo, hi) for lo, hi in zip(VIEW_BINS[:-1], VIEW_BINS[1:])] + [(None, None)]
+    for lo, hi in bins:
+        sel = [r for r in readable if (angle(r) is None if lo is None else angle(r) is not None and lo <= angle(r) < hi)]
+        if not sel:
+            continue
+        c = Counter(outcome(r) for r in sel)
+        label = "no pose" if lo is None else f"{lo}–{hi}°"
+        lines.append(f"| {label} | {len(sel)} | " + " | ".join(str(c.get(k, 0)) for k in names) + " |")
+    return "\n".join(lines)
 
 KEYS = ("n", "n_readable", "read_rate", "cell_accuracy", "exact_grid_rate", "ball_cell_accuracy",
         "start_goal_accuracy", "connectivity_preserved", "ball_error_cells_mean", "online_ms_median",
         "online_cpu_ms", "offline_ms", "readable_failures", "read_wrong_grid", "n_hidden_marker", "hidden_reported_rate",
-        "hidden_wrong_grid", "n_out_of_view", "out_of_view_reported_rate", "out_of_view_wrong_grid")
+        "hidden_wrong_grid", "n_out_of_view", "out_of_view_reported_rate", "out_of_view_wrong_grid", "n_reread")
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("rows")
     ap.add_argument("--by-size", action="store_true")
+    ap.add_argument("--single-view", action="store_true", help="a --reread run's first views alone")
+    ap.add_argument("--by-view", action="store_true", help="outcomes by the camera's angle off the board's normal")
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args(argv)
     if not os.path.isfile(args.rows):
@@ -39,6 +79,11 @@ def main(argv=None) -> int:
     if not rows:
         print(f"error: {args.rows} holds no rows", file=sys.stderr)
         return 2
+    if args.single_view:
+        rows = single_view(rows)
+    if args.by_view:
+        print(by_view(rows))
+        return 0
     groups = {"all": rows}
     if args.by_size:
         for size in sorted({r.get("size") for r in rows}):

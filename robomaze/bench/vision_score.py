@@ -181,10 +181,10 @@ def single_view(rows: list[dict]) -> list[dict]:
     out = []
     for r in rows:
         if r.get("reread"):
-            first = r["first_failure"]
+            first, view = r["first_failure"], r.get("view_deg_first")
             r = {k: v for k, v in r.items() if k in ("maze", "size", "hidden_marker", "markers_in_view",
                                                      "conditions", "index")}
-            r = dict(r, failure=first, reread=False)
+            r = dict(r, failure=first, reread=False, view_deg=view)
         out.append(r)
     return out
 
