@@ -33,6 +33,7 @@ import numpy as np
 from robomaze.maze import KINDS, generate
 from robomaze.vision import VisionError, VisionPipeline
 from robomaze.vision.conditions import NAMES as CONDITION_NAMES
+from robomaze.vision.pipeline import MAX_VIEW_DEG
 from robomaze.vision.scene import RenderedScene
 
 FRAME_SIZE = (640, 480)
@@ -59,7 +60,8 @@ REREAD_REASONS = ("view_oblique", "pad_hidden", "grid_unverifiable", "grid_incon
 REREADS = ("none", "tilt")
 
 
-def score_scene(scene: RenderedScene, n: int, *, repeats: int = 5, reread: str = "none") -> dict:
+def score_scene(scene: RenderedScene, n: int, *, repeats: int = 5, reread: str = "none",
+                max_view_deg: float | None = MAX_VIEW_DEG) -> dict:
     """Run the pipeline on one scene; a row of per-scene figures.
 
     ``reread="tilt"``: a refusal in `REREAD_REASONS` makes the scene re-rendered
@@ -68,9 +70,9 @@ def score_scene(scene: RenderedScene, n: int, *, repeats: int = 5, reread: str =
     the second reading. Readability stays the first view's."""
     if reread not in REREADS:
         raise ValueError(f"unknown reread {reread!r}: expected one of {', '.join(REREADS)}")
-    row = _score_view(scene, n, repeats=repeats)
+    row = _score_view(scene, n, repeats=repeats, max_view_deg=max_view_deg)
     if reread == "tilt" and row["failure"] in REREAD_REASONS and scene.reread is not None:
-        again = _score_view(scene.reread(), n, repeats=repeats)
+        again = _score_view(scene.reread(), n, repeats=repeats, max_view_deg=max_view_deg)
         again.update(hidden_marker=row["hidden_marker"], markers_in_view=row["markers_in_view"],
                      conditions=row["conditions"], first_failure=row["failure"], reread=True,
                      view_deg_first=row.get("view_deg"))
@@ -79,8 +81,8 @@ def score_scene(scene: RenderedScene, n: int, *, repeats: int = 5, reread: str =
     return row
 
 
-def _score_view(scene: RenderedScene, n: int, *, repeats: int) -> dict:
-    pipe = VisionPipeline(n, layout=scene.layout, camera=scene.camera)
+def _score_view(scene: RenderedScene, n: int, *, repeats: int, max_view_deg: float | None) -> dict:
+    pipe = VisionPipeline(n, layout=scene.layout, camera=scene.camera, max_view_deg=max_view_deg)
     row: dict = {"maze": scene.maze.name, "size": int(scene.maze.shape[0]), "hidden_marker": scene.hidden_marker,
                  "markers_in_view": bool(scene.markers_in_view), "conditions": scene.conditions}
     truth = scene.maze.rasterize(n)
@@ -220,7 +222,7 @@ def make_source(renderer: str, camera: str, conditions):
 def evaluate(*, scenes: int, seed: int, grid: int = 32, size=(16, 32), kind: str = "all", layouts=None,
              jitter_deg: float | None = None, hide_marker_rate: float = 0.0, renderer: str = "mujoco",
              camera: str = "eye", conditions: str = "real", progress=None, source=None, on_row=None,
-             reread: str = "none") -> tuple[dict, list[dict]]:
+             reread: str = "none", max_view_deg: float | None = MAX_VIEW_DEG) -> tuple[dict, list[dict]]:
     """N scenes scored; (summary, rows). ``jitter_deg`` None: the conditions' own
     (8° real, 5° clean); ``source`` overrides the scene maker (the figure script);
     ``on_row(row)`` sees each scene's row as soon as it is scored."""
@@ -238,6 +240,8 @@ def evaluate(*, scenes: int, seed: int, grid: int = 32, size=(16, 32), kind: str
         raise ValueError(f"unknown camera {camera!r}: expected one of {', '.join(CAMERA_NAMES)}")
     if isinstance(conditions, str) and conditions not in CONDITION_NAMES:
         raise ValueError(f"unknown conditions {conditions!r}: expected one of {', '.join(CONDITION_NAMES)}")
+    if max_view_deg is not None and not 0.0 < max_view_deg <= 90.0:
+        raise ValueError(f"--max-view-deg must lie in (0, 90] degrees, got {max_view_deg}")
     if reread not in REREADS:
         raise ValueError(f"unknown --reread {reread!r}: expected one of {', '.join(REREADS)}")
     sizes = parse_sizes(size)
@@ -255,7 +259,7 @@ def evaluate(*, scenes: int, seed: int, grid: int = 32, size=(16, 32), kind: str
             maze = generate(sizes[i % len(sizes)], kind=k, seed=seed * 100_003 + i)
         hide = bool(rng.random() < hide_marker_rate)
         scene = source.render(maze, rng, jitter_deg=jitter_deg, hide_marker=hide)
-        row = score_scene(scene, grid, reread=reread)
+        row = score_scene(scene, grid, reread=reread, max_view_deg=max_view_deg)
         row["index"] = i
         rows.append(row)
         if on_row is not None:
@@ -266,7 +270,7 @@ def evaluate(*, scenes: int, seed: int, grid: int = 32, size=(16, 32), kind: str
     if reread != "none":
         first = summarize(single_view(rows))
         summary["single_view"] = {k: first[k] for k in SINGLE_VIEW_KEYS}
-    summary.update(reread=reread, grid=grid, seed=seed, camera_jitter_deg=jitter_deg, renderer=renderer,
+    summary.update(reread=reread, max_view_deg=max_view_deg, grid=grid, seed=seed, camera_jitter_deg=jitter_deg, renderer=renderer,
                    camera=camera if renderer == "mujoco" else "synthetic",
                    conditions=conditions if isinstance(conditions, str) else conditions.name,
                    sizes=list(sizes) if not layouts else None,
