@@ -58,7 +58,7 @@ OBLIQUE_TAN = 0.35  # beyond ~19 degrees off vertical, walls in front hide the b
 
 def read_ball(frame: np.ndarray, region: Region, h_grid: np.ndarray, n: int, *,
               radius_cells: float | None = None, camera_foot: tuple[float, float] | None = None,
-              camera_height_cells: float | None = None) -> BallReading:
+              camera_height_cells: float | None = None, walls: np.ndarray | None = None) -> BallReading:
     """Map the ball's region into the grid and confirm it with a Hough circle.
 
     ``radius_cells`` is the ball's known radius in grid units (from a
@@ -73,6 +73,13 @@ def read_ball(frame: np.ndarray, region: Region, h_grid: np.ndarray, n: int, *,
     plane the sphere's outline reaches r * sqrt(1 + tan^2) beyond its centre
     away from the camera, so the centre is placed that far short of the far
     edge (measured: mean error 0.22 -> 0.05 cells on the eye camera).
+
+    With the grid read offline (``walls``), the correction is made only where a
+    wall stands between the ball and the camera, within the ball's reach: an
+    unhidden ball's outline is shrunk on every side alike by the shading of its
+    rim, so its far edge lies short and the correction would pull it towards the
+    camera (eye camera, real conditions, 57 16-maze scenes read: ball cells
+    wrong 10 -> 3).
     """
     (u, v), = map_points(h_grid, [region.centroid])
     scale = local_scale(h_grid, region.centroid)
@@ -95,7 +102,20 @@ def read_ball(frame: np.ndarray, region: Region, h_grid: np.ndarray, n: int, *,
         away = np.array([v - camera_foot[0], u - camera_foot[1]])  # (row, col)
         dist = float(np.hypot(*away))
         tan = dist / camera_height_cells
-        if tan > OBLIQUE_TAN:
+        occluded = True
+        if walls is not None and dist > 0:
+            # A wall between the ball and the camera hides its near side: only then is the
+            # centroid dragged away from the camera. Its top's edge lies within the ball's
+            # reach towards the camera (r / cos) of the centroid, shifted by the drag.
+            step = -np.array([v - camera_foot[0], u - camera_foot[1]]) / dist
+            reach = radius * np.sqrt(1.0 + tan * tan) + 0.5 * radius
+            occluded = False
+            for t in np.linspace(0.0, reach, 6):
+                rr, cc = int(np.floor(v + t * step[0])), int(np.floor(u + t * step[1]))
+                if 0 <= rr < walls.shape[0] and 0 <= cc < walls.shape[1] and walls[rr, cc]:
+                    occluded = True
+                    break
+        if tan > OBLIQUE_TAN and occluded:
             away /= dist
             # The ball's outline at half its own peak redness (blur and JPEG soften the edge).
             ys, xs = np.nonzero(redness > max(20.0, 0.5 * float(redness.max())))

@@ -347,7 +347,7 @@ class VisionPipeline:
                 foot = ((c[1] - y0) * n / (y1 - y0), (c[0] - x0) * g)
                 cam_h = (-float(c[2]) - self.layout.ball_radius) * g
         ball: BallReading = read_ball(frame, ball_region, hs["ball"], n, radius_cells=known_r, camera_foot=foot,
-                                      camera_height_cells=cam_h)
+                                      camera_height_cells=cam_h, walls=off.grid)
         if off.grid[ball.cell]:
             raise GridInconsistentError(f"the ball's centre reads in wall cell {ball.cell}: the ball or the grid is "
                                         "misread", what="ball", cell=ball.cell, position=ball.position)
