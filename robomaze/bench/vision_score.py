@@ -58,6 +58,10 @@ def pad_correct(cell: tuple[int, int], truth: tuple[int, int], maze_shape: tuple
 # and reads the scene again (what the iCub does; see envs/maze/vision.md).
 REREAD_REASONS = ("view_oblique", "pad_hidden", "grid_unverifiable", "grid_inconsistent")
 REREADS = ("none", "tilt")
+# The re-read's tilts towards the camera, tried in turn: the mount's 10 degrees first; if that
+# takes a marker out of the frame (the near edge rises towards the camera), half of it.
+REREAD_TILTS_DEG = (10.0, 5.0)
+OUT_OF_VIEW = ("board_out_of_view", "markers_missing")
 
 
 def score_scene(scene: RenderedScene, n: int, *, repeats: int = 5, reread: str = "none",
@@ -65,15 +69,19 @@ def score_scene(scene: RenderedScene, n: int, *, repeats: int = 5, reread: str =
     """Run the pipeline on one scene; a row of per-scene figures.
 
     ``reread="tilt"``: a refusal in `REREAD_REASONS` makes the scene re-rendered
-    with the board tilted towards the camera (``scene.reread()``) and read again;
+    with the board tilted towards the camera (``scene.reread(tilt_deg=10)``, then
+    5 if the board left the frame: `REREAD_TILTS_DEG`) and read again;
     the row keeps the first view's refusal as ``first_failure`` and is scored on
     the second reading. Readability stays the first view's."""
     if reread not in REREADS:
         raise ValueError(f"unknown reread {reread!r}: expected one of {', '.join(REREADS)}")
     row = _score_view(scene, n, repeats=repeats, max_view_deg=max_view_deg)
     if reread == "tilt" and row["failure"] in REREAD_REASONS and scene.reread is not None:
-        again = _score_view(scene.reread(), n, repeats=repeats, max_view_deg=max_view_deg)
-        again.update(hidden_marker=row["hidden_marker"], markers_in_view=row["markers_in_view"],
+        for tilt in REREAD_TILTS_DEG:
+            again = _score_view(scene.reread(tilt_deg=tilt), n, repeats=repeats, max_view_deg=max_view_deg)
+            if again["failure"] not in OUT_OF_VIEW:
+                break
+        again.update(reread_tilt_deg=tilt, hidden_marker=row["hidden_marker"], markers_in_view=row["markers_in_view"],
                      conditions=row["conditions"], first_failure=row["failure"], reread=True,
                      view_deg_first=row.get("view_deg"))
         return again

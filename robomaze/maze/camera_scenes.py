@@ -273,8 +273,9 @@ class MujocoScenes:
         finally:
             board.close()
 
-    def _render_reread(self, maze: Maze, draw: Draw, xy, hidden: int | None) -> RenderedScene:
-        """The scene again after the robot tilts the board ``REREAD_TILT_DEG`` towards its
+    def _render_reread(self, maze: Maze, draw: Draw, xy, hidden: int | None, tilt_deg: float = REREAD_TILT_DEG
+                       ) -> RenderedScene:
+        """The scene again after the robot tilts the board ``tilt_deg`` (at most 10) towards its
         camera (the direction from the board's centre to the camera, in the board's plane):
         the same maze, pose, light, hand and turning rate (motion blur), fresh sensor noise
         (its own RNG, seeded from the draw, so the scene stream is unchanged). Both frames
@@ -282,6 +283,8 @@ class MujocoScenes:
         real tilt would roll it to another rest)."""
         from dataclasses import replace
 
+        if not 0.0 < tilt_deg <= 10.0:
+            raise ValueError(f"tilt_deg must lie in (0, 10] degrees (the mount's range), got {tilt_deg}")
         board = _HandBoard(maze, self.size)
         try:
             geo, m = board.geo, board.model
@@ -296,7 +299,7 @@ class MujocoScenes:
             u = d / max(float(np.hypot(*d)), 1e-9)
             # tilt_x (outer, about x) then tilt_y (about the board's y): the normal is
             # (sin b, -sin a cos b, cos a cos b), so b follows the camera's x, -a its y.
-            tilt = (-REREAD_TILT_DEG * float(u[1]), REREAD_TILT_DEG * float(u[0]))
+            tilt = (-tilt_deg * float(u[1]), tilt_deg * float(u[0]))
             again = replace(draw, tilt_deg=tilt)
             off = board.render(self.camera, again, xy, with_ball=False)
             on = board.render(self.camera, again, xy, with_ball=True)
