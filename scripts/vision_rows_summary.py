@@ -40,12 +40,32 @@ def outcome(r: dict) -> str:
     return "right"
 
 
+def truth_view_deg(r: dict) -> float | None:
+    """Rows written before the pipeline reported its angle: the angle from the simulator's
+    marker projections (``conditions.marker_px``), by the same PnP the pipeline runs."""
+    px = r.get("conditions", {}).get("marker_px")
+    if px is None:
+        return None
+    import numpy as np
+
+    from robomaze.bench.vision_cli import physics_layout
+    from robomaze.vision.geometry import CameraModel, camera_pose
+
+    lay = physics_layout()
+    rot, t = camera_pose(np.asarray(px, dtype=float), lay, CameraModel.from_fovy(45.0, 640, 480))
+    c = -rot.T @ t
+    x0, y0, x1, y1 = lay.maze_rect
+    return float(np.degrees(np.arctan2(np.hypot(c[0] - (x0 + x1) / 2, c[1] - (y0 + y1) / 2), -c[2])))
+
+
 def by_view(rows: list[dict]) -> str:
     """A markdown table: readable scenes per view-angle bin, by outcome."""
     from collections import Counter
 
     readable = [r for r in rows if r["hidden_marker"] is None and r.get("markers_in_view", True)]
-    angle = lambda r: r.get("view_deg_first") if r.get("reread") else r.get("view_deg")  # noqa: E731
+    def angle(r):
+        a = r.get("view_deg_first") if r.get("reread") else r.get("view_deg")
+        return truth_view_deg(r) if a is None and "view_deg" not in r else a
     names = sorted({outcome(r) for r in readable}, key=lambda k: (k != "right", k))
     lines = ["| view off normal | scenes | " + " | ".join(names) + " |", "|---" * (len(names) + 2) + "|"]
     bins = [(lo, hi) for lo, hi in zip(VIEW_BINS[:-1], VIEW_BINS[1:])] + [(None, None)]
