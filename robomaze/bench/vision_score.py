@@ -33,9 +33,12 @@ import numpy as np
 from robomaze.maze import KINDS, generate
 from robomaze.vision import VisionError, VisionPipeline
 from robomaze.vision.conditions import NAMES as CONDITION_NAMES
+from robomaze.vision.pipeline import MAX_VIEW_DEG
 from robomaze.vision.scene import RenderedScene
 
 FRAME_SIZE = (640, 480)
+SINGLE_VIEW_KEYS = ("read_rate", "cell_accuracy", "exact_grid_rate", "ball_cell_accuracy", "start_goal_accuracy",
+                    "readable_failures", "read_wrong_grid")
 RENDERERS = ("mujoco", "synthetic")
 
 
@@ -51,9 +54,43 @@ def pad_correct(cell: tuple[int, int], truth: tuple[int, int], maze_shape: tuple
             ) == tuple(truth)
 
 
-def score_scene(scene: RenderedScene, n: int, *, repeats: int = 5) -> dict:
-    """Run the pipeline on one scene; a row of per-scene figures."""
-    pipe = VisionPipeline(n, layout=scene.layout, camera=scene.camera)
+# Refusals that ask for another view: ``--reread tilt`` tilts the board towards the camera
+# and reads the scene again (what the iCub does; see envs/maze/vision.md).
+REREAD_REASONS = ("view_oblique", "pad_hidden", "grid_unverifiable", "grid_inconsistent")
+REREADS = ("none", "tilt")
+# The re-read's tilts towards the camera, tried in turn: the mount's 10 degrees first; if that
+# takes a marker out of the frame (the near edge rises towards the camera), half of it.
+REREAD_TILTS_DEG = (10.0, 5.0)
+OUT_OF_VIEW = ("board_out_of_view", "markers_missing")
+
+
+def score_scene(scene: RenderedScene, n: int, *, repeats: int = 5, reread: str = "none",
+                max_view_deg: float | None = MAX_VIEW_DEG) -> dict:
+    """Run the pipeline on one scene; a row of per-scene figures.
+
+    ``reread="tilt"``: a refusal in `REREAD_REASONS` makes the scene re-rendered
+    with the board tilted towards the camera (``scene.reread(tilt_deg=10)``, then
+    5 if the board left the frame: `REREAD_TILTS_DEG`) and read again;
+    the row keeps the first view's refusal as ``first_failure`` and is scored on
+    the second reading. Readability stays the first view's."""
+    if reread not in REREADS:
+        raise ValueError(f"unknown reread {reread!r}: expected one of {', '.join(REREADS)}")
+    row = _score_view(scene, n, repeats=repeats, max_view_deg=max_view_deg)
+    if reread == "tilt" and row["failure"] in REREAD_REASONS and scene.reread is not None:
+        for tilt in REREAD_TILTS_DEG:
+            again = _score_view(scene.reread(tilt_deg=tilt), n, repeats=repeats, max_view_deg=max_view_deg)
+            if again["failure"] not in OUT_OF_VIEW:
+                break
+        again.update(reread_tilt_deg=tilt, hidden_marker=row["hidden_marker"], markers_in_view=row["markers_in_view"],
+                     conditions=row["conditions"], first_failure=row["failure"], reread=True,
+                     view_deg_first=row.get("view_deg"))
+        return again
+    row["reread"] = False
+    return row
+
+
+def _score_view(scene: RenderedScene, n: int, *, repeats: int, max_view_deg: float | None) -> dict:
+    pipe = VisionPipeline(n, layout=scene.layout, camera=scene.camera, max_view_deg=max_view_deg)
     row: dict = {"maze": scene.maze.name, "size": int(scene.maze.shape[0]), "hidden_marker": scene.hidden_marker,
                  "markers_in_view": bool(scene.markers_in_view), "conditions": scene.conditions}
     truth = scene.maze.rasterize(n)
@@ -73,9 +110,10 @@ def score_scene(scene: RenderedScene, n: int, *, repeats: int = 5) -> dict:
         row["online_ms"] = float(np.median(walls_ms))
         row["online_cpu_ms"] = float(np.median(cpu_ms))
     except VisionError as exc:
-        row.update(failure=exc.reason, message=str(exc))
+        row.update(failure=exc.reason, message=str(exc), view_deg=pipe.view_deg)
         return row
     row["failure"] = None
+    row["view_deg"] = pipe.view_deg
     row["cell_accuracy"] = float((res.grid == truth).mean())
     row["exact_grid"] = bool((res.grid == truth).all())
     try:
@@ -144,7 +182,21 @@ def summarize(rows: list[dict]) -> dict:
         "out_of_view_reported_rate": (sum(r["failure"] is not None for r in out_of_view) / len(out_of_view))
         if out_of_view else None,
         "out_of_view_wrong_grid": wrong(out_of_view),
+        "n_reread": sum(1 for r in rows if r.get("reread")),
     }
+
+
+def single_view(rows: list[dict]) -> list[dict]:
+    """The rows as the first view alone read them: a re-read scene is its first refusal."""
+    out = []
+    for r in rows:
+        if r.get("reread"):
+            first, view = r["first_failure"], r.get("view_deg_first")
+            r = {k: v for k, v in r.items() if k in ("maze", "size", "hidden_marker", "markers_in_view",
+                                                     "conditions", "index")}
+            r = dict(r, failure=first, reread=False, view_deg=view)
+        out.append(r)
+    return out
 
 
 def parse_sizes(size) -> tuple[int, ...]:
@@ -177,8 +229,8 @@ def make_source(renderer: str, camera: str, conditions):
 
 def evaluate(*, scenes: int, seed: int, grid: int = 32, size=(16, 32), kind: str = "all", layouts=None,
              jitter_deg: float | None = None, hide_marker_rate: float = 0.0, renderer: str = "mujoco",
-             camera: str = "eye", conditions: str = "real", progress=None, source=None, on_row=None
-             ) -> tuple[dict, list[dict]]:
+             camera: str = "eye", conditions: str = "real", progress=None, source=None, on_row=None,
+             reread: str = "none", max_view_deg: float | None = MAX_VIEW_DEG) -> tuple[dict, list[dict]]:
     """N scenes scored; (summary, rows). ``jitter_deg`` None: the conditions' own
     (8° real, 5° clean); ``source`` overrides the scene maker (the figure script);
     ``on_row(row)`` sees each scene's row as soon as it is scored."""
@@ -196,6 +248,10 @@ def evaluate(*, scenes: int, seed: int, grid: int = 32, size=(16, 32), kind: str
         raise ValueError(f"unknown camera {camera!r}: expected one of {', '.join(CAMERA_NAMES)}")
     if isinstance(conditions, str) and conditions not in CONDITION_NAMES:
         raise ValueError(f"unknown conditions {conditions!r}: expected one of {', '.join(CONDITION_NAMES)}")
+    if max_view_deg is not None and not 0.0 < max_view_deg <= 90.0:
+        raise ValueError(f"--max-view-deg must lie in (0, 90] degrees, got {max_view_deg}")
+    if reread not in REREADS:
+        raise ValueError(f"unknown --reread {reread!r}: expected one of {', '.join(REREADS)}")
     sizes = parse_sizes(size)
     if source is None:
         source = make_source(renderer, camera, conditions)
@@ -211,7 +267,7 @@ def evaluate(*, scenes: int, seed: int, grid: int = 32, size=(16, 32), kind: str
             maze = generate(sizes[i % len(sizes)], kind=k, seed=seed * 100_003 + i)
         hide = bool(rng.random() < hide_marker_rate)
         scene = source.render(maze, rng, jitter_deg=jitter_deg, hide_marker=hide)
-        row = score_scene(scene, grid)
+        row = score_scene(scene, grid, reread=reread, max_view_deg=max_view_deg)
         row["index"] = i
         rows.append(row)
         if on_row is not None:
@@ -219,7 +275,10 @@ def evaluate(*, scenes: int, seed: int, grid: int = 32, size=(16, 32), kind: str
         if progress is not None:
             progress(i + 1, scenes)
     summary = summarize(rows)
-    summary.update(grid=grid, seed=seed, camera_jitter_deg=jitter_deg, renderer=renderer,
+    if reread != "none":
+        first = summarize(single_view(rows))
+        summary["single_view"] = {k: first[k] for k in SINGLE_VIEW_KEYS}
+    summary.update(reread=reread, max_view_deg=max_view_deg, grid=grid, seed=seed, camera_jitter_deg=jitter_deg, renderer=renderer,
                    camera=camera if renderer == "mujoco" else "synthetic",
                    conditions=conditions if isinstance(conditions, str) else conditions.name,
                    sizes=list(sizes) if not layouts else None,
@@ -229,5 +288,5 @@ def evaluate(*, scenes: int, seed: int, grid: int = 32, size=(16, 32), kind: str
     return summary, rows
 
 
-__all__ = ["FRAME_SIZE", "evaluate", "make_source", "pad_correct", "parse_sizes", "score_scene", "summarize",
+__all__ = ["FRAME_SIZE", "REREAD_REASONS", "REREADS", "evaluate", "single_view", "make_source", "pad_correct", "parse_sizes", "score_scene", "summarize",
            "truth_cell"]
