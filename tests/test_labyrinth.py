@@ -117,3 +117,34 @@ def test_registered():
     env = gym.make("robomaze/Labyrinth-v0", size=10, difficulty="easy", holes=2)
     obs, info = env.reset(seed=3)
     assert len(info["holes"]) == 2 and env.observation_space.contains(obs)
+
+
+def test_holes_are_drawn_in_rendered_frames_only():
+    from robomaze.maze.labyrinth import HOLE_RGBA
+
+    maze, holes = parse_labyrinth(POCKET)
+    plain, holed = LabyrinthWorld(maze), LabyrinthWorld(maze)
+    holed.set_holes(holes)
+    a, b = plain.render("top", 96, 96), holed.render("top", 96, 96)
+    diff = np.any(a != b, axis=2)
+    assert diff.any() and diff.mean() < 0.05  # one small disc, nothing else changed
+    hole_px = b[diff].astype(float).mean(axis=0)
+    assert np.abs(hole_px - 255 * np.array(HOLE_RGBA[:3])).max() < 60  # dark purple, not the floor's yellow
+    assert plain.model.ngeom == holed.model.ngeom  # the physics model is the plain board's
+
+
+def test_longest_route_spans_the_maze_diameter():
+    from robomaze.maze.labyrinth import longest_route
+
+    maze = generate(16, seed=4, difficulty="hard")
+    lr = longest_route(maze)
+    free = [(r, c) for r in range(16) for c in range(16) if not maze.walls[r, c]]
+    diameter = max(int(maze.bfs_distances(cell).max()) for cell in free)
+    assert len(lr.shortest_path()) - 1 == diameter >= len(maze.shortest_path()) - 1
+    env = LabyrinthEnv(route="generator")
+    _, info_gen = env.reset(seed=5)
+    env_long = LabyrinthEnv()
+    _, info_long = env_long.reset(seed=5)
+    assert info_long["path_length"] > info_gen["path_length"]
+    with pytest.raises(ValueError, match="unknown route"):
+        LabyrinthEnv(route="shortest")

@@ -231,7 +231,7 @@ class BallMazeEnv(gym.Env):
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
         apply_reset_options(self, options)
-        maze = episode_maze(self, action_set=self.action_set)
+        maze = self._episode_maze()
         if self.world is None or self.world.maze != maze or self.maze is None:
             if self.world is None or self.world.maze != maze:
                 if self.world is not None:
@@ -348,6 +348,10 @@ class BallMazeEnv(gym.Env):
             self.world.close()
 
     # ----------------------------------------------------------------- helpers
+    def _episode_maze(self) -> Maze:
+        """This episode's maze (a subclass may re-place start and goal: robomaze.envs.labyrinth)."""
+        return episode_maze(self, action_set=self.action_set)
+
     def _bind_world(self) -> None:
         w = self.world
         self._ctrl = w.data.ctrl  # one view, not a new one per step

@@ -10,7 +10,8 @@ from gymnasium import spaces
 
 from robomaze.envs.ball_maze import BallMazeEnv
 from robomaze.maze.labyrinth import (HOLE_CHAR, LabyrinthWorld, PathTracker, check_holes, free_off_path,
-                                     labyrinth_path, parse_labyrinth, place_holes, waypoints)
+                                     ROUTES, labyrinth_path, longest_route, parse_labyrinth, place_holes,
+                                     waypoints)
 from robomaze.maze.physics import TIMESTEP
 
 
@@ -26,8 +27,16 @@ class LabyrinthEnv(BallMazeEnv):
     disc of 0.4 cells about the hole cell's centre; the ball falls the moment
     its centre's track over a 6.25 ms physics step meets the disc. A ball in a
     neighbouring path cell stays half a cell from the hole's centre, so it only
-    falls after entering the hole's cell. Holes are not drawn in rendered
-    frames (not built yet).
+    falls after entering the hole's cell. Rendered frames draw each hole as a
+    dark purple disc of the capture radius (render-only: the floor is flat).
+
+    ``route="longest"`` (default): on generated mazes the start and the goal
+    are moved to the two ends of the maze's longest shortest path (its
+    diameter, `robomaze.maze.labyrinth.longest_route`), as the BRIO board's
+    path runs across the whole board; ``difficulty`` then only chooses the
+    layouts (those that can hold it). ``route="generator"`` keeps the
+    generator's start and goal (placed by tilt-MDP difficulty, often a few
+    cells apart).
 
     ## Action Space
 
@@ -59,8 +68,9 @@ class LabyrinthEnv(BallMazeEnv):
 
     Board level and at rest, the ball at rest on the start cell's centre.
     Without a fixed ``layout`` each reset generates a maze from
-    ``self.np_random`` (``size``, ``kind``, ``difficulty`` as in BallMaze-v0)
-    and then draws the holes from ``self.np_random``.
+    ``self.np_random`` (``size``, ``kind``, ``difficulty`` as in BallMaze-v0),
+    places start and goal by ``route`` and then draws the holes from
+    ``self.np_random``.
 
     ## Episode End
 
@@ -75,7 +85,7 @@ class LabyrinthEnv(BallMazeEnv):
     is then not used); ``holes`` (8): the number of holes drawn each reset, or
     a list of (row, col) cells; ``lookahead`` (5): waypoints in the
     observation, >= 1; ``size`` (16), ``kind`` ("perfect"), ``difficulty``
-    ("hard") for generated mazes; ``render_mode`` (None or "rgb_array");
+    ("hard") and ``route`` ("longest" or "generator") for generated mazes; ``render_mode`` (None or "rgb_array");
     ``max_tilt_rate`` (40.0 deg/s); ``frame_skip`` (8); ``goal_reward`` (1.0);
     ``fall_cost`` (1.0); ``time_cost`` (0.001); ``board_size`` (0.3 m);
     ``timestep`` (0.00625 s); ``max_steps`` (1200).
@@ -95,12 +105,15 @@ class LabyrinthEnv(BallMazeEnv):
     world_class = LabyrinthWorld
 
     def __init__(self, layout: Any = None, *, holes: Any = 8, lookahead: int = 5, size: int = 16,
-                 kind: str = "perfect", difficulty: str = "hard", render_mode: str | None = None,
+                 kind: str = "perfect", difficulty: str = "hard", route: str = "longest", render_mode: str | None = None,
                  max_tilt_rate: float = 40.0, frame_skip: int = 8, goal_reward: float = 1.0, fall_cost: float = 1.0,
                  time_cost: float = 0.001, board_size: float = 0.30, timestep: float = TIMESTEP,
                  max_steps: int = 1200):
         if isinstance(lookahead, bool) or int(lookahead) != lookahead or lookahead < 1:
             raise ValueError(f"lookahead must be an integer >= 1, got {lookahead!r}")
+        if route not in ROUTES:
+            raise ValueError(f"unknown route {route!r}: expected one of {ROUTES}")
+        self.route = route
         if fall_cost < 0:
             raise ValueError(f"fall_cost must be >= 0, got {fall_cost}")
         text_holes = None
@@ -139,6 +152,18 @@ class LabyrinthEnv(BallMazeEnv):
         self.path_cells: list | None = None
         self.tracker: PathTracker | None = None
         self._path_key = None
+
+    def _episode_maze(self):
+        maze = super()._episode_maze()
+        if self.fixed_layout is None and self.route == "longest":
+            key = maze.layout_hash
+            if getattr(self, "_route_key", None) != key:  # the route of a layout, computed once
+                self._route_key, self._route = key, longest_route(maze)
+            route = self._route
+            if self.np_random.random() < 0.5:  # which end is the start
+                route = type(route)(route.walls, route.goal, route.start, name=route.name)
+            maze = route
+        return maze
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         obs, info = super().reset(seed=seed, options=options)

@@ -11,6 +11,10 @@ every 6.25 ms physics step, meets that disc. A ball whose centre stays in a
 it cannot fall without entering the hole's cell by at least 0.1 cell
 (tests/test_labyrinth.py checks both sides of the rim).
 
+Holes are drawn in rendered frames: a dark disc of the capture radius on
+the floor, added to each frame's scene only (`LabyrinthWorld._decorate_scene`),
+so the physics model, and its step cost, is the plain board's.
+
 The path: the shortest 4-connected path through free cells that avoids the
 holes, one waypoint per cell centre, numbered from start (0) to goal; at
 every turn the waypoint moves towards the inside of the turn by
@@ -28,6 +32,7 @@ from __future__ import annotations
 import math
 from typing import Iterable, Sequence
 
+import mujoco
 import numpy as np
 
 from .board import BoardGeometry
@@ -36,6 +41,8 @@ from .physics import BallMazeWorld
 
 HOLE_CHAR = "O"
 HOLE_RADIUS_FRAC = 0.4  # capture-disc radius / cell
+HOLE_RGBA = (0.28, 0.08, 0.35, 1.0)  # dark purple: none of the board's other colours (robomaze.maze.draw)
+HOLE_DRAW_Z = 0.0004  # m above the floor: over the goal pad's 0.0002, under the ball
 _WINDOW = (1, 3)  # segments searched behind / ahead of the last projection
 
 
@@ -129,6 +136,41 @@ def place_holes(maze: Maze, k: int, rng: np.random.Generator) -> tuple[Cell, ...
     return tuple(chosen)
 
 
+ROUTES = ("longest", "generator")
+
+
+def longest_route(maze: Maze) -> Maze:
+    """``maze`` with start and goal moved to the two ends of its longest shortest path (its diameter).
+
+    The BRIO board's path runs across the whole board; the generator's start and
+    goal (placed by tilt-MDP difficulty) are often a few cells apart. Exact: all
+    pairs of free cells by breadth-first search (SciPy). Ties go to the first
+    pair in row-major order, the start to the first cell of that pair.
+    """
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import shortest_path
+
+    free = ~maze.walls
+    idx = -np.ones(maze.shape, dtype=np.int64)
+    cells = np.argwhere(free)
+    idx[free] = np.arange(len(cells))
+    rows, cols = [], []
+    for dr, dc in ((0, 1), (1, 0)):
+        a = free[: maze.shape[0] - dr, : maze.shape[1] - dc] & free[dr:, dc:]
+        r, c = np.nonzero(a)
+        rows.append(idx[r, c])
+        cols.append(idx[r + dr, c + dc])
+    i, j = np.concatenate(rows), np.concatenate(cols)
+    graph = coo_matrix((np.ones(len(i)), (i, j)), shape=(len(cells), len(cells))).tocsr()
+    dist = shortest_path(graph, directed=False, unweighted=True)
+    dist[~np.isfinite(dist)] = -1
+    a, b = np.unravel_index(int(np.argmax(dist)), dist.shape)
+    if dist[a, b] < 1:
+        raise ValueError("the maze has no two connected free cells: no route to place")
+    start, goal = (tuple(int(v) for v in cells[k]) for k in (a, b))
+    return Maze(maze.walls, start, goal, name=f"{maze.name}-longest" if maze.name else "")
+
+
 # --------------------------------------------------------------------- path
 def waypoints(path: Sequence[Cell], geo: BoardGeometry) -> np.ndarray:
     """Board-frame waypoints (n, 2) of a cell path, corners cut to the ball's radius (module docstring)."""
@@ -219,6 +261,21 @@ class LabyrinthWorld(BallMazeWorld):
         self.fell = False
         self.fell_into: Cell | None = None
 
+    def _decorate_scene(self, scene) -> None:
+        # Render-only discs in the board's current pose (xmat: the board frame's axes in the world).
+        if not len(self._holes):
+            return
+        rot = self.data.xmat[self._board].reshape(3, 3)
+        centres = self.board_to_world(np.column_stack([self._holes, np.full(len(self._holes), HOLE_DRAW_Z)]))
+        size = np.array([self.hole_radius, HOLE_DRAW_Z / 2, 0.0])
+        rgba = np.array(HOLE_RGBA, dtype=np.float32)
+        mat = rot.ravel()
+        for pos in centres:
+            if scene.ngeom >= scene.maxgeom:
+                raise RuntimeError(f"the render scene holds at most {scene.maxgeom} geoms: no room for the holes")
+            mujoco.mjv_initGeom(scene.geoms[scene.ngeom], mujoco.mjtGeom.mjGEOM_CYLINDER, size, pos, mat, rgba)
+            scene.ngeom += 1
+
     def hole_hit(self, x0: float, y0: float, x1: float, y1: float) -> int:
         """Index of the first hole whose capture disc the segment meets, or -1."""
         r = self.hole_radius
@@ -254,6 +311,6 @@ def free_off_path(maze: Maze) -> int:
     return 0 if path is None else int((~maze.walls).sum()) - len(path)
 
 
-__all__ = ["HOLE_CHAR", "HOLE_RADIUS_FRAC", "LabyrinthWorld", "PathTracker",
+__all__ = ["HOLE_CHAR", "HOLE_RADIUS_FRAC", "LabyrinthWorld", "PathTracker", "ROUTES", "longest_route",
            "check_holes", "free_off_path", "labyrinth_path", "labyrinth_text", "parse_labyrinth", "place_holes",
            "segment_meets_disc", "waypoints"]

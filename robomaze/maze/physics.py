@@ -220,9 +220,13 @@ class BoardBall:
         if r is None:
             r = self._renderers[(w, h)] = mujoco.Renderer(self.model, height=h, width=w)
         r.update_scene(self.data, camera=camera, scene_option=scene_option)
+        self._decorate_scene(r.scene)
         r.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = bool(shadows)
         r.scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = False
         return r.render().copy()
+
+    def _decorate_scene(self, scene) -> None:
+        """Add render-only geoms to a frame's scene (none here; the labyrinth draws its holes)."""
 
     def close(self) -> None:
         for r in self._renderers.values():
