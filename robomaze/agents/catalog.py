@@ -172,6 +172,16 @@ AGENTS: tuple[AgentEntry, ...] = (
                        "robomaze.agents.labyrinth.PD_GAINS; no learning)", policy=_LABYRINTH_POLICY),
     AgentEntry("random", "robomaze.agents.labyrinth:run_random", _LABYRINTH,
                summary="uniformly random tilt rates (a floor)", policy=_LABYRINTH_POLICY),
+    AgentEntry("mpc", "robomaze.agents.labyrinth_mpc:run_mpc", _LABYRINTH,
+               summary="cross-entropy MPC on a nominal point-ball model (fitted servo, walls as boxes; never the "
+                       "episode's MuJoCo world), parameters in robomaze.agents.labyrinth_mpc.MPC_PARAMS",
+               policy=_LABYRINTH_POLICY),
+    AgentEntry("sac", "robomaze.agents.labyrinth_sb3:run_sac", _LABYRINTH, extra="deep",
+               summary="stable-baselines3 SAC on the ball state, the next waypoints and a 5x5 board patch, "
+                       "trained on training mazes (budget: env steps)", policy="robomaze.agents.labyrinth_sb3:make_policy"),
+    AgentEntry("ppo", "robomaze.agents.labyrinth_sb3:run_ppo", _LABYRINTH, extra="deep",
+               summary="stable-baselines3 PPO, the same observation as sac (budget: env steps)",
+               policy="robomaze.agents.labyrinth_sb3:make_policy"),
 )
 
 

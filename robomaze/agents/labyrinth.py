@@ -1,8 +1,9 @@
-"""Agents on `robomaze/Labyrinth-v0`: the cascaded ``path-pd`` controller and the ``random`` floor.
+"""Agents on `robomaze/Labyrinth-v0`: the cascaded ``path-pd`` controller, the ``random`` floor and the
+shared `evaluate` (``mpc``: `robomaze.agents.labyrinth_mpc`; ``sac``, ``ppo``: `robomaze.agents.labyrinth_sb3`).
 
 Every agent is measured by `evaluate` on the same mazes: episode ``i`` of run
-``seed`` resets with ``EVAL_SEED0 + 1000 * seed + i``. Training (for learners
-still to come: sac, ppo) draws its mazes from ``TRAIN_SEEDS``, a range
+``seed`` resets with ``EVAL_SEED0 + 1000 * seed + i``. Training (the learners
+sac and ppo) draws its mazes from ``TRAIN_SEEDS``, a range
 disjoint from every evaluation seed.
 """
 
@@ -133,4 +134,8 @@ def make_policy(env, agent: str, *, seed: int, budget: int | None = None, **hype
         return path_pd(env, **hyperparameters)
     if agent == "random":
         return random_policy(env, seed=seed)
+    if agent == "mpc":
+        from robomaze.agents.labyrinth_mpc import mpc_policy
+
+        return mpc_policy(env, seed=seed, **hyperparameters)
     raise ValueError(f"no video policy for labyrinth agent {agent!r}")
