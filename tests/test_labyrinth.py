@@ -137,7 +137,7 @@ def test_longest_route_spans_the_maze_diameter():
     from robomaze.maze.labyrinth import longest_route
 
     maze = generate(16, seed=4, difficulty="hard")
-    lr = longest_route(maze)
+    lr = longest_route(maze.walls)
     free = [(r, c) for r in range(16) for c in range(16) if not maze.walls[r, c]]
     diameter = max(int(maze.bfs_distances(cell).max()) for cell in free)
     assert len(lr.shortest_path()) - 1 == diameter >= len(maze.shortest_path()) - 1
@@ -148,3 +148,28 @@ def test_longest_route_spans_the_maze_diameter():
     assert info_long["path_length"] > info_gen["path_length"]
     with pytest.raises(ValueError, match="unknown route"):
         LabyrinthEnv(route="shortest")
+
+
+def test_one_call_far_from_holes_changes_no_trajectory_and_no_fall(monkeypatch):
+    def run():
+        env = LabyrinthEnv(max_steps=400)
+        rng = np.random.default_rng(0)
+        out = []
+        for seed in (0, 1):
+            obs, info = env.reset(seed=seed)
+            for _ in range(400):
+                obs, r, term, trunc, info = env.step(rng.uniform(-1, 1, 2).astype(np.float32))
+                out.append((*obs["ball_xy"], info["fell"], term and not info["fell"]))
+                if term or trunc:
+                    break
+        return np.array(out, dtype=float)
+
+    fast = run()
+    monkeypatch.setattr(LabyrinthWorld, "_holes_out_of_reach", lambda self, x, y, n: False)
+    slow = run()  # every physics step tested on its own segment
+    assert fast[:, 2].sum() >= 1  # random tilts dropped the ball at least once: the rule was exercised
+    np.testing.assert_array_equal(fast[:, 2:], slow[:, 2:])  # the same falls and captures, step for step
+    # The same track, except where the goal captured the ball: the goal's own segment test then runs on the
+    # whole control step (BallMaze-v0's rule), so the ball is put into the pocket a few steps apart.
+    live = fast[:, 3] == 0
+    np.testing.assert_array_equal(fast[live, :2], slow[live, :2])

@@ -12,6 +12,8 @@ from robomaze.envs.ball_maze import BallMazeEnv
 from robomaze.maze.labyrinth import (HOLE_CHAR, LabyrinthWorld, PathTracker, check_holes, free_off_path,
                                      ROUTES, labyrinth_path, longest_route, parse_labyrinth, place_holes,
                                      waypoints)
+from robomaze.maze.generate import layout_walls
+from robomaze.maze.layout import Maze
 from robomaze.maze.physics import TIMESTEP
 
 
@@ -31,12 +33,11 @@ class LabyrinthEnv(BallMazeEnv):
     dark purple disc of the capture radius (render-only: the floor is flat).
 
     ``route="longest"`` (default): on generated mazes the start and the goal
-    are moved to the two ends of the maze's longest shortest path (its
-    diameter, `robomaze.maze.labyrinth.longest_route`), as the BRIO board's
-    path runs across the whole board; ``difficulty`` then only chooses the
-    layouts (those that can hold it). ``route="generator"`` keeps the
-    generator's start and goal (placed by tilt-MDP difficulty, often a few
-    cells apart).
+    are the two ends of the layout's longest shortest path (its diameter,
+    `robomaze.maze.labyrinth.longest_route`), as the BRIO board's path runs
+    across the whole board; ``difficulty`` (a placement by macro tilts on the
+    tilt MDP) is then not used. ``route="generator"`` keeps the generator's
+    start and goal, placed by ``difficulty`` (often a few cells apart).
 
     ## Action Space
 
@@ -154,15 +155,14 @@ class LabyrinthEnv(BallMazeEnv):
         self._path_key = None
 
     def _episode_maze(self):
-        maze = super()._episode_maze()
-        if self.fixed_layout is None and self.route == "longest":
-            key = maze.layout_hash
-            if getattr(self, "_route_key", None) != key:  # the route of a layout, computed once
-                self._route_key, self._route = key, longest_route(maze)
-            route = self._route
-            if self.np_random.random() < 0.5:  # which end is the start
-                route = type(route)(route.walls, route.goal, route.start, name=route.name)
-            maze = route
+        if self.fixed_layout is not None or self.route != "longest":
+            return super()._episode_maze()
+        # A layout of the generator's kind (no tilt-MDP placement: the route replaces it), its longest route.
+        seed = int(self.np_random.integers(2**31 - 1))
+        walls = layout_walls(self.shape[0], self.kind, seed)
+        maze = longest_route(walls, name=f"{self.kind}-{self.shape[0]}-s{seed}-longest")
+        if self.np_random.random() < 0.5:  # which end is the start
+            maze = Maze(maze.walls, maze.goal, maze.start, name=maze.name)
         return maze
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):

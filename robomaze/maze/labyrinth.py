@@ -6,7 +6,8 @@ path, never the start or the goal, where the ball falls through the board.
 Hole rule (a capture region, not a cutout in the MuJoCo floor): a hole is a
 disc of radius ``HOLE_RADIUS_FRAC`` (0.4) cells about its cell's centre. The
 ball falls the moment its centre's track, checked on the straight segment of
-every 6.25 ms physics step, meets that disc. A ball whose centre stays in a
+every 6.25 ms physics step, meets that disc (steps far from every hole, out
+of the ball's reach, run as one MuJoCo call: `LabyrinthWorld.advance`). A ball whose centre stays in a
 4-neighbour path cell stays at least half a cell from the hole's centre, so
 it cannot fall without entering the hole's cell by at least 0.1 cell
 (tests/test_labyrinth.py checks both sides of the rim).
@@ -43,6 +44,7 @@ HOLE_CHAR = "O"
 HOLE_RADIUS_FRAC = 0.4  # capture-disc radius / cell
 HOLE_RGBA = (0.28, 0.08, 0.35, 1.0)  # dark purple: none of the board's other colours (robomaze.maze.draw)
 HOLE_DRAW_Z = 0.0004  # m above the floor: over the goal pad's 0.0002, under the ball
+REACH_SPEED_GAIN = 0.5  # m/s: the most the ball's speed can rise within one control step (see advance)
 _WINDOW = (1, 3)  # segments searched behind / ahead of the last projection
 
 
@@ -139,8 +141,8 @@ def place_holes(maze: Maze, k: int, rng: np.random.Generator) -> tuple[Cell, ...
 ROUTES = ("longest", "generator")
 
 
-def longest_route(maze: Maze) -> Maze:
-    """``maze`` with start and goal moved to the two ends of its longest shortest path (its diameter).
+def longest_route(walls, name: str = "") -> Maze:
+    """The maze of ``walls`` with start and goal at the two ends of its longest shortest path (its diameter).
 
     The BRIO board's path runs across the whole board; the generator's start and
     goal (placed by tilt-MDP difficulty) are often a few cells apart. Exact: all
@@ -150,13 +152,15 @@ def longest_route(maze: Maze) -> Maze:
     from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import shortest_path
 
-    free = ~maze.walls
-    idx = -np.ones(maze.shape, dtype=np.int64)
+    walls = np.asarray(walls, dtype=bool)
+    shape = walls.shape
+    free = ~walls
+    idx = -np.ones(shape, dtype=np.int64)
     cells = np.argwhere(free)
     idx[free] = np.arange(len(cells))
     rows, cols = [], []
     for dr, dc in ((0, 1), (1, 0)):
-        a = free[: maze.shape[0] - dr, : maze.shape[1] - dc] & free[dr:, dc:]
+        a = free[: shape[0] - dr, : shape[1] - dc] & free[dr:, dc:]
         r, c = np.nonzero(a)
         rows.append(idx[r, c])
         cols.append(idx[r + dr, c + dc])
@@ -168,7 +172,7 @@ def longest_route(maze: Maze) -> Maze:
     if dist[a, b] < 1:
         raise ValueError("the maze has no two connected free cells: no route to place")
     start, goal = (tuple(int(v) for v in cells[k]) for k in (a, b))
-    return Maze(maze.walls, start, goal, name=f"{maze.name}-longest" if maze.name else "")
+    return Maze(walls, start, goal, name=name)
 
 
 # --------------------------------------------------------------------- path
@@ -200,6 +204,7 @@ class PathTracker:
         self._len = np.linalg.norm(seg, axis=1)
         self._cum = np.concatenate([[0.0], np.cumsum(self._len)])
         self.length = float(self._cum[-1])
+        self._pts_l, self._seg_l, self._len2_l = pts.tolist(), seg.tolist(), (self._len ** 2).tolist()
         self.reset()
 
     def reset(self) -> None:
@@ -209,14 +214,15 @@ class PathTracker:
 
     def update(self, xy) -> float:
         """Project ``xy`` (board frame) near the last segment; returns the arc length ``s`` (m)."""
-        x = np.asarray(xy, dtype=float)[:2]
+        x, y = float(xy[0]), float(xy[1])
         lo = max(0, self.segment - _WINDOW[0])
         hi = min(len(self._seg), self.segment + _WINDOW[1] + 1)
         best = None
+        pts, seg, seg_l2 = self._pts_l, self._seg_l, self._len2_l  # plain floats: this runs every step
         for i in range(lo, hi):
-            t = float((x - self.points[i]) @ self._seg[i]) / float(self._len[i] ** 2)
-            t = min(1.0, max(0.0, t))
-            d = float(np.hypot(*(self.points[i] + t * self._seg[i] - x)))
+            (px, py), (sx, sy) = pts[i], seg[i]
+            t = min(1.0, max(0.0, ((x - px) * sx + (y - py) * sy) / seg_l2[i]))
+            d = math.hypot(px + t * sx - x, py + t * sy - y)
             if best is None or d < best[0] - 1e-12:
                 best = (d, i, t)
         d, i, t = best
@@ -251,6 +257,7 @@ class LabyrinthWorld(BallMazeWorld):
         self._holes = np.zeros((0, 2))
         super().__init__(maze, **kwargs)
         self.hole_radius = HOLE_RADIUS_FRAC * self.geo.cell
+        self._dt = float(self.model.opt.timestep)
 
     def set_holes(self, holes: Iterable[Cell]) -> None:
         self.hole_cells = tuple(holes)
@@ -288,6 +295,18 @@ class LabyrinthWorld(BallMazeWorld):
         if self.fell:
             raise RuntimeError("the ball fell through a hole: reset the world")
         q, a = self._q, self._sqb.start
+        x0, y0 = q[a:a + 2].tolist()
+        if len(self.hole_cells) and self._holes_out_of_reach(x0, y0, int(n)):
+            # No hole within reach of this call: one mj_step call for all n steps (the per-step segment
+            # test below would find nothing). The straight segment of the whole call is still tested.
+            captured, before, after = BallMazeWorld.advance(self, n)
+            if not captured:
+                x1, y1 = q[a:a + 2].tolist()
+                i = self.hole_hit(x0, y0, x1, y1)
+                if i >= 0:
+                    self._fall(i)
+                    after = self.fell_into
+            return captured, before, after
         captured, before, after = False, None, None
         for _ in range(int(n)):
             x0, y0 = q[a:a + 2].tolist()
@@ -298,11 +317,26 @@ class LabyrinthWorld(BallMazeWorld):
             x1, y1 = q[a:a + 2].tolist()
             i = self.hole_hit(x0, y0, x1, y1)
             if i >= 0:
-                self.fell, self.fell_into = True, self.hole_cells[i]
-                self.set_ball(self._holes[i])  # the ball drops into the hole and stays there
+                self._fall(i)
                 after = self.fell_into
                 break
         return captured, before, after
+
+    def _fall(self, i: int) -> None:
+        self.fell, self.fell_into = True, self.hole_cells[i]
+        self.set_ball(self._holes[i])  # the ball drops into the hole and stays there
+
+    def _holes_out_of_reach(self, x: float, y: float, n: int) -> bool:
+        """True when no capture disc can be reached within ``n`` physics steps from (x, y).
+
+        Reach bound: (current speed + ``REACH_SPEED_GAIN``) x the call's duration. Gaining
+        REACH_SPEED_GAIN (0.5 m/s) within one 0.05 s control step would take 10 m/s^2, eight times
+        what the steepest tilt gives (5/7 g sin 10 deg = 1.2 m/s^2); walls only take speed away.
+        """
+        vx, vy = self._v[self._svb].tolist()
+        reach = (math.hypot(vx, vy) + REACH_SPEED_GAIN) * n * self._dt + self.hole_radius
+        d2 = ((self._holes[:, 0] - x) ** 2 + (self._holes[:, 1] - y) ** 2).min()
+        return bool(d2 > reach * reach)
 
 
 def free_off_path(maze: Maze) -> int:
