@@ -98,8 +98,11 @@ def _policy(model):
 
 
 def train(algo: str, *, seed: int, budget: int, hp: dict, env_kwargs: dict | None = None,
-          curve_every: int = 0, curve_episodes: int = 4, log=None):
-    """Train ``algo`` ("sac" or "ppo") for ``budget`` env steps; returns (model, info)."""
+          curve_every: int = 0, curve_episodes: int = 4, log=None, max_wall_s: float | None = None):
+    """Train ``algo`` ("sac" or "ppo") for ``budget`` env steps; returns (model, info).
+
+    ``max_wall_s``: stop early once training has run that long (``info["steps"]`` then says how
+    many steps were taken, ``info["stopped_early"]`` True)."""
     import stable_baselines3 as sb3
     import torch
     from stable_baselines3.common.callbacks import BaseCallback
@@ -138,10 +141,12 @@ def train(algo: str, *, seed: int, budget: int, hp: dict, env_kwargs: dict | Non
                 curve.append(row)
                 if log is not None:
                     log(row)
-            return True
+            return max_wall_s is None or time.perf_counter() - t0 < max_wall_s
 
     model.learn(total_timesteps=int(budget), callback=Curve())
-    info = {"train_wall_s": time.perf_counter() - t0, "steps": int(budget), "sim_hours": budget * dt / 3600.0,
+    steps = int(model.num_timesteps)
+    info = {"train_wall_s": time.perf_counter() - t0, "steps": steps, "sim_hours": steps * dt / 3600.0,
+            "stopped_early": steps < int(budget),
             "train_episodes": env.episodes, "split": {"train_seeds": [first, env.next_seed - 1]}, "curve": curve}
     env.close()
     return model, info

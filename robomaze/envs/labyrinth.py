@@ -103,6 +103,7 @@ class LabyrinthEnv(BallMazeEnv):
     * v0: initial version.
     """
 
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 20}  # one frame per 20 Hz control step
     world_class = LabyrinthWorld
 
     def __init__(self, layout: Any = None, *, holes: Any = 8, lookahead: int = 5, size: int = 16,
