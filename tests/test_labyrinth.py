@@ -173,3 +173,27 @@ def test_one_call_far_from_holes_changes_no_trajectory_and_no_fall(monkeypatch):
     # whole control step (BallMaze-v0's rule), so the ball is put into the pocket a few steps apart.
     live = fast[:, 3] == 0
     np.testing.assert_array_equal(fast[live, :2], slow[live, :2])
+
+
+def test_variation_draws_a_board_per_episode_and_is_off_by_default():
+    def track(env, seed):
+        obs, info = env.reset(seed=seed)
+        xs = []
+        for _ in range(20):
+            obs, r, term, trunc, info = env.step(np.array([0.5, 0.3], dtype=np.float32))
+            xs.append(obs["ball_xy"])
+            if term or trunc:
+                break
+        return np.array(xs), info
+
+    plain, info0 = track(LabyrinthEnv(POCKET), 0)
+    assert info0["variation"] is None
+    env = LabyrinthEnv(POCKET, variation=True)
+    a, info_a = track(env, 0)
+    b, info_b = track(env, 1)
+    again, info_again = track(LabyrinthEnv(POCKET, variation=True), 0)
+    assert info_a["variation"] != info_b["variation"]  # a new board each episode
+    np.testing.assert_array_equal(a, again)  # drawn from the env's seeded np_random
+    assert not np.array_equal(a[: len(plain)], plain[: len(a)])  # the draw changes the physics
+    with pytest.raises(ValueError, match="unknown variation key"):
+        LabyrinthEnv(POCKET, variation={"wobble": 1.0})

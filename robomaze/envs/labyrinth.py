@@ -89,14 +89,23 @@ class LabyrinthEnv(BallMazeEnv):
     ("hard") and ``route`` ("longest" or "generator") for generated mazes; ``render_mode`` (None or "rgb_array");
     ``max_tilt_rate`` (40.0 deg/s); ``frame_skip`` (8); ``goal_reward`` (1.0);
     ``fall_cost`` (1.0); ``time_cost`` (0.001); ``board_size`` (0.3 m);
-    ``timestep`` (0.00625 s); ``max_steps`` (1200).
+    ``timestep`` (0.00625 s); ``max_steps`` (1200); ``variation`` (False):
+    True (or a dict of `robomaze.robot.variation.DEFAULT_SPEC` keys, issue 9's
+    ranges) draws per episode from ``self.np_random`` a servo zero bias per
+    tilt axis (the board holds target + bias), a Coulomb rolling resistance
+    of the ball on top of the board's viscous drag, and the walls'
+    restitution (`LabyrinthWorld.apply_variation`); the draw is in
+    ``info["variation"]`` (ground truth, for evaluation only). The keys for
+    macro tilts, the camera and latency do not apply here (the iCub's 30 ms
+    latency is under one 50 ms control step). Off by default for now: the
+    page's measurements are on the nominal board.
 
     Bad input raises a one-line ValueError: a hole on a wall, the start or the
     goal; more holes than free cells off the shortest path; ``lookahead`` < 1;
     holes that leave no path from start to goal. ``info`` carries BallMaze-v0's
     keys and ``fell``, ``fell_into``, ``progress`` (s / L), ``path_deviation``
-    (m, the ball's distance from the polyline), ``path_length`` (L, m) and
-    ``holes`` (the cells).
+    (m, the ball's distance from the polyline), ``path_length`` (L, m),
+    ``holes`` (the cells) and ``variation`` (None when off).
 
     ## Version History
 
@@ -110,7 +119,7 @@ class LabyrinthEnv(BallMazeEnv):
                  kind: str = "perfect", difficulty: str = "hard", route: str = "longest", render_mode: str | None = None,
                  max_tilt_rate: float = 40.0, frame_skip: int = 8, goal_reward: float = 1.0, fall_cost: float = 1.0,
                  time_cost: float = 0.001, board_size: float = 0.30, timestep: float = TIMESTEP,
-                 max_steps: int = 1200):
+                 max_steps: int = 1200, variation: Any = False):
         if isinstance(lookahead, bool) or int(lookahead) != lookahead or lookahead < 1:
             raise ValueError(f"lookahead must be an integer >= 1, got {lookahead!r}")
         if route not in ROUTES:
@@ -131,6 +140,11 @@ class LabyrinthEnv(BallMazeEnv):
                          frame_skip=frame_skip, goal_reward=goal_reward, time_cost=time_cost,
                          board_size=board_size, timestep=timestep, max_steps=max_steps)
         self.fall_cost, self.lookahead = float(fall_cost), int(lookahead)
+        from robomaze.robot.variation import variation_spec
+
+        self.variation = variation if isinstance(variation, dict) else bool(variation)
+        self._var_spec = variation_spec(variation) if variation not in (False, None) else None
+        self._var_info = None
         self._fixed_holes: tuple | None = text_holes
         if text_holes is None and not isinstance(holes, (int, np.integer)):
             if self.fixed_layout is None:
@@ -179,6 +193,13 @@ class LabyrinthEnv(BallMazeEnv):
             self._path_key = key
         self.holes = holes
         self.world.set_holes(holes)
+        if self._var_spec is not None:
+            from robomaze.robot.variation import EpisodeVariation
+
+            var = EpisodeVariation.draw(self.np_random, self._var_spec, control_dt=self.dt)
+            self.world.apply_variation(var.servo_bias[:2], var.rolling, var.restitution)
+            self._var_info = {"servo_bias_deg": [round(float(np.degrees(b)), 4) for b in var.servo_bias[:2]],
+                              "rolling": var.rolling, "restitution": var.restitution}
         self.tracker.reset()
         self.tracker.update(obs["ball_xy"])
         obs["waypoints"] = self.tracker.ahead(self.lookahead)
@@ -206,4 +227,5 @@ class LabyrinthEnv(BallMazeEnv):
     def _lab_info(self) -> dict:
         tr, w = self.tracker, self.world
         return {"fell": bool(w.fell), "fell_into": w.fell_into, "progress": tr.s / tr.length,
-                "path_deviation": tr.deviation, "path_length": tr.length, "holes": self.holes}
+                "path_deviation": tr.deviation, "path_length": tr.length, "holes": self.holes,
+                "variation": self._var_info}

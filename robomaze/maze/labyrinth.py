@@ -259,6 +259,38 @@ class LabyrinthWorld(BallMazeWorld):
         self.hole_radius = HOLE_RADIUS_FRAC * self.geo.cell
         self._dt = float(self.model.opt.timestep)
 
+    def apply_variation(self, servo_bias=(0.0, 0.0), rolling: float = 0.0, restitution: float | None = None) -> None:
+        """One episode's deviations from the nominal board (model parameters: the step's cost is unchanged).
+
+        ``servo_bias`` (rad, tilt_x and tilt_y): a constant error of each servo's zero, so the board
+        holds target + bias. ``rolling``: a Coulomb rolling resistance ``rolling m g`` on each board
+        axis of the ball (frictionloss on its slides), on top of the board's viscous drag. ``restitution``:
+        the walls' (None: the board's own, `WALL_RESTITUTION`).
+        """
+        from .board import BALL_SOLREF, WALL_RESTITUTION, damping_ratio_for_restitution
+
+        m = self.model
+        if not hasattr(self, "_nominal"):
+            self._nominal = (m.actuator_biasprm.copy(), m.dof_frictionloss.copy(), m.pair_solref.copy())
+        bias0, fric0, solref0 = self._nominal
+        m.actuator_biasprm[:] = bias0
+        m.dof_frictionloss[:] = fric0
+        m.pair_solref[:] = solref0
+        kp = m.actuator_gainprm[self._act, 0]
+        m.actuator_biasprm[self._act, 0] = kp * np.asarray(servo_bias, dtype=float)  # kp (ctrl + bias - q)
+        if rolling < 0:
+            raise ValueError(f"rolling must be >= 0, got {rolling}")
+        g = float(np.linalg.norm(m.opt.gravity))
+        mass = float(m.body("ball").mass[0])
+        for adr in self._vb[:2]:
+            m.dof_frictionloss[adr] = rolling * mass * g
+        e = WALL_RESTITUTION if restitution is None else float(restitution)
+        # A pair's solref is the mean of the ball's and the wall's (robomaze.maze.board.pair_contact_params).
+        ratio = (BALL_SOLREF[1] + damping_ratio_for_restitution(e)) / 2.0
+        walls = [i for i in range(m.npair) if mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, int(m.pair_geom2[i]))
+                 .startswith(("wall", "rim"))]
+        m.pair_solref[walls, 1] = ratio
+
     def set_holes(self, holes: Iterable[Cell]) -> None:
         self.hole_cells = tuple(holes)
         self._holes = np.array([self.geo.cell_center(c) for c in self.hole_cells]).reshape(-1, 2)
