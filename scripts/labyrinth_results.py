@@ -32,10 +32,14 @@ from robomaze.maze.board import board_geometry
 OUT = Path("envs/maze")
 ROWS = OUT / "labyrinth_results.json"
 CELL = board_geometry(_open_board((16, 16))).cell  # the env's default board: 16x16 cells on 0.30 m
-AGENTS = {"path-pd": lambda seed: path_pd,
-          "random": lambda seed: (lambda env: random_policy(env, seed=seed)),
-          "mpc": lambda seed: (lambda env: mpc_policy(env, seed=seed))}
-ORDER = ("mpc", "path-pd", "sac", "ppo", "random")
+VISION = {"obs_mode": "vision"}  # the ball's state from top-camera frames alone
+# name: (policy factory of the seed, env options)
+AGENTS = {"path-pd": (lambda seed: path_pd, None),
+          "random": (lambda seed: (lambda env: random_policy(env, seed=seed)), None),
+          "mpc": (lambda seed: (lambda env: mpc_policy(env, seed=seed)), None),
+          "path-pd-vision": (lambda seed: path_pd, VISION),
+          "mpc-vision": (lambda seed: (lambda env: mpc_policy(env, seed=seed)), VISION)}
+ORDER = ("mpc", "path-pd", "sac", "ppo", "mpc-vision", "path-pd-vision", "random")
 
 
 def wilson(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
@@ -58,9 +62,10 @@ def measure(names, seeds: int, episodes: int) -> dict:
     rows = load_rows()
     for name in names:
         t0 = time.perf_counter()
-        runs = [evaluate(AGENTS[name](s), seed=s, episodes=episodes) for s in range(seeds)]
+        make, env_kwargs = AGENTS[name]
+        runs = [evaluate(make(s), seed=s, episodes=episodes, env_kwargs=env_kwargs) for s in range(seeds)]
         rows[name] = {"runs": runs, "wall_s": time.perf_counter() - t0, "seeds": seeds, "episodes": episodes,
-                      "load_1min": os.getloadavg()[0], "learns": False}
+                      "load_1min": os.getloadavg()[0], "learns": False, "env_options": env_kwargs}
         print(name, [(r["completion_rate"], r["fell_rate"], r["completion_time_s"]) for r in runs], flush=True)
         ROWS.write_text(json.dumps(rows, indent=1))
     return rows
@@ -176,6 +181,9 @@ def page(rows: dict, args) -> None:
         "- `sac`, `ppo` (`robomaze.agents.labyrinth_sb3`): SB3 on the ball's velocity, the tilt, the ball's",
         "  offset in its cell, the next 5 waypoints and a 5x5 patch of walls and holes around the ball.",
         "- `random`: uniform tilt rates, the floor.",
+        "- `*-vision` rows: the same agent on `obs_mode=\"vision\"`: the ball's position, velocity and the",
+        "  waypoints from 320x240 top-camera frames alone (issue 11's pipeline and Kalman tracker); the tilt is",
+        "  the servos' reading; mpc still reads the walls and holes from the env (what it would read off the board).",
         "",
     ]
     learners = [k for k in ("sac", "ppo") if k in rows]
@@ -206,8 +214,9 @@ def page(rows: dict, args) -> None:
         "",
         "## Not built yet",
         "",
-        "- `obs_mode=\"vision\"` (issue 11's tracker) and a native vectorised form (MuJoCo rollout over many",
-        "  boards); scripts/bench_labyrinth.py reports Gymnasium's SyncVectorEnv as the baseline to beat.",
+        "- A native vectorised form (MuJoCo rollout over many boards); scripts/bench_labyrinth.py reports",
+        "  Gymnasium's SyncVectorEnv as the baseline to beat.",
+        "- Reading the holes from the frames in vision mode (the pipeline reads walls, start and goal).",
         "- 5 training seeds for the learners, and the issue's 1.2 M-step SAC budget (the `long` preset).",
         "",
     ]

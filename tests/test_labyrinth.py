@@ -197,3 +197,34 @@ def test_variation_draws_a_board_per_episode_and_is_off_by_default():
     assert not np.array_equal(a[: len(plain)], plain[: len(a)])  # the draw changes the physics
     with pytest.raises(ValueError, match="unknown variation key"):
         LabyrinthEnv(POCKET, variation={"wobble": 1.0})
+
+
+def test_vision_mode_tracks_the_ball_from_frames_alone():
+    from robomaze.agents.labyrinth import path_pd
+
+    layout = labyrinth_text(*_small_board())
+    env = LabyrinthEnv(layout, obs_mode="vision", max_steps=80)
+    truth = LabyrinthEnv(layout, max_steps=80)
+    obs, info = env.reset(seed=0)
+    tobs, _ = truth.reset(seed=0)
+    act = path_pd(env)
+    errs, seen = [], 0
+    for _ in range(80):
+        a = act(obs)
+        obs, r, term, trunc, info = env.step(a)
+        tobs, *_ = truth.step(a)  # the same physics: vision changes only the observation
+        errs.append(np.hypot(*(obs["ball_xy"] - info["ball_xy"])))
+        seen += info["ball_seen"]
+        if term or trunc:
+            break
+    assert info["vision_error"] is None and seen >= 0.9 * len(errs)
+    assert np.median(errs) < 0.1 * env.world.geo.cell and max(errs) < 0.3 * env.world.geo.cell
+    assert term and not info["fell"]  # path-pd on the camera's estimate still finishes
+    with pytest.raises(ValueError, match="unknown obs_mode"):
+        LabyrinthEnv(layout, obs_mode="pixels")
+
+
+def _small_board():
+    # 16x16 as the env's default: on coarser boards the ball is as large as a corner marker
+    maze = generate(16, seed=3, difficulty="easy")
+    return maze, place_holes(maze, 8, np.random.default_rng(0))

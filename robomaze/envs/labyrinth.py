@@ -56,6 +56,15 @@ class LabyrinthEnv(BallMazeEnv):
     waypoint per cell, numbered from the start, corners cut to the ball's
     radius.
 
+    ``obs_mode="vision"``: the same keys, but ``ball_xy``, ``ball_vel``,
+    ``ball`` and ``waypoints`` come from ``vision_width`` x ``vision_height``
+    frames of the top camera alone (`robomaze.envs.labyrinth_vision`: issue
+    11's pipeline reads the board on the first frame, its Kalman
+    `BallTracker` follows the ball); ``tilt`` stays the servos' reading.
+    ``info["ball_seen"]`` says whether this frame showed the ball (else the
+    filter's prediction stands); reward, falls and ``info``'s other keys are
+    the simulator's truth.
+
     ## Rewards
 
     Progress along the path: ``reward_progress = (s_t+1 - s_t) / L`` with ``s``
@@ -77,7 +86,9 @@ class LabyrinthEnv(BallMazeEnv):
 
     Terminated when the ball enters the goal pocket (success) or falls into a
     hole (failure, ``info["fell"]`` True, ``info["fell_into"]`` the hole's
-    cell). Truncated after ``max_steps`` (1200 steps: 60 simulated seconds).
+    cell). Truncated after ``max_steps`` (1200 steps: 60 simulated seconds),
+    and in vision mode when the tracker has lost the ball
+    (``info["vision_error"]`` names why).
 
     ## Arguments
 
@@ -98,7 +109,8 @@ class LabyrinthEnv(BallMazeEnv):
     ``info["variation"]`` (ground truth, for evaluation only). The keys for
     macro tilts, the camera and latency do not apply here (the iCub's 30 ms
     latency is under one 50 ms control step). Off by default for now: the
-    page's measurements are on the nominal board.
+    page's measurements are on the nominal board. ``obs_mode`` ("state" or
+    "vision"), ``vision_width`` (320) and ``vision_height`` (240).
 
     Bad input raises a one-line ValueError: a hole on a wall, the start or the
     goal; more holes than free cells off the shortest path; ``lookahead`` < 1;
@@ -119,12 +131,20 @@ class LabyrinthEnv(BallMazeEnv):
                  kind: str = "perfect", difficulty: str = "hard", route: str = "longest", render_mode: str | None = None,
                  max_tilt_rate: float = 40.0, frame_skip: int = 8, goal_reward: float = 1.0, fall_cost: float = 1.0,
                  time_cost: float = 0.001, board_size: float = 0.30, timestep: float = TIMESTEP,
-                 max_steps: int = 1200, variation: Any = False):
+                 max_steps: int = 1200, variation: Any = False, obs_mode: str = "state",
+                 vision_width: int = 320, vision_height: int = 240):
         if isinstance(lookahead, bool) or int(lookahead) != lookahead or lookahead < 1:
             raise ValueError(f"lookahead must be an integer >= 1, got {lookahead!r}")
         if route not in ROUTES:
             raise ValueError(f"unknown route {route!r}: expected one of {ROUTES}")
         self.route = route
+        if obs_mode not in ("state", "vision"):
+            raise ValueError(f"unknown obs_mode {obs_mode!r}: expected 'state' or 'vision'")
+        if obs_mode == "vision" and not (16 <= int(vision_width) <= 1280 and 16 <= int(vision_height) <= 960):
+            raise ValueError(f"vision frames must be 16x16 .. 1280x960 pixels, got {vision_width}x{vision_height}")
+        self.lab_obs_mode, self.vision_size = obs_mode, (int(vision_width), int(vision_height))
+        self._eyes = None
+        self._seen: PathTracker | None = None  # the path tracked from what the camera shows (vision mode)
         if fall_cost < 0:
             raise ValueError(f"fall_cost must be >= 0, got {fall_cost}")
         text_holes = None
@@ -204,7 +224,24 @@ class LabyrinthEnv(BallMazeEnv):
         self.tracker.update(obs["ball_xy"])
         obs["waypoints"] = self.tracker.ahead(self.lookahead)
         info.update(self._lab_info())
+        if self.lab_obs_mode == "vision":
+            from robomaze.envs.labyrinth_vision import BallEyes
+
+            self._eyes = BallEyes(self.world, *self.vision_size, fps=1.0 / self.dt)
+            self._seen = PathTracker(self.tracker.points)
+            xy, vel = self._eyes.start()  # a board the pipeline cannot read raises its VisionError here
+            self._seen_obs(obs, xy, vel)
+            info.update(ball_seen=True, vision_error=None)
         return obs, info
+
+    def _seen_obs(self, obs: dict, xy, vel) -> None:
+        # The ball's keys and the waypoints from the camera's estimate; the tilt is proprioception.
+        cell = self.world.geo.cell_of(xy)
+        self._last_seen = (xy, vel)
+        obs["ball_xy"], obs["ball_vel"] = xy, vel
+        obs["ball"] = np.array(cell, dtype=np.int64)
+        self._seen.update(xy)
+        obs["waypoints"] = self._seen.ahead(self.lookahead)
 
     def step(self, action):
         if self.world is not None and getattr(self.world, "fell", False):
@@ -222,6 +259,17 @@ class LabyrinthEnv(BallMazeEnv):
             term, trunc, r_fall = True, False, -self.fall_cost
         obs["waypoints"] = tr.ahead(self.lookahead)
         info.update(self._lab_info(), reward_progress=r_prog, reward_fall=r_fall)
+        if self.lab_obs_mode == "vision":
+            from robomaze.envs.labyrinth_vision import VisionError
+
+            try:
+                xy, vel, seen = self._eyes.read()
+                self._seen_obs(obs, xy, vel)
+                info.update(ball_seen=seen, vision_error=None)
+            except VisionError as exc:  # the tracker lost the ball: no observation to give, so the episode ends
+                trunc = trunc or not term
+                self._seen_obs(obs, *self._last_seen)  # the last estimate, never the true position
+                info.update(ball_seen=False, vision_error=f"{exc.reason}: {exc}")
         return obs, info["reward_goal"] + info["reward_step"] + r_prog + r_fall, term, trunc, info
 
     def _lab_info(self) -> dict:
