@@ -192,17 +192,45 @@ def page(rows: dict, args) -> None:
                   "simulated hours](labyrinth_curve.png)", ""]
         for k in learners:
             r = rows[k]
-            lines += [f"`{k}`: `{r['command']}`; {r['steps']:,} env steps = {r['sim_hours']:.2f} simulated hours "
-                      f"in {r['train_wall_s'] / 60:.1f} min of one core ({r['steps'] / r['train_wall_s']:.0f} "
+            stop = " (stopped by --max-wall-s before the budget)" if r.get("stopped_early") else ""
+            lines += [f"`{k}`: `{r['command']}`; {r['steps']:,} env steps{stop} = {r['sim_hours']:.2f} simulated "
+                      f"hours in {r['train_wall_s'] / 60:.1f} min of one core ({r['steps'] / r['train_wall_s']:.0f} "
                       f"steps/s, load {r['load_1min']:.1f} at the start), hyperparameters {r['hp']}; each curve "
                       f"point evaluates the policy of that moment on the first {r['curve'][0]['episodes']} "
                       "evaluation mazes (monitoring only: no checkpoint is chosen by it).", ""]
+    if "sac" in rows:
+        r = rows["sac"]
+        lines += [f"The issue's sac target (>= 90 % of unseen mazes) is **not met**: after {r['steps']:,} steps "
+                  f"({r['sim_hours']:.2f} simulated hours; CyberRunner learned in about 1.2 M steps, 6 hours) sac "
+                  "completes none of the evaluation mazes. The 1.2 M-step run is the `long` preset "
+                  "(about 6 h of one core at the rate above), not run here; one training seed, not five.", ""]
     if "sac" not in rows:
         lines += ["`sac` and `ppo` are built and smoke-tested, but not measured here (no row above: n/a).", ""]
     vids = sorted(p.name for p in OUT.glob("labyrinth_*.mp4"))
     if vids:
         lines += ["## Video", ""] + [f"- [{v}]({v}): the first evaluation maze (reset seed {EVAL_SEED0}), "
                                      "eye camera, holes drawn as dark purple discs." for v in vids] + [""]
+    bench = OUT / "labyrinth_bench.json"
+    if bench.exists():
+        b = json.loads(bench.read_text())
+        lab, peer = b["labyrinth"], b["pointmaze"]
+        lines += ["## Speed", "",
+                  "`python scripts/bench_labyrinth.py --seconds 5 --vec 8 --json envs/maze/labyrinth_bench.json` "
+                  "(PointMaze from gymnasium-robotics 1.4.2 in a venv with the same MuJoCo 4.1.0; the two envs' "
+                  f"timed chunks interleaved; load average {b['load_1min']:.1f} at the start, above the 2.5 this "
+                  "machine's figures are trusted at, so both absolute rates are lower bounds):", "",
+                  "| | Labyrinth-v0 16x16, 8 holes | PointMaze_Large-v3 |", "|---|---|---|",
+                  f"| simulated s / wall s | {lab['sim_s_per_wall_s']:.1f} | "
+                  + (f"{peer['sim_s_per_wall_s']:.1f} |" if isinstance(peer, dict) else "not installed |"),
+                  f"| env steps / s | {lab['env_steps_per_s']:.0f} (dt {lab['dt']} s) | "
+                  + (f"{peer['env_steps_per_s']:.0f} (dt {peer['dt']} s) |" if isinstance(peer, dict) else "- |"),
+                  ""]
+        if b.get("speed_ratio"):
+            lines += [f"Ratio {b['speed_ratio']:.2f}x in simulated time (target >= 2x). A reset that generates a "
+                      f"maze and places holes costs {1000 * b['reset_generate_s']:.0f} ms. Gymnasium's "
+                      f"SyncVectorEnv of {b['sync_vector']['num_envs']} copies: "
+                      f"{b['sync_vector']['env_steps_per_s']:.0f} env steps/s in all (measured after, not "
+                      "interleaved); no native vectorised form is built.", ""]
     lines += [
         "## Simplifications",
         "",
