@@ -202,8 +202,9 @@ def page(rows: dict, args) -> None:
         r = rows["sac"]
         lines += [f"The issue's sac target (>= 90 % of unseen mazes) is **not met**: after {r['steps']:,} steps "
                   f"({r['sim_hours']:.2f} simulated hours; CyberRunner learned in about 1.2 M steps, 6 hours) sac "
-                  "completes none of the evaluation mazes. The 1.2 M-step run is the `long` preset "
-                  "(about 6 h of one core at the rate above), not run here; one training seed, not five.", ""]
+                  f"completes {summary(r)['done']} of the {summary(r)['n']} evaluation mazes. The 1.2 M-step run is the "
+                  f"`long` preset (about {1.2e6 / (r['steps'] / r['train_wall_s']) / 3600:.0f} h of one core at the "
+                  "rate above), not run here; one training seed, not five.", ""]
     if "sac" not in rows:
         lines += ["`sac` and `ppo` are built and smoke-tested, but not measured here (no row above: n/a).", ""]
     vids = sorted(p.name for p in OUT.glob("labyrinth_*.mp4"))
@@ -236,9 +237,10 @@ def page(rows: dict, args) -> None:
         "",
         "- Holes are a capture rule, not cutouts in the MuJoCo floor: the ball rolls over a flat floor",
         "  and the episode ends when its centre's track meets a hole's disc. Frames draw the disc.",
-        "- The board is BallMaze-v0's nominal one; issue 9's per-episode physics variation (built for",
-        "  IcubMaze-v0) is not applied here yet, so the mpc's nominal model differs from the board only by",
-        "  its simplifications (point ball, fitted servo, no board-rotation forces), not by drawn parameters.",
+        "- The board is BallMaze-v0's nominal one: issue 9's per-episode variation is built as the option",
+        "  `variation=True` (a servo zero bias per axis, a Coulomb rolling resistance, the walls' restitution,",
+        "  drawn per episode) but is off by default and not measured here, so the mpc's nominal model differs",
+        "  from the board only by its simplifications (point ball, fitted servo, no board-rotation forces).",
         "",
         "## Not built yet",
         "",
