@@ -147,20 +147,20 @@ def page(rows: dict, args) -> None:
         lines += [f"Median waypoint-path length L over these mazes: {length * 1000:.0f} mm ({length / CELL:.0f} "
                   f"cells of {CELL * 1000:.2f} mm); the previous page, with the generator's tilt-MDP start and goal "
                   "(`route=\"generator\"`), had 165 mm.", ""]
-    lines += ["| agent | completion_rate (95 % CI) | fell_rate (95 % CI) | completion_time_s (median) "
+    lines += ["| agent | N | completion_rate (95 % CI) | fell_rate (95 % CI) | completion_time_s (median) "
               "| lower bound sqrt(2L/a) (median) | path_deviation_m | training | eval wall s |",
-              "|---|---|---|---|---|---|---|---|"]
+              "|---|---|---|---|---|---|---|---|---|"]
     for name, s in sums.items():
         row = rows[name]
         train = "none" if not row.get("learns") else (
             f"{row['steps']:,} steps ({row['sim_hours']:.2f} sim h), {row['train_wall_s'] / 60:.0f} min, "
             f"train seeds {row['split']['train_seeds'][0]}..{row['split']['train_seeds'][1]}")
-        lines.append(f"| {name} | {s['done'] / s['n']:.2f} ({s['ci'][0]:.2f}-{s['ci'][1]:.2f}) | "
+        lines.append(f"| {name} | {s['n']} | {s['done'] / s['n']:.2f} ({s['ci'][0]:.2f}-{s['ci'][1]:.2f}) | "
                      f"{s['fell'] / s['n']:.2f} ({s['fci'][0]:.2f}-{s['fci'][1]:.2f}) | {fmt(s['time'])} | "
                      f"{fmt(s['bound'])} | {s['dev'] * 1000:.1f} mm | {train} | {row['wall_s']:.0f} |")
     lines += [
         "",
-        f"N = {next(iter(sums.values()))['n'] if sums else 0} mazes per agent; 95 % CIs are Wilson intervals.",
+        "N: evaluation mazes per agent (the first `episodes` of each seed); 95 % CIs are Wilson intervals.",
         "completion_time_s and the bound are medians (over seeds of each seed's median) of the completed",
         "episodes only; n/a where none completed. The bound is sqrt(2 L / a) with L the path length and",
         "a = 5/7 g sin(10 deg), the tilt limit: a ball accelerating at the steepest tilt the whole way,",
@@ -180,10 +180,15 @@ def page(rows: dict, args) -> None:
         "  oracle. Its open-loop error on the board: a tenth of a cell after 0.2 s (tests/test_labyrinth_agents.py).",
         "- `sac`, `ppo` (`robomaze.agents.labyrinth_sb3`): SB3 on the ball's velocity, the tilt, the ball's",
         "  offset in its cell, the next 5 waypoints and a 5x5 patch of walls and holes around the ball.",
-        "- `random`: uniform tilt rates, the floor.",
         "- `*-vision` rows: the same agent on `obs_mode=\"vision\"`: the ball's position, velocity and the",
         "  waypoints from 320x240 top-camera frames alone (issue 11's pipeline and Kalman tracker); the tilt is",
         "  the servos' reading; mpc still reads the walls and holes from the env (what it would read off the board).",
+    ]
+    for k in (k for k in rows if k.endswith("-vision")):
+        lines += [f"  `{k}`: `python scripts/labyrinth_results.py --agents {k} --seeds {rows[k]['seeds']} "
+                  f"--episodes {rows[k]['episodes']}`."]
+    lines += [
+        "- `random`: uniform tilt rates, the floor.",
         "",
     ]
     learners = [k for k in ("sac", "ppo") if k in rows]
@@ -205,8 +210,10 @@ def page(rows: dict, args) -> None:
                   f"completes {summary(r)['done']} of the {summary(r)['n']} evaluation mazes. The 1.2 M-step run is the "
                   f"`long` preset (about {1.2e6 / (r['steps'] / r['train_wall_s']) / 3600:.0f} h of one core at the "
                   "rate above), not run here; one training seed, not five.", ""]
-    if "sac" not in rows:
-        lines += ["`sac` and `ppo` are built and smoke-tested, but not measured here (no row above: n/a).", ""]
+    missing = [k for k in ("sac", "ppo") if k not in rows]
+    if missing:
+        lines += [" and ".join(f"`{k}`" for k in missing) + " built and smoke-tested (tests/test_labyrinth_agents.py), "
+                  "but not measured here: no row above (n/a, not 0).", ""]
     vids = sorted(p.name for p in OUT.glob("labyrinth_*.mp4"))
     if vids:
         lines += ["## Video", ""] + [f"- [{v}]({v}): the first evaluation maze (reset seed {EVAL_SEED0}), "
