@@ -117,3 +117,114 @@ def test_registered():
     env = gym.make("robomaze/Labyrinth-v0", size=10, difficulty="easy", holes=2)
     obs, info = env.reset(seed=3)
     assert len(info["holes"]) == 2 and env.observation_space.contains(obs)
+
+
+def test_holes_are_drawn_in_rendered_frames_only():
+    from robomaze.maze.labyrinth import HOLE_RGBA
+
+    maze, holes = parse_labyrinth(POCKET)
+    plain, holed = LabyrinthWorld(maze), LabyrinthWorld(maze)
+    holed.set_holes(holes)
+    a, b = plain.render("top", 96, 96), holed.render("top", 96, 96)
+    diff = np.any(a != b, axis=2)
+    assert diff.any() and diff.mean() < 0.05  # one small disc, nothing else changed
+    hole_px = b[diff].astype(float).mean(axis=0)
+    assert np.abs(hole_px - 255 * np.array(HOLE_RGBA[:3])).max() < 60  # dark purple, not the floor's yellow
+    assert plain.model.ngeom == holed.model.ngeom  # the physics model is the plain board's
+
+
+def test_longest_route_spans_the_maze_diameter():
+    from robomaze.maze.labyrinth import longest_route
+
+    maze = generate(16, seed=4, difficulty="hard")
+    lr = longest_route(maze.walls)
+    free = [(r, c) for r in range(16) for c in range(16) if not maze.walls[r, c]]
+    diameter = max(int(maze.bfs_distances(cell).max()) for cell in free)
+    assert len(lr.shortest_path()) - 1 == diameter >= len(maze.shortest_path()) - 1
+    env = LabyrinthEnv(route="generator")
+    _, info_gen = env.reset(seed=5)
+    env_long = LabyrinthEnv()
+    _, info_long = env_long.reset(seed=5)
+    assert info_long["path_length"] > info_gen["path_length"]
+    with pytest.raises(ValueError, match="unknown route"):
+        LabyrinthEnv(route="shortest")
+
+
+def test_one_call_far_from_holes_changes_no_trajectory_and_no_fall(monkeypatch):
+    def run():
+        env = LabyrinthEnv(max_steps=400)
+        rng = np.random.default_rng(0)
+        out = []
+        for seed in (0, 1):
+            obs, info = env.reset(seed=seed)
+            for _ in range(400):
+                obs, r, term, trunc, info = env.step(rng.uniform(-1, 1, 2).astype(np.float32))
+                out.append((*obs["ball_xy"], info["fell"], term and not info["fell"]))
+                if term or trunc:
+                    break
+        return np.array(out, dtype=float)
+
+    fast = run()
+    monkeypatch.setattr(LabyrinthWorld, "_holes_out_of_reach", lambda self, x, y, n: False)
+    slow = run()  # every physics step tested on its own segment
+    assert fast[:, 2].sum() >= 1  # random tilts dropped the ball at least once: the rule was exercised
+    np.testing.assert_array_equal(fast[:, 2:], slow[:, 2:])  # the same falls and captures, step for step
+    # The same track, except where the goal captured the ball: the goal's own segment test then runs on the
+    # whole control step (BallMaze-v0's rule), so the ball is put into the pocket a few steps apart.
+    live = fast[:, 3] == 0
+    np.testing.assert_array_equal(fast[live, :2], slow[live, :2])
+
+
+def test_variation_draws_a_board_per_episode_and_is_off_by_default():
+    def track(env, seed):
+        obs, info = env.reset(seed=seed)
+        xs = []
+        for _ in range(20):
+            obs, r, term, trunc, info = env.step(np.array([0.5, 0.3], dtype=np.float32))
+            xs.append(obs["ball_xy"])
+            if term or trunc:
+                break
+        return np.array(xs), info
+
+    plain, info0 = track(LabyrinthEnv(POCKET), 0)
+    assert info0["variation"] is None
+    env = LabyrinthEnv(POCKET, variation=True)
+    a, info_a = track(env, 0)
+    b, info_b = track(env, 1)
+    again, info_again = track(LabyrinthEnv(POCKET, variation=True), 0)
+    assert info_a["variation"] != info_b["variation"]  # a new board each episode
+    np.testing.assert_array_equal(a, again)  # drawn from the env's seeded np_random
+    assert not np.array_equal(a[: len(plain)], plain[: len(a)])  # the draw changes the physics
+    with pytest.raises(ValueError, match="unknown variation key"):
+        LabyrinthEnv(POCKET, variation={"wobble": 1.0})
+
+
+def test_vision_mode_tracks_the_ball_from_frames_alone():
+    from robomaze.agents.labyrinth import path_pd
+
+    layout = labyrinth_text(*_small_board())
+    env = LabyrinthEnv(layout, obs_mode="vision", max_steps=80)
+    truth = LabyrinthEnv(layout, max_steps=80)
+    obs, info = env.reset(seed=0)
+    tobs, _ = truth.reset(seed=0)
+    act = path_pd(env)
+    errs, seen = [], 0
+    for _ in range(80):
+        a = act(obs)
+        obs, r, term, trunc, info = env.step(a)
+        tobs, *_ = truth.step(a)  # the same physics: vision changes only the observation
+        errs.append(np.hypot(*(obs["ball_xy"] - info["ball_xy"])))
+        seen += info["ball_seen"]
+        if term or trunc:
+            break
+    assert info["vision_error"] is None and seen >= 0.9 * len(errs)
+    assert np.median(errs) < 0.1 * env.world.geo.cell and max(errs) < 0.3 * env.world.geo.cell
+    assert term and not info["fell"]  # path-pd on the camera's estimate still finishes
+    with pytest.raises(ValueError, match="unknown obs_mode"):
+        LabyrinthEnv(layout, obs_mode="pixels")
+
+
+def _small_board():
+    # 16x16 as the env's default: on coarser boards the ball is as large as a corner marker
+    maze = generate(16, seed=3, difficulty="easy")
+    return maze, place_holes(maze, 8, np.random.default_rng(0))
