@@ -32,6 +32,11 @@ EXPLORERS = ("nearest-frontier", "information-gain", "cost-utility", "random-fro
 LAMBDAS = (0.5, 1.0, 2.0, 4.0, 8.0)
 
 
+# rows of an older world are ignored (and not resumed): 2 = p_occ 0.7 (z_hit), the saturation-only
+# stop, runs past the stop
+ROW_VERSION = 2
+
+
 def _key(r):
     return f"{r['agent']}|{r.get('lam', '')}|{r['kind']}|{r['map']}|{r['seed']}"
 
@@ -48,17 +53,31 @@ def _episode(task):
     kw = {"seed": seed} if cls is RandomFrontier else {}
     if lam is not None:
         kw["lam"] = lam
-    env = gym.make("robomaze/Explore-v0", map_kind=kind)
+    # run_past_stop: the row is the stopped episode's (identical up to the stop, tested), and the
+    # run goes on to 99 % coverage / no frontier / the budget so that T90 is the explorer's even
+    # where the stop rule ends the episode below 90 %
+    env = gym.make("robomaze/Explore-v0", map_kind=kind, run_past_stop=True)
     row = run_episode(cls(**kw), env, seed=seed * 7919 + i, map_seed=TEST_MAP_SEED + i, keep_curve=True)
     env.close()
     return _row(row, agent, lam, kind, i, seed)
 
 
 def _row(row, agent, lam, kind, i, seed):
+    from robomaze.explore.metrics import path_to
+
     curve = row.pop("curve")
     p, c = np.asarray(curve["path_m"]), np.asarray(curve["coverage"])
     idx = np.clip(np.searchsorted(p, GRID, side="right") - 1, 0, len(c) - 1)
-    row.update(agent=agent, lam=lam, kind=kind, map=i, seed=seed, curve=[round(float(v), 4) for v in c[idx]])
+    at = row.pop("at_stop", "absent")
+    if at != "absent":  # a run past the stop: the row holds the stopped episode, plus the run's whole curve
+        run = {f"run_{k}": row[k] for k in ("coverage", "path_m", "stop_reason")}
+        for level in (90, 95, 99):
+            run[f"run_t{level}_m"] = path_to(p, c, level / 100)
+        row = dict(at if at is not None else row, truncated=row["truncated"], decide_s=row["decide_s"],
+                   map_seed=row["map_seed"], seed=row["seed"])
+        row.pop("curve_len", None)
+        row.update(run, rule_fired=at is not None)
+    row.update(version=ROW_VERSION, agent=agent, lam=lam, kind=kind, map=i, seed=seed, curve=[round(float(v), 4) for v in c[idx]])
     for k, v in list(row.items()):
         if isinstance(v, float) and math.isnan(v):
             row[k] = None
@@ -69,39 +88,54 @@ def _existing():
     """Rows of runs.jsonl, or of the committed runs.jsonl.gz when the plain file is absent."""
     import gzip
 
+    rows = []
     if os.path.exists(RUNS):
         with open(RUNS) as fh:
-            return [json.loads(line) for line in fh if line.strip()]
-    if os.path.exists(RUNS + ".gz"):
+            rows = [json.loads(line) for line in fh if line.strip()]
+    elif os.path.exists(RUNS + ".gz"):
         with gzip.open(RUNS + ".gz", "rt") as fh:
-            return [json.loads(line) for line in fh if line.strip()]
-    return []
+            rows = [json.loads(line) for line in fh if line.strip()]
+    return [r for r in rows if r.get("version") == ROW_VERSION]
 
 
-def _run_tasks(tasks, workers):
+def _run_tasks(tasks, workers, max_minutes=None):
+    import time
+
     done = {_key(r) for r in _existing()}
     todo = [t for t in tasks if f"{t[0]}|{'' if t[1] is None else t[1]}|{t[2]}|{t[3]}|{t[4]}" not in done]
     print(f"{len(todo)} episodes to run ({len(tasks) - len(todo)} already in {RUNS})", flush=True)
     os.makedirs(OUT, exist_ok=True)
-    with ProcessPoolExecutor(max_workers=workers) as pool, open(RUNS, "a") as fh:
-        for n, row in enumerate(pool.map(_episode, todo, chunksize=4), 1):
+    t0, cpu0 = time.time(), time.process_time()
+    with open(RUNS, "a") as fh:
+        if workers == 1:  # in process, so that --max-minutes can stop between episodes (resume later)
+            rows = map(_episode, todo)
+        else:
+            pool = ProcessPoolExecutor(max_workers=workers)
+            rows = pool.map(_episode, todo, chunksize=4)
+        for n, row in enumerate(rows, 1):
             fh.write(json.dumps(row) + "\n")
             fh.flush()
             if n % 50 == 0:
-                print(f"  {n}/{len(todo)}", flush=True)
+                print(f"  {n}/{len(todo)} ({time.time() - t0:.0f} s wall, {time.process_time() - cpu0:.0f} s CPU)",
+                      flush=True)
+            if max_minutes is not None and time.time() - t0 > 60 * max_minutes:
+                print(f"stopped after {n} episodes at --max-minutes {max_minutes}; run again to resume", flush=True)
+                break
+        if workers != 1:
+            pool.shutdown(cancel_futures=True)
 
 
 def cmd_run(args):
     from robomaze.explore import KINDS
 
     tasks = [(a, None, k, i, s) for s in range(args.seeds) for k in KINDS for i in range(args.maps) for a in EXPLORERS]
-    _run_tasks(tasks, args.workers)
+    _run_tasks(tasks, args.workers, args.max_minutes)
 
 
 def cmd_sweep(args):
     tasks = [("cost-utility", lam, k, i, s) for s in range(args.seeds) for k in ("cave", "office")
              for i in range(args.maps) for lam in LAMBDAS]
-    _run_tasks(tasks, args.workers)
+    _run_tasks(tasks, args.workers, args.max_minutes)
 
 
 def cmd_ppo(args):
@@ -485,7 +519,8 @@ def main(argv=None):
         q = sub.add_parser(name)
         q.add_argument("--maps", type=int, default=20 if name == "run" else 10)
         q.add_argument("--seeds", type=int, default=5 if name == "run" else 1)
-        q.add_argument("--workers", type=int, default=2)
+        q.add_argument("--workers", type=int, default=1)  # one core: the machine's heavy-slot rule
+        q.add_argument("--max-minutes", type=float, default=None)
     q = sub.add_parser("ppo")
     q.add_argument("--budget", type=int, default=20_000)
     q.add_argument("--maps", type=int, default=5)

@@ -173,11 +173,29 @@ def test_stop_rule_saturates_on_a_known_map_and_ignores_sealed_rock():
     assert w.end_decision() == "saturated"
 
 
-def test_ric_rule_stops_when_actions_add_nothing():
+def test_ric_rule_stops_when_actions_add_nothing_only_when_switched_on():
     walls, _ = load_map(BOX)
-    w = ExploreWorld(walls, rng=np.random.default_rng(0), start=(14, 14), ric_window=3, p_sat=0.001)
-    for _ in range(100):
+    for threshold, last in ((5e-3, "ric"), (0.0, None)):  # 0: off, the default (a planner test, not a stop)
+        w = ExploreWorld(walls, rng=np.random.default_rng(0), start=(14, 14), ric_window=3, p_sat=0.001,
+                         ric_threshold=threshold)
+        for _ in range(100):
+            w.scan()
+        assert w.end_decision() is None  # the first decision gathered everything so far
+        reasons = [w.end_decision() for _ in range(3)]
+        assert reasons[-1] == last
+    # where the reference rule (30 decisions, 5e-3) would have fired is recorded though it is off
+    assert w.ric_would_stop is None
+    for _ in range(30):
+        assert w.end_decision() is None
+    assert w.ric_would_stop is not None and w.ric_would_stop[1] == w.coverage()
+
+
+def test_inverse_model_clears_free_cells_in_front_of_a_wall():
+    # a long scan series in front of a straight wall: the cells before the face end free,
+    # the face occupied (with p_occ 0.9 the noise-shortened hits made the front cells occupied)
+    walls = np.zeros((40, 40), bool)
+    walls[:, 30:] = True
+    w = ExploreWorld(walls, rng=np.random.default_rng(0), start=(20, 20))
+    for _ in range(400):
         w.scan()
-    assert w.end_decision() is None  # the first decision gathered everything so far
-    reasons = [w.end_decision() for _ in range(3)]
-    assert reasons[-1] == "ric"
+    assert w.free[12:28, 29].all() and w.occupied[12:28, 30].mean() > 0.5

@@ -123,3 +123,18 @@ def test_run_one_row_through_the_catalog():
     row = run_one("robomaze/Explore-v0", "nearest-frontier", 0, None, n_maps=1, kinds=("open",))
     m = row["metrics"]
     assert m["episodes"] == 1 and 0.5 < m["coverage"] <= 1 and "auc_open" in m and row["budget"] == 0
+
+
+def test_run_past_stop_keeps_the_stopped_episode_and_goes_on():
+    kw = dict(map_kind="office", max_moves=1500)
+    stopped = run_episode(NearestFrontier(), gym.make("robomaze/Explore-v0", **kw), seed=3, map_seed=7)
+    past = run_episode(NearestFrontier(), gym.make("robomaze/Explore-v0", run_past_stop=True, **kw), seed=3,
+                       map_seed=7)
+    assert stopped["stop_reason"] == "saturated"  # this office map stops on the rule
+    at = past["at_stop"]
+    for key in ("coverage", "path_m", "auc", "map_accuracy", "decisions", "stop_reason", "premature_stop"):
+        assert at[key] == stopped[key], key
+    assert past["stop_reason"] != "saturated" and past["path_m"] > stopped["path_m"]
+    assert past["coverage"] >= stopped["coverage"]
+    with pytest.raises(ValueError, match="run_past_stop"):
+        gym.make("robomaze/Explore-v0", run_past_stop=1)

@@ -124,6 +124,8 @@ def run_episode(policy: Callable, env: gym.Env, *, seed: int, map_seed: int, kee
     row = dict(info["metrics"], truncated=bool(trunc), decide_s=decide, map_seed=int(map_seed), seed=int(seed))
     if keep_curve:
         row["curve"] = info["curve"]
+    if "metrics_at_stop" in info:  # an env with run_past_stop=True
+        row["at_stop"] = info["metrics_at_stop"]
     return row
 
 

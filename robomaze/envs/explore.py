@@ -82,14 +82,16 @@ class ExploreEnv(gym.Env):
 
     ## Episode End
 
-    Terminated by the stop rule (the same for every explorer): the mean entropy
-    over the cells the robot can still observe (within ``z_max`` of known free
-    space, less unknown interior rock sealed off by known walls) falls to
-    H(``p_sat``) ("saturated"), or the mean relative information contribution of
-    the last ``ric_window`` actions (each action's entropy reduction over all
-    the information gathered before it) falls below ``ric_threshold`` ("ric");
-    also when coverage (known free area / true free area) reaches 99 %
-    ("covered") or, in goal mode, when no frontier is reachable
+    Terminated by the stop rule (the same for every explorer), the lecture's
+    map-saturation corollary: the mean entropy over the cells the robot can
+    still observe (within ``z_max`` of known free space, less unknown interior
+    rock sealed off by known walls) falls to H(``p_sat``) ("saturated"). The
+    relative information contribution (each action's entropy reduction over all
+    the information gathered before it) is the lecture's test for when to stop
+    *planning*, not the mission; with ``ric_threshold`` > 0 it also ends the
+    episode when its mean over the last ``ric_window`` actions falls below the
+    threshold ("ric"). Also terminated when coverage (known free area / true
+    free area) reaches 99 % ("covered") or, in goal mode, when no frontier is reachable
     ("no_frontier"). Truncated after ``max_steps`` actions or ``max_moves`` cell
     moves. ``info["stop_reason"]`` names the end and the final ``info`` holds
     ``metrics`` (coverage, t90_m, t99_m, auc, map_accuracy, path_m,
@@ -105,11 +107,14 @@ class ExploreEnv(gym.Env):
     ``sigma_hit`` (0.05) m; ``z_hit`` (0.7), ``z_short`` (0.2), ``z_rand``
     (0.05), ``z_fail`` (0.05): beam-model weights (only z_hit and sigma_hit are
     the reference's); ``p_sat`` (0.05); ``ric_window`` (30); ``ric_threshold``
-    (0.005); ``mode`` ("goal"; or "step"); ``n_candidates`` (32); ``min_frontier`` (10)
+    (0.0: off; the reference's planner setting is 0.005); ``mode`` ("goal"; or "step"); ``n_candidates`` (32); ``min_frontier`` (10)
     cells: smaller frontier clusters are listed after the larger ones; ``crop`` (64)
     cells; ``path_cost`` (1.0) bits per metre; ``max_steps`` (4000) actions;
     ``max_moves`` (4000) cell moves; ``max_macro_moves`` (400); ``start``
-    (None; a (row, col) cell); ``render_mode`` (None, or "rgb_array").
+    (None; a (row, col) cell); ``run_past_stop`` (False; an evaluation switch:
+    True runs on past the stop rule to the other ends, and the final ``info``
+    adds ``metrics_at_stop``, the metrics where the stop rule fired, None if it
+    never did; the episode up to that point is the stopped one's); ``render_mode`` (None, or "rgb_array").
 
     ## Version History
 
@@ -121,10 +126,11 @@ class ExploreEnv(gym.Env):
     def __init__(self, map_kind: str = "cave", map: str | None = None, map_scale: int = 1, size_m: float = 20.0,
                  cell_size: float = 0.2, beams: int = 10, fov: float = 2 * math.pi, z_max: float = 5.0,
                  sigma_hit: float = 0.05, z_hit: float = 0.7, z_short: float = 0.2, z_rand: float = 0.05,
-                 z_fail: float = 0.05, p_sat: float = 0.05, ric_window: int = 30, ric_threshold: float = 5e-3,
+                 z_fail: float = 0.05, p_sat: float = 0.05, ric_window: int = 30, ric_threshold: float = 0.0,
                  mode: str = "goal", n_candidates: int = 32, min_frontier: int = 10, crop: int = 64, path_cost: float = 1.0,
                  max_steps: int = 4000, max_moves: int = 4000, max_macro_moves: int = 400,
-                 start: tuple[int, int] | None = None, render_mode: str | None = None):
+                 start: tuple[int, int] | None = None, run_past_stop: bool = False,
+                 render_mode: str | None = None):
         if map is None and map_kind not in KINDS:
             raise ValueError(f"map_kind must be one of {KINDS}, got {map_kind!r}")
         if mode not in MODES:
@@ -150,6 +156,9 @@ class ExploreEnv(gym.Env):
         self.min_frontier = int(min_frontier)
         self.path_cost = float(path_cost)
         self.max_steps, self.max_moves, self.max_macro_moves = int(max_steps), int(max_moves), int(max_macro_moves)
+        if not isinstance(run_past_stop, bool):
+            raise ValueError(f"run_past_stop must be a bool, got {run_past_stop!r}")
+        self.run_past_stop = run_past_stop
         self.render_mode = render_mode
         self.fixed_walls, self.fixed_start = None, None
         if map is not None:
@@ -234,6 +243,7 @@ class ExploreEnv(gym.Env):
                                   ric_window=self.ric_window, ric_threshold=self.ric_threshold,
                                   rng=self.np_random, start=start)
         self._steps = 0
+        self._at_stop = None  # run_past_stop: the metrics where the stop rule fired
         self._last_target = None
         self._refresh()
         return self._obs(), self._info()
@@ -261,6 +271,10 @@ class ExploreEnv(gym.Env):
             info_extra["move"] = w.move(a)
         self._steps += 1
         reason = w.end_decision()
+        if reason in ("saturated", "ric") and self.run_past_stop:
+            if self._at_stop is None:  # the stopped episode would end here: keep its metrics, go on
+                self._at_stop = dict(episode_metrics(w, reason, self._steps), curve_len=len(w.curve_cov))
+            reason = None
         if reason is None and w.coverage() >= 0.99:
             reason = "covered"
         self._refresh()
@@ -274,6 +288,8 @@ class ExploreEnv(gym.Env):
         info.update(info_extra, reward_info=r_info, reward_path=r_path, stop_reason=reason)
         if terminated or truncated:
             info["metrics"] = episode_metrics(w, reason, self._steps)
+            if self.run_past_stop:
+                info["metrics_at_stop"] = self._at_stop
             info["curve"] = {"path_m": list(map(float, w.curve_path)), "coverage": list(map(float, w.curve_cov))}
         return self._obs(), float(r_info + r_path), terminated, truncated, info
 

@@ -34,6 +34,7 @@ def entropy(p) -> np.ndarray:
     return np.nan_to_num(h)
 
 
+RIC_WINDOW, RIC_THRESHOLD = 30, 5e-3  # the reference's planner-convergence setting (recorded, not a stop)
 P_FREE, P_OCC = 0.35, 0.65  # classification thresholds of the lecture's reference
 L_FREE, L_OCC = logit(P_FREE), logit(P_OCC)
 
@@ -61,7 +62,8 @@ class SensorModel:
     at z_max clear the cells up to z_max and mark nothing occupied, as a
     mapper cannot tell a missed return from open space. The inverse sensor
     model adds logit(``p_free``) to the cells a beam crosses and
-    logit(``p_occ``) to the cell of its end point; log-odds are clamped to
+    logit(``p_occ``) (= z_hit: an end point is an obstacle when the reading is a
+    hit) to the cell of its end point; log-odds are clamped to
     p in [``p_min``, 1 - p_min].
     """
 
@@ -75,7 +77,14 @@ class SensorModel:
     z_fail: float = 0.05
     lambda_short: float = 1.0
     p_free: float = 0.3
-    p_occ: float = 0.9
+    # An end point is a true obstacle with probability z_hit (the other readings are short,
+    # random or missed), so the inverse model's occupied probability is z_hit's 0.7. With
+    # 0.9 (logit 2.2 against the free update's -0.85) the ~42 % of wall hits whose noise
+    # (sigma 0.05 m against 0.2 m cells) ends them in the free cell before the face outweigh
+    # the beams crossing that cell: wall-adjacent free cells drifted occupied (all 535 free
+    # cells held occupied on 3 cave test maps were next to a wall) and cave coverage topped
+    # out at 94.5-94.9 % after 400-900 m of path with no stop rule (0.7: 99 % on all three).
+    p_occ: float = 0.7
     p_min: float = 0.01
 
     def check(self, cell_size: float) -> None:
@@ -117,7 +126,7 @@ class ExploreWorld:
     and, when ``start`` is None, the start cell and heading."""
 
     def __init__(self, walls: np.ndarray, *, cell_size: float = 0.2, sensor: SensorModel = SensorModel(),
-                 p_sat: float = 0.05, ric_window: int = 30, ric_threshold: float = 5e-3,
+                 p_sat: float = 0.05, ric_window: int = 30, ric_threshold: float = 0.0,
                  rng: np.random.Generator | None = None, start: tuple[int, int] | None = None,
                  heading: float | None = None):
         walls = np.asarray(walls, bool)
@@ -181,6 +190,7 @@ class ExploreWorld:
         self.curve_path = []  # path length (m) at every scan
         self.curve_cov = []  # coverage at every scan
         self.ric: list[float] = []
+        self.ric_would_stop = None  # (decision, coverage, path_m) where the reference RIC rule would fire
         self._h_decision = self.h_total
         self.scan()
 
@@ -365,16 +375,27 @@ class ExploreWorld:
         return float(self.hgrid[obs].mean()) if obs.any() else 0.0
 
     def end_decision(self) -> str | None:
-        """Close one decision (an env step): log its relative information contribution, the
-        information it gained over all gathered so far, and test the stop rule. Returns
-        'saturated' (mean observable entropy <= H(p_sat)), 'ric' (mean contribution over the
-        last ``ric_window`` decisions < ``ric_threshold``) or None."""
+        """Close one decision (an env step): log its relative information contribution (the
+        information it gained over all gathered so far) and test the stop rule.
+
+        The mission's stop rule is the lecture's map-saturation corollary: 'saturated' when
+        the mean entropy over the cells the robot can still observe falls to H(p_sat). The
+        relative information contribution is the lecture's *planner* convergence test (when
+        to stop growing the IIG tree, its "Q2: when to stop planning"), not the mission's
+        end ("Q1: when to terminate"); it ends the episode ('ric') only when
+        ``ric_threshold`` > 0 (mean over the last ``ric_window`` decisions below it).
+        Where the reference setting (30 decisions, 5e-3) would have fired is kept in
+        `ric_would_stop` either way."""
         gained = self._h_decision - self.h_total
         total = self.h0 - self.h_total
         self.ric.append(gained / total if total > 0 else 1.0)
         self._h_decision = self.h_total
+        if self.ric_would_stop is None and len(self.ric) >= RIC_WINDOW and \
+                float(np.mean(self.ric[-RIC_WINDOW:])) < RIC_THRESHOLD:
+            self.ric_would_stop = (len(self.ric), self.coverage(), self.path_m)
         if self.mean_observable_entropy() <= self.h_sat:
             return "saturated"
-        if len(self.ric) >= self.ric_window and float(np.mean(self.ric[-self.ric_window:])) < self.ric_threshold:
+        if self.ric_threshold > 0 and len(self.ric) >= self.ric_window and \
+                float(np.mean(self.ric[-self.ric_window:])) < self.ric_threshold:
             return "ric"
         return None
