@@ -25,7 +25,8 @@ import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
-OUT = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "envs", "explore")
+OUT = os.environ.get("EXPLORE_OUT") or os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))),
+                                                     "envs", "explore")  # EXPLORE_OUT: a scratch page
 RUNS = os.path.join(OUT, "runs.jsonl")
 GRID = np.arange(0.0, 402.0, 2.0)  # path lengths (m) the coverage curves are stored at
 EXPLORERS = ("nearest-frontier", "information-gain", "cost-utility", "random-frontier")
@@ -148,14 +149,18 @@ def cmd_ppo(args):
     t0 = time.time()
     model = train(seed=0, budget=args.budget)
     train_s = time.time() - t0
+    t1 = time.time()
     rows = evaluate(lambda: PPOPolicy(model), seed=0, n_maps=args.maps, env_kwargs={"mode": "step"}, keep_curve=True)
+    eval_s = time.time() - t1
     with open(RUNS, "a") as fh:
         for r in rows:
             kind, i = r.pop("kind"), r["map_seed"] - 1_000_000
             out = _row(r, "ppo", None, kind, i, 0)
-            out.update(budget=args.budget, train_s=round(train_s, 1))
+            out.update(budget=args.budget, train_s=round(train_s, 1), eval_s=round(eval_s, 1),
+                       load=round(os.getloadavg()[0], 1))
             fh.write(json.dumps(out) + "\n")
-    print(f"ppo: {len(rows)} episodes after {args.budget} steps ({train_s:.0f} s of training)")
+    print(f"ppo: {len(rows)} episodes after {args.budget} steps ({train_s:.0f} s of training, {eval_s:.0f} s of "
+          f"evaluation, load {os.getloadavg()[0]:.1f})")
 
 
 def cmd_randomstep(args):
@@ -201,11 +206,13 @@ def _by_map(rows, key):
     return [[r[key] for r in rows if r[key] is not None]]
 
 
-def _ratio_ci(rows_x, rows_nf, reps=1000, seed=0):
-    """T90(x) / T90(nearest-frontier): ratio of means over the (map, seed) pairs where both reach 90 %."""
-    nf = {(r["map"], r["seed"]): r["t90_m"] for r in rows_nf}
-    pairs = [(r["t90_m"], nf[(r["map"], r["seed"])]) for r in rows_x
-             if r["t90_m"] is not None and nf.get((r["map"], r["seed"])) is not None]
+def _ratio_ci(rows_x, rows_nf, reps=1000, seed=0, key="run_t90_m"):
+    """T90(x) / T90(nearest-frontier): ratio of means over the (map, seed) pairs where both reach 90 %
+    (``key`` run_t90_m: on the run past the stop, the explorer's own T90; t90_m: within the stopped
+    episode)."""
+    nf = {(r["map"], r["seed"]): r.get(key) for r in rows_nf}
+    pairs = [(r[key], nf[(r["map"], r["seed"])]) for r in rows_x
+             if r.get(key) is not None and nf.get((r["map"], r["seed"])) is not None]
     if len(pairs) < 2:
         return None, len(pairs)
     a = np.array(pairs)
@@ -230,10 +237,13 @@ def _plot(rows, kind, agents, path):
         c = np.array([r["curve"] for r in rs]) * 100
         boot = c[rng.integers(len(c), size=(500, len(c)))].mean(1)
         lo, hi = np.quantile(boot, [0.025, 0.975], axis=0)
-        ax.plot(GRID, c.mean(0), label=f"{a} (n={len(rs)})")
+        line, = ax.plot(GRID, c.mean(0), label=f"{a} (n={len(rs)})")
         ax.fill_between(GRID, lo, hi, alpha=0.25)
+        ax.plot([np.mean([r["path_m"] for r in rs])], [100 * np.mean([r["coverage"] for r in rs])], "o",
+                color=line.get_color(), ms=5)
     ax.axhline(90, color="grey", lw=0.5, ls="--")
-    ax.set(xlabel="path length (m)", ylabel="coverage (%)", title=f"{kind}: coverage vs path (mean, 95 % CI)",
+    ax.set(xlabel="path length (m)", ylabel="coverage (%)",
+           title=f"{kind}: coverage vs path (mean, 95 % CI; dot: mean stop)",
            ylim=(0, 100), xlim=(0, GRID[-1]))
     ax.legend(fontsize=7, loc="lower right")
     fig.tight_layout()
@@ -275,19 +285,24 @@ on PyPI.
   (uniform), z_fail 0.05 (a max-range reading). Only z_hit and sigma_hit are the
   reference's; the other weights are this world's choice.
 * **Mapping**: log-odds occupancy with an inverse sensor model: logit(0.3) on
-  the cells a beam crosses, logit(0.9) on its end cell (none for a max-range
+  the cells a beam crosses, logit(0.7) on its end cell (p_occ = z_hit: an end
+  point is an obstacle when the reading is a hit; none for a max-range
   reading, which clears up to z_max: a mapper cannot tell a missed return from
   open space); one clamp per scan to p in [0.01, 0.99]. The numba update equals
-  the plain NumPy one (`robomaze.explore.reference`, tested).
+  the plain NumPy one (`robomaze.explore.reference`, tested). Until this page
+  the end cell took logit(0.9): about 42 % of wall hits end in the free cell
+  before the face (sigma_hit 0.05 m against 0.2 m cells), and +2.2 per such
+  hit outweighed -0.85 per crossing beam, so wall-adjacent free cells drifted
+  occupied and no explorer could pass 94.5-94.9 % coverage of a cave, however
+  long it drove (3 test maps, 400-900 m, no stop rule; 99 % with 0.7).
 * **Entropy and the stop rule** (the same for every explorer, so when to stop is
-  part of the score): binary entropy per cell, kept with the map. Stop when the
-  mean entropy over the cells the robot can still observe -- within z_max of
-  known free space, less interior rock (unknown regions that touch no known
-  free cell) -- falls to H(p_sat) ("saturated"), or when the mean relative
-  information contribution over the last 30 actions (each action's entropy
-  reduction over all the information gathered before it, the lecture's
-  RIC = I_new / I_near - 1) falls below 5e-3 ("ric"). Also ends at 99 %
-  coverage ("covered") or when no frontier is reachable ("no_frontier").
+  part of the score): binary entropy per cell, kept with the map. The episode
+  stops by the lecture's map-exploration termination (slides 31-38): the mean
+  entropy over the map's cells falls to H(p_sat), here over the cells the robot
+  can still observe -- within z_max of known free space, less interior rock
+  (unknown regions that touch no known free cell) -- ("saturated"). It also
+  ends at 99 % coverage ("covered"), when no frontier is reachable
+  ("no_frontier") or at the budget of 4000 moves.
 * **Motion**: one 8-connected cell per move, a scan after every move, only into
   cells the robot's own map holds free, no corner cutting; a move into a true
   wall the map wrongly holds free is stopped by a bumper that marks the wall
@@ -295,11 +310,14 @@ on PyPI.
 
 **Simplifications**, where the world is easier than a robot: the pose is known
 exactly (no SLAM, unlike the lecture's IIG with pose uncertainty); the robot is
-a point on the grid; the sensor spins. **Departures**: the RIC window counts
-*actions* (decisions: a macro-action to a frontier in goal mode, one move in step
-mode), not single scans: with 10 beams one 0.2 m move adds far less than 0.5 %
-of the map's information, so a 30-scan window stops every explorer on its first
-walk through known space; REFERENCES.md's reference counts "additions".
+a point on the grid; the sensor spins. **Departure from the issue's wording**:
+the relative information contribution (RIC, with REFERENCES.md's window of 30
+and 5e-3) is not a mission stop here. In the lecture it is the convergence
+test of the IIG *planner* (slides 28-30, "when to stop planning", its Q2),
+while the mission's end ("when to terminate", Q1) is the saturation corollary.
+As a mission stop it ended 93 % of the cave and 96 % of the rooms episodes
+of the last page, at 90.8 % and 91.7 % mean coverage. It stays an option (`ric_threshold` > 0), and every
+episode records where it would have fired (`ric_would_stop_cov`; below).
 
 ## The env
 
@@ -347,11 +365,14 @@ def _targets(rows):
         for a in ("information-gain", "cost-utility"):
             rs = [r for r in rows if r["agent"] == a and r["kind"] == kind]
             ratio, n = _ratio_ci(rs, nf)
+            inside, n_in = _ratio_ci(rs, nf, key="t90_m")
+            also = (f"; within the stopped episodes {_fmt(inside, False, 2)} ({n_in} pairs)" if inside
+                    else f"; within the stopped episodes n/a ({n_in} pairs)")
             if ratio is None:
                 out.append(f"| {a} T90 on {kind} | <= 0.85x nearest-frontier's | n/a ({n} pairs reach 90 %) | no |")
             else:
                 out.append(f"| {a} T90 on {kind} | <= 0.85x nearest-frontier's | {_fmt(ratio, False, 2)} "
-                           f"({n} pairs) | {'yes' if ratio[0] <= 0.85 else 'no'} |")
+                           f"({n} pairs){also} | {'yes' if ratio[0] <= 0.85 else 'no'} |")
     for a in (*EXPLORERS, "ppo", "random-step"):
         rs = [r for r in rows if r["agent"] == a]
         if rs:
@@ -359,30 +380,54 @@ def _targets(rows):
             prem = np.mean([r["premature_stop"] for r in rs])
             out.append(f"| {a}: ends with >= 95 % coverage | on >= 95 % of episodes | {100 * frac:.0f} % of "
                        f"{len(rs)} (premature stops {100 * prem:.0f} %) | {'yes' if frac >= 0.95 else 'no'} |")
+    out += ["", "T90 is read on each explorer's run past the stop (`run_past_stop=True`, identical to the stopped "
+            "episode up to the stop, tested), so that an episode the saturation rule ends below 90 % still "
+            "has one; the ratio is of means over the (map, seed) pairs where both explorers reach 90 %, CI by "
+            "resampling the pairs. The figure within the stopped episodes is beside it."]
     return out
 
 
 def _findings(rows):
-    """Which rule ends the classical explorers' episodes on each kind, and at what coverage."""
-    out = ["## What ends the episodes", ""]
+    """Which rule ends the classical explorers' episodes on each kind, at what coverage, what is left
+    unseen when the saturation rule fires, and where the RIC rule would have fired."""
+    from robomaze.explore.world import entropy
+
+    h_sat, h_clamp = float(entropy(0.05)), float(entropy(0.01))
+    slack = (h_sat - h_clamp) / (np.log(2.0) - h_clamp)
+    out = ["## What ends the episodes", "",
+           "| kind | episodes | saturated | covered | no frontier | budget | coverage where saturation fired (%) "
+           "| ... of those below 95 % | true free area still unknown there (m²) | further path to 95 % (m) "
+           "| RIC rule would fire at coverage (%) | ... below 95 % |",
+           "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for kind in sorted({r["kind"] for r in rows}):
         rs = [r for r in rows if r["kind"] == kind and r["agent"] in EXPLORERS]
         if not rs:
             continue
-        counts = {}
-        for r in rs:
-            counts[r["stop_reason"]] = counts.get(r["stop_reason"], 0) + 1
-        top = max(counts, key=counts.get)
-        cov = [r["coverage"] for r in rs if r["stop_reason"] == top]
-        out.append(f"* **{kind}**: the `{top}` rule ends {100 * counts[top] / len(rs):.0f} % of the classical "
-                   f"explorers' {len(rs)} episodes, at {100 * np.mean(cov):.1f} % coverage on average "
-                   f"({100 * np.mean([c >= 0.95 for c in cov]):.0f} % of them at >= 95 %).")
-    out += ["", "The saturation rule averages entropy over the cells still observable (within z_max of known "
-            "free space), where every known cell counts near its clamp (H(0.01) = 0.056 nats): in open and office "
-            "maps that mean reaches H(p_sat) = 0.199 nats while a tenth or so of the band is still unknown "
-            "slivers between the 10 beams. In caves, where rock behind half-seen walls keeps the band's entropy "
-            "high, the relative-information rule ends the walk first. Both are the lecture's rules with its "
-            "reference thresholds; neither is tuned here to reach the 95 % target.", ""]
+        n = len(rs)
+        cnt = {k: sum(r["stop_reason"] == k for r in rs) for k in ("saturated", "covered", "no_frontier", "budget")}
+        sat = [r for r in rs if r["stop_reason"] == "saturated"]
+        sat_lo = [r for r in sat if r["coverage"] < 0.95]
+        further = [r["run_t95_m"] - r["path_m"] for r in sat_lo if r.get("run_t95_m") is not None]
+        ric = [r["ric_would_stop_cov"] for r in rs if r.get("ric_would_stop_cov") is not None]
+        out.append(" | ".join([
+            f"| {kind}", str(n), *(f"{100 * cnt[k] / n:.0f} %" for k in cnt),
+            _fmt(_ci_mean([[r["coverage"] for r in sat]]), True) if sat else "n/a",
+            f"{len(sat_lo)}/{len(sat)}",
+            _fmt(_ci_mean([[r["unknown_free_m2"] for r in sat]]), False) if sat else "n/a",
+            (_fmt(_ci_mean([further]), False, 0) + f" ({len(further)} reach 95 %)") if further else "n/a",
+            (_fmt(_ci_mean([ric]), True) + f" ({len(ric)} of {n} fire)") if ric else "n/a",
+            f"{100 * np.mean([c < 0.95 for c in ric]):.0f} %" if ric else "n/a"]) + " |")
+    out += ["", "Counts over the four classical explorers; coverage, unknown area and further path over the "
+            "episodes the saturation rule ended (the further path is on the run past the stop).", "",
+            "**Why the faithful rule stops early.** The rule compares a *mean* with H(p_sat). A known cell sits "
+            f"near the clamp, H(0.01) = {h_clamp:.3f} nats, an unknown one at ln 2 = 0.693, so the mean reaches "
+            f"H(p_sat) = {h_sat:.3f} while up to {100 * slack:.0f} % of the counted cells are still wholly "
+            "unknown: the lecture's bound is the sup for a *completely* explored map (every cell at p_sat or "
+            "better), a necessary condition that the mean turns into a stop. In office and open maps, whose 0.2 m "
+            "walls leave no rock to count, the rule fires with unexplored rooms or hall corners still unseen; in "
+            "caves and rooms, rock behind wall faces the 10 beams have not closed off stays unknown inside the "
+            "band and keeps the mean up, so the 99 % end or the budget comes first. Neither threshold is tuned "
+            "here: p_sat 0.05 and the clamp 0.01 are the issue's.", ""]
     return out
 
 
@@ -404,9 +449,12 @@ def cmd_page(args):
     for kind in KINDS:
         _plot(rows, kind, agents, os.path.join(OUT, f"coverage_{kind}.png"))
         lines += [f"### {kind}", "", f"![coverage vs path, {kind}](coverage_{kind}.png)", "",
+                  "Curves: the classical explorers' runs past the stop (the step-mode agents' episodes); a dot "
+                  "marks the mean path and coverage at the stop.", "",
                   "| explorer | episodes | coverage at stop (%) | ended >= 95 % (%) | premature stops (%) | "
-                  "T90 (m) | reached 90 % | T90 / nearest-frontier's | AUC (%) | map accuracy (%) | path (m) |",
-                  "|---|---|---|---|---|---|---|---|---|---|---|"]
+                  "T90 (m) | reached 90 % | T90 / nearest-frontier's | AUC (%) | map accuracy (%) | path (m) | "
+                  "free area unknown at the stop (m²) |",
+                  "|---|---|---|---|---|---|---|---|---|---|---|---|"]
         nf = [r for r in rows if r["agent"] == "nearest-frontier" and r["kind"] == kind]
         for a in agents:
             rs = [r for r in rows if r["agent"] == a and r["kind"] == kind]
@@ -416,14 +464,21 @@ def cmd_page(args):
                 r["ended95"] = float(r["coverage"] >= 0.95)
                 r["premature"] = float(r["premature_stop"])
             ratio, n_pairs = _ratio_ci(rs, nf) if a != "nearest-frontier" else (None, 0)
-            reached = sum(r["t90_m"] is not None for r in rs)
+            t90 = "run_t90_m" if all("run_t90_m" in r for r in rs) else "t90_m"  # step-mode rows: no run past
+            for r in rs:
+                r["t90_shown"] = r[t90]
+            reached = sum(r["t90_shown"] is not None for r in rs)
             lines.append(" | ".join([
                 f"| {a}", str(len(rs)), _fmt(_ci_mean(_by_map(rs, "coverage")), True),
                 _fmt(_ci_mean(_by_map(rs, "ended95")), True, 0), _fmt(_ci_mean(_by_map(rs, "premature")), True, 0),
-                _fmt(_ci_mean(_by_map(rs, "t90_m")), False, 0), f"{reached}/{len(rs)}",
+                _fmt(_ci_mean(_by_map(rs, "t90_shown")), False, 0), f"{reached}/{len(rs)}",
                 "—" if a == "nearest-frontier" else (f"{_fmt(ratio, False, 2)} ({n_pairs} pairs)" if ratio else "n/a"),
                 _fmt(_ci_mean(_by_map(rs, "auc")), True), _fmt(_ci_mean(_by_map(rs, "map_accuracy")), True),
-                _fmt(_ci_mean(_by_map(rs, "path_m")), False, 0)]) + " |")
+                _fmt(_ci_mean(_by_map(rs, "path_m")), False, 0),
+                _fmt(_ci_mean(_by_map(rs, "unknown_free_m2")), False, 1) if "unknown_free_m2" in rs[0] else "n/a"])
+                + " |")
+        lines += ["", "T90 and its ratio on the run past the stop (step-mode rows: within the episode); the other "
+                  "columns at the stop."]
         lines.append("")
         reasons = {}
         for r in rows:
@@ -433,6 +488,10 @@ def cmd_page(args):
         lines.append("Stop reasons: " + "; ".join(f"{a}: " + ", ".join(f"{k} {v}" for k, v in sorted(d.items()))
                                                  for a, d in reasons.items()) + ".")
         lines.append("")
+    if not sweep:
+        lines += ["### cost-utility: the lambda sweep", "",
+                  "Not rerun since the inverse model's p_occ changed (0.9 -> 0.7): the previous sweep's rows "
+                  "are of the old world and left off. `python scripts/explore_results.py sweep` makes it.", ""]
     if sweep:
         lines += ["### cost-utility: the lambda sweep", "",
                   "u = gain (bits) - lambda x path (m); cave and office test maps.", "",
@@ -453,7 +512,9 @@ def cmd_page(args):
     header = (f"Generated by `python scripts/explore_results.py page` from {len(rows)} episodes in runs.jsonl: "
               f"{n_maps} test maps per kind x {n_seeds} seeds for the classical explorers"
               + (f" (seed(s) {partial} left out: not complete in runs.jsonl)" if partial else "")
-              + (f"; PPO {len(ppo)} episodes after {ppo[0]['budget']} training steps ({ppo[0]['train_s']} s)"
+              + (f"; PPO {len(ppo)} episodes after {ppo[0]['budget']} training steps ({ppo[0]['train_s']} s of "
+                 f"training on one core at load {ppo[0].get('load', 'n/a')}, {ppo[0].get('eval_s', 'n/a')} s of "
+                 "evaluation)"
                  if ppo else "; PPO not run") + ".")
     speed = _speed()
     body = header + "\n\n" + "\n".join(_targets(rows) + [speed, ""] + _findings(rows) + lines)
@@ -487,7 +548,9 @@ def _speed():
     out = subprocess.run([sys.executable, os.path.join(here, "bench_explore.py"), "--json"], capture_output=True,
                          text=True, check=True)
     r = json.loads(out.stdout.strip().splitlines()[-1])
-    return ("\nSpeed (`python scripts/bench_explore.py`, process CPU time, best of 5; numba | plain NumPy): "
+    load = os.getloadavg()[0]
+    return (f"\nSpeed (`python scripts/bench_explore.py`, process CPU time, best of 5, load {load:.1f} when the "
+            "page was made; numba | plain NumPy): "
             f"a 100 x 100 step (scan + map update) {r['step_numba_ms']:.3f} ms | {r['step_numpy_ms']:.3f} ms "
             f"(target <= 0.2: {'met' if r['step_numba_ms'] <= 0.2 else 'not met'}); frontier extraction "
             f"{r['frontiers_numba_ms']:.3f} ms | {r['frontiers_numpy_ms']:.3f} ms (target <= 1: "
