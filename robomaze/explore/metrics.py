@@ -44,8 +44,8 @@ def episode_metrics(world, stop_reason: str | None, decisions: int) -> dict:
         "bumps": int(world.bumps),
         "mean_observable_entropy": float(world.mean_observable_entropy()),
         # why a stop came early: true free area still unknown, and held occupied (map errors)
-        "unknown_free_m2": float(np.count_nonzero(world.unknown & world.true_free)) * world.cell ** 2,
-        "occupied_free_m2": float(np.count_nonzero(world.occupied & world.true_free)) * world.cell ** 2,
+        "unknown_free_m2": round(float(np.count_nonzero(world.unknown & world.true_free)) * world.cell ** 2, 3),
+        "occupied_free_m2": round(float(np.count_nonzero(world.occupied & world.true_free)) * world.cell ** 2, 3),
         # where the reference RIC rule (30 decisions, 5e-3), not a mission stop here, would have fired
         "ric_would_stop_cov": None if world.ric_would_stop is None else float(world.ric_would_stop[1]),
         "ric_would_stop_path_m": None if world.ric_would_stop is None else float(world.ric_would_stop[2]),
