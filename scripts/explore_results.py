@@ -133,8 +133,14 @@ def cmd_run(args):
     # episodes: it drives to the move budget) after them, so that a run cut short keeps whole seeds
     # of the explorers that matter most
     main = [a for a in EXPLORERS if a != "random-frontier"]
-    tasks = [(a, None, k, i, s) for s in range(args.seeds) for k in KINDS for i in range(args.maps) for a in main]
-    tasks += [("random-frontier", None, k, i, s) for s in range(args.seeds) for k in KINDS for i in range(args.maps)]
+    order = [("main", 0), ("main", 1), ("random", 0)]
+    order += [x for s in range(2, args.seeds) for x in (("main", s), ("random", s - 1))] + [("random", args.seeds - 1)]
+    tasks = []
+    for group, s in order:
+        if s >= args.seeds:
+            continue
+        agents = main if group == "main" else ["random-frontier"]
+        tasks += [(a, None, k, i, s) for k in KINDS for i in range(args.maps) for a in agents]
     _run_tasks(tasks, args.workers, args.max_minutes)
 
 
