@@ -136,7 +136,7 @@ def cmd_run(args):
     order = [("main", 0), ("main", 1), ("random", 0)]
     order += [x for s in range(2, args.seeds) for x in (("main", s), ("random", s - 1))] + [("random", args.seeds - 1)]
     tasks = []
-    for group, s in order:
+    for group, s in dict.fromkeys(order):  # (seeds = 1 lists random 0 twice)
         if s >= args.seeds:
             continue
         agents = main if group == "main" else ["random-frontier"]
