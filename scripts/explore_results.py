@@ -193,6 +193,52 @@ def cmd_randomstep(args):
     print(f"random-step: {len(rows)} episodes")
 
 
+def cmd_band(args):
+    """What the saturation rule counts at the end of nearest-frontier episodes: the unknown cells of
+    the observable band and how many are true wall (rock no beam can reach) -> band.json."""
+    import gymnasium as gym
+
+    import robomaze  # noqa: F401
+    from robomaze.agents.explore import TEST_MAP_SEED, NearestFrontier
+
+    out = []
+    for kind in ("cave", "rooms", "office", "open"):
+        for i in range(args.maps):
+            env = gym.make("robomaze/Explore-v0", map_kind=kind)
+            obs, info = env.reset(seed=i, options={"map_seed": TEST_MAP_SEED + i})
+            pol = NearestFrontier()
+            while True:
+                obs, _, term, trunc, info = env.step(pol(obs, info))
+                if term or trunc:
+                    break
+            w = env.unwrapped.world
+            band = w.observable()
+            unk = w.unknown & band
+            out.append({"kind": kind, "map": i, "seed": i, "stop_reason": info["stop_reason"],
+                        "coverage": w.coverage(), "mean_entropy": float(w.hgrid[band].mean()),
+                        "band": int(band.sum()), "unknown": int(unk.sum()), "unknown_wall": int((unk & w.walls).sum())})
+            print(out[-1], flush=True)
+    with open(os.path.join(OUT, "band.json"), "w") as fh:
+        json.dump(out, fh, indent=0)
+
+
+def _band_text():
+    path = os.path.join(OUT, "band.json")
+    if not os.path.exists(path):
+        return []
+    with open(path) as fh:
+        band = json.load(fh)
+    lines = ["", "What the rule counts at the end of nearest-frontier episodes (`python scripts/explore_results.py "
+             "band`, test maps 0-%d, seed = map):" % (max(b["map"] for b in band)), "",
+             "| kind | map | end | coverage (%) | mean entropy of the band (nats) | unknown cells counted | "
+             "... of them true wall |", "|---|---|---|---|---|---|---|"]
+    for b in band:
+        lines.append(f"| {b['kind']} | {b['map']} | {b['stop_reason']} | {100 * b['coverage']:.1f} | "
+                     f"{b['mean_entropy']:.3f} | {b['unknown']} | {b['unknown_wall']} "
+                     f"({100 * b['unknown_wall'] / max(b['unknown'], 1):.0f} %) |")
+    return lines + [""]
+
+
 # ------------------------------------------------------------------ the page
 def _ci_mean(values_by_map):
     from robomaze.bench.stats import stratified_bootstrap_ci
@@ -404,6 +450,9 @@ def _findings(rows):
     from robomaze.explore.world import entropy
 
     h_sat, h_clamp = float(entropy(0.05)), float(entropy(0.01))
+    lo_rows = [r["unknown_free_m2"] for r in rows if r["agent"] in EXPLORERS and r["kind"] in ("office", "open")
+               and r["stop_reason"] == "saturated" and r["coverage"] < 0.95]
+    unseen = f"{min(lo_rows):.0f}-{max(lo_rows):.0f} m² (median {np.median(lo_rows):.0f})" if lo_rows else "n/a"
     slack = (h_sat - h_clamp) / (np.log(2.0) - h_clamp)
     out = ["## What ends the episodes", "",
            "| kind | episodes | saturated | covered | no frontier | budget | coverage where saturation fired (%) "
@@ -434,11 +483,18 @@ def _findings(rows):
             f"near the clamp, H(0.01) = {h_clamp:.3f} nats, an unknown one at ln 2 = 0.693, so the mean reaches "
             f"H(p_sat) = {h_sat:.3f} while up to {100 * slack:.0f} % of the counted cells are still wholly "
             "unknown: the lecture's bound is the sup for a *completely* explored map (every cell at p_sat or "
-            "better), a necessary condition that the mean turns into a stop. In office and open maps, whose 0.2 m "
-            "walls leave no rock to count, the rule fires with unexplored rooms or hall corners still unseen; in "
-            "caves and rooms, rock behind wall faces the 10 beams have not closed off stays unknown inside the "
-            "band and keeps the mean up, so the 99 % end or the budget comes first. Neither threshold is tuned "
-            "here: p_sat 0.05 and the clamp 0.01 are the issue's.", ""]
+            "better), a necessary condition that the mean turns into a stop. In office and open maps, where the "
+            "rule fires, most unknown cells it counted at the stop are true free space (unexplored rooms, hall "
+            f"corners: table below), so it stops with {unseen} of floor unseen. In caves and rooms the opposite "
+            "error keeps it from firing: almost every unknown cell it still counts at the end is true wall, rock "
+            "behind faces whose cells the 10 beams have not all hit; through those unhit face cells the rock "
+            "stays connected to known free space, so the interior-rock test (unknown regions touching no known "
+            "free cell) keeps it, the mean stays above H(p_sat), and the truth's 99 % end or the budget comes "
+            "first. That test is too weak (a line-of-sight test of which cells a beam could still reach would "
+            "drop the rock); it is not changed here, so the cave and rooms episodes end mostly by the truth's "
+            "99 % rule, not by the robot's. Neither threshold is tuned: p_sat 0.05 and the clamp 0.01 are the "
+            "issue's.", ""]
+    out += _band_text()
     return out
 
 
@@ -601,9 +657,12 @@ def main(argv=None):
     q.add_argument("--maps", type=int, default=5)
     q = sub.add_parser("randomstep")
     q.add_argument("--maps", type=int, default=5)
+    q = sub.add_parser("band")
+    q.add_argument("--maps", type=int, default=2)
     sub.add_parser("page")
     args = p.parse_args(argv)
-    {"run": cmd_run, "sweep": cmd_sweep, "ppo": cmd_ppo, "randomstep": cmd_randomstep, "page": cmd_page}[args.cmd](args)
+    {"run": cmd_run, "sweep": cmd_sweep, "ppo": cmd_ppo, "randomstep": cmd_randomstep, "band": cmd_band,
+     "page": cmd_page}[args.cmd](args)
 
 
 if __name__ == "__main__":
