@@ -598,10 +598,12 @@ def cmd_page(args):
 REPRODUCE = """
 ## Reproduce
 
-    python scripts/explore_results.py run --maps 20 --seeds 5   # classical explorers -> runs.jsonl (resumable)
+    python scripts/explore_results.py run --maps 20 --seeds 5 --max-minutes 13   # classical explorers -> runs.jsonl
+                                                                # (one core; resumes where it stopped)
     python scripts/explore_results.py sweep                     # the lambda sweep
-    python scripts/explore_results.py ppo --budget 20000        # PPO
-    python scripts/explore_results.py randomstep                # the step-mode floor
+    python scripts/explore_results.py ppo --budget 30000 --maps 2   # PPO
+    python scripts/explore_results.py randomstep --maps 2       # the step-mode floor
+    python scripts/explore_results.py band                      # what the saturation rule counts at the end
     python scripts/explore_results.py page                      # this page
     python scripts/bench_explore.py                             # speed, beside NumPy
     robomaze video --env robomaze/Explore-v0 --agent information-gain --out explore.mp4
