@@ -1,6 +1,6 @@
 """The envs/explore page: every explorer on every map kind, over test maps and seeds.
 
-    python scripts/explore_results.py run   [--maps 20] [--seeds 5] [--workers 2]   # episodes -> runs.jsonl
+    python scripts/explore_results.py run   [--maps 20] [--seeds 5] [--max-minutes M]  # episodes -> runs.jsonl
     python scripts/explore_results.py sweep [--maps 10] [--seeds 1]                 # cost-utility lambda sweep
     python scripts/explore_results.py ppo   [--budget 20000] [--maps 5]             # PPO, step mode
     python scripts/explore_results.py page                                          # README.md + plots
