@@ -39,7 +39,8 @@ ROW_VERSION = 2
 
 
 def _key(r):
-    return f"{r['agent']}|{r.get('lam', '')}|{r['kind']}|{r['map']}|{r['seed']}"
+    lam = r.get("lam")
+    return f"{r['agent']}|{'' if lam is None else lam}|{r['kind']}|{r['map']}|{r['seed']}"  # as the tasks spell it
 
 
 def _episode(task):
@@ -103,7 +104,7 @@ def _run_tasks(tasks, workers, max_minutes=None):
     import time
 
     done = {_key(r) for r in _existing()}
-    todo = [t for t in tasks if f"{t[0]}|{'' if t[1] is None else t[1]}|{t[2]}|{t[3]}|{t[4]}" not in done]
+    todo = [t for t in tasks if _key(dict(agent=t[0], lam=t[1], kind=t[2], map=t[3], seed=t[4])) not in done]
     print(f"{len(todo)} episodes to run ({len(tasks) - len(todo)} already in {RUNS})", flush=True)
     os.makedirs(OUT, exist_ok=True)
     t0, cpu0 = time.time(), time.process_time()
