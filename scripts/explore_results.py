@@ -1,6 +1,6 @@
 """The envs/explore page: every explorer on every map kind, over test maps and seeds.
 
-    python scripts/explore_results.py run   [--maps 20] [--seeds 5] [--workers 2]   # episodes -> runs.jsonl
+    python scripts/explore_results.py run   [--maps 20] [--seeds 5] [--max-minutes M]  # episodes -> runs.jsonl
     python scripts/explore_results.py sweep [--maps 10] [--seeds 1]                 # cost-utility lambda sweep
     python scripts/explore_results.py ppo   [--budget 20000] [--maps 5]             # PPO, step mode
     python scripts/explore_results.py page                                          # README.md + plots
@@ -25,15 +25,22 @@ import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
-OUT = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "envs", "explore")
+OUT = os.environ.get("EXPLORE_OUT") or os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))),
+                                                     "envs", "explore")  # EXPLORE_OUT: a scratch page
 RUNS = os.path.join(OUT, "runs.jsonl")
 GRID = np.arange(0.0, 402.0, 2.0)  # path lengths (m) the coverage curves are stored at
 EXPLORERS = ("nearest-frontier", "information-gain", "cost-utility", "random-frontier")
 LAMBDAS = (0.5, 1.0, 2.0, 4.0, 8.0)
 
 
+# rows of an older world are ignored (and not resumed): 2 = p_occ 0.7 (z_hit), the saturation-only
+# stop, runs past the stop
+ROW_VERSION = 2
+
+
 def _key(r):
-    return f"{r['agent']}|{r.get('lam', '')}|{r['kind']}|{r['map']}|{r['seed']}"
+    lam = r.get("lam")
+    return f"{r['agent']}|{'' if lam is None else lam}|{r['kind']}|{r['map']}|{r['seed']}"  # as the tasks spell it
 
 
 def _episode(task):
@@ -48,17 +55,31 @@ def _episode(task):
     kw = {"seed": seed} if cls is RandomFrontier else {}
     if lam is not None:
         kw["lam"] = lam
-    env = gym.make("robomaze/Explore-v0", map_kind=kind)
+    # run_past_stop: the row is the stopped episode's (identical up to the stop, tested), and the
+    # run goes on to 99 % coverage / no frontier / the budget so that T90 is the explorer's even
+    # where the stop rule ends the episode below 90 %
+    env = gym.make("robomaze/Explore-v0", map_kind=kind, run_past_stop=True)
     row = run_episode(cls(**kw), env, seed=seed * 7919 + i, map_seed=TEST_MAP_SEED + i, keep_curve=True)
     env.close()
     return _row(row, agent, lam, kind, i, seed)
 
 
 def _row(row, agent, lam, kind, i, seed):
+    from robomaze.explore.metrics import path_to
+
     curve = row.pop("curve")
     p, c = np.asarray(curve["path_m"]), np.asarray(curve["coverage"])
     idx = np.clip(np.searchsorted(p, GRID, side="right") - 1, 0, len(c) - 1)
-    row.update(agent=agent, lam=lam, kind=kind, map=i, seed=seed, curve=[round(float(v), 4) for v in c[idx]])
+    at = row.pop("at_stop", "absent")
+    if at != "absent":  # a run past the stop: the row holds the stopped episode, plus the run's whole curve
+        run = {f"run_{k}": row[k] for k in ("coverage", "path_m", "stop_reason")}
+        for level in (90, 95, 99):
+            run[f"run_t{level}_m"] = path_to(p, c, level / 100)
+        row = dict(at if at is not None else row, truncated=row["truncated"], decide_s=row["decide_s"],
+                   map_seed=row["map_seed"], seed=row["seed"])
+        row.pop("curve_len", None)
+        row.update(run, rule_fired=at is not None)
+    row.update(version=ROW_VERSION, agent=agent, lam=lam, kind=kind, map=i, seed=seed, curve=[round(float(v), 4) for v in c[idx]])
     for k, v in list(row.items()):
         if isinstance(v, float) and math.isnan(v):
             row[k] = None
@@ -69,39 +90,65 @@ def _existing():
     """Rows of runs.jsonl, or of the committed runs.jsonl.gz when the plain file is absent."""
     import gzip
 
+    rows = []
     if os.path.exists(RUNS):
         with open(RUNS) as fh:
-            return [json.loads(line) for line in fh if line.strip()]
-    if os.path.exists(RUNS + ".gz"):
+            rows = [json.loads(line) for line in fh if line.strip()]
+    elif os.path.exists(RUNS + ".gz"):
         with gzip.open(RUNS + ".gz", "rt") as fh:
-            return [json.loads(line) for line in fh if line.strip()]
-    return []
+            rows = [json.loads(line) for line in fh if line.strip()]
+    return [r for r in rows if r.get("version") == ROW_VERSION]
 
 
-def _run_tasks(tasks, workers):
+def _run_tasks(tasks, workers, max_minutes=None):
+    import time
+
     done = {_key(r) for r in _existing()}
-    todo = [t for t in tasks if f"{t[0]}|{'' if t[1] is None else t[1]}|{t[2]}|{t[3]}|{t[4]}" not in done]
+    todo = [t for t in tasks if _key(dict(agent=t[0], lam=t[1], kind=t[2], map=t[3], seed=t[4])) not in done]
     print(f"{len(todo)} episodes to run ({len(tasks) - len(todo)} already in {RUNS})", flush=True)
     os.makedirs(OUT, exist_ok=True)
-    with ProcessPoolExecutor(max_workers=workers) as pool, open(RUNS, "a") as fh:
-        for n, row in enumerate(pool.map(_episode, todo, chunksize=4), 1):
+    t0, cpu0 = time.time(), time.process_time()
+    with open(RUNS, "a") as fh:
+        if workers == 1:  # in process, so that --max-minutes can stop between episodes (resume later)
+            rows = map(_episode, todo)
+        else:
+            pool = ProcessPoolExecutor(max_workers=workers)
+            rows = pool.map(_episode, todo, chunksize=4)
+        for n, row in enumerate(rows, 1):
             fh.write(json.dumps(row) + "\n")
             fh.flush()
             if n % 50 == 0:
-                print(f"  {n}/{len(todo)}", flush=True)
+                print(f"  {n}/{len(todo)} ({time.time() - t0:.0f} s wall, {time.process_time() - cpu0:.0f} s CPU)",
+                      flush=True)
+            if max_minutes is not None and time.time() - t0 > 60 * max_minutes:
+                print(f"stopped after {n} episodes at --max-minutes {max_minutes}; run again to resume", flush=True)
+                break
+        if workers != 1:
+            pool.shutdown(cancel_futures=True)
 
 
 def cmd_run(args):
     from robomaze.explore import KINDS
 
-    tasks = [(a, None, k, i, s) for s in range(args.seeds) for k in KINDS for i in range(args.maps) for a in EXPLORERS]
-    _run_tasks(tasks, args.workers)
+    # the three explorers the targets compare first, seed by seed; the random floor (the longest
+    # episodes: it drives to the move budget) after them, so that a run cut short keeps whole seeds
+    # of the explorers that matter most
+    main = [a for a in EXPLORERS if a != "random-frontier"]
+    order = [("main", 0), ("main", 1), ("random", 0)]
+    order += [x for s in range(2, args.seeds) for x in (("main", s), ("random", s - 1))] + [("random", args.seeds - 1)]
+    tasks = []
+    for group, s in dict.fromkeys(order):  # (seeds = 1 lists random 0 twice)
+        if s >= args.seeds:
+            continue
+        agents = main if group == "main" else ["random-frontier"]
+        tasks += [(a, None, k, i, s) for k in KINDS for i in range(args.maps) for a in agents]
+    _run_tasks(tasks, args.workers, args.max_minutes)
 
 
 def cmd_sweep(args):
     tasks = [("cost-utility", lam, k, i, s) for s in range(args.seeds) for k in ("cave", "office")
              for i in range(args.maps) for lam in LAMBDAS]
-    _run_tasks(tasks, args.workers)
+    _run_tasks(tasks, args.workers, args.max_minutes)
 
 
 def cmd_ppo(args):
@@ -114,14 +161,18 @@ def cmd_ppo(args):
     t0 = time.time()
     model = train(seed=0, budget=args.budget)
     train_s = time.time() - t0
+    t1 = time.time()
     rows = evaluate(lambda: PPOPolicy(model), seed=0, n_maps=args.maps, env_kwargs={"mode": "step"}, keep_curve=True)
+    eval_s = time.time() - t1
     with open(RUNS, "a") as fh:
         for r in rows:
             kind, i = r.pop("kind"), r["map_seed"] - 1_000_000
             out = _row(r, "ppo", None, kind, i, 0)
-            out.update(budget=args.budget, train_s=round(train_s, 1))
+            out.update(budget=args.budget, train_s=round(train_s, 1), eval_s=round(eval_s, 1),
+                       load=round(os.getloadavg()[0], 1))
             fh.write(json.dumps(out) + "\n")
-    print(f"ppo: {len(rows)} episodes after {args.budget} steps ({train_s:.0f} s of training)")
+    print(f"ppo: {len(rows)} episodes after {args.budget} steps ({train_s:.0f} s of training, {eval_s:.0f} s of "
+          f"evaluation, load {os.getloadavg()[0]:.1f})")
 
 
 def cmd_randomstep(args):
@@ -141,6 +192,52 @@ def cmd_randomstep(args):
             kind, i = r.pop("kind"), r["map_seed"] - 1_000_000
             fh.write(json.dumps(_row(r, "random-step", None, kind, i, 0)) + "\n")
     print(f"random-step: {len(rows)} episodes")
+
+
+def cmd_band(args):
+    """What the saturation rule counts at the end of nearest-frontier episodes: the unknown cells of
+    the observable band and how many are true wall (rock no beam can reach) -> band.json."""
+    import gymnasium as gym
+
+    import robomaze  # noqa: F401
+    from robomaze.agents.explore import TEST_MAP_SEED, NearestFrontier
+
+    out = []
+    for kind in ("cave", "rooms", "office", "open"):
+        for i in range(args.maps):
+            env = gym.make("robomaze/Explore-v0", map_kind=kind)
+            obs, info = env.reset(seed=i, options={"map_seed": TEST_MAP_SEED + i})
+            pol = NearestFrontier()
+            while True:
+                obs, _, term, trunc, info = env.step(pol(obs, info))
+                if term or trunc:
+                    break
+            w = env.unwrapped.world
+            band = w.observable()
+            unk = w.unknown & band
+            out.append({"kind": kind, "map": i, "seed": i, "stop_reason": info["stop_reason"],
+                        "coverage": w.coverage(), "mean_entropy": float(w.hgrid[band].mean()),
+                        "band": int(band.sum()), "unknown": int(unk.sum()), "unknown_wall": int((unk & w.walls).sum())})
+            print(out[-1], flush=True)
+    with open(os.path.join(OUT, "band.json"), "w") as fh:
+        json.dump(out, fh, indent=0)
+
+
+def _band_text():
+    path = os.path.join(OUT, "band.json")
+    if not os.path.exists(path):
+        return []
+    with open(path) as fh:
+        band = json.load(fh)
+    lines = ["", "What the rule counts at the end of nearest-frontier episodes (`python scripts/explore_results.py "
+             "band`, test maps 0-%d, seed = map):" % (max(b["map"] for b in band)), "",
+             "| kind | map | end | coverage (%) | mean entropy of the band (nats) | unknown cells counted | "
+             "... of them true wall |", "|---|---|---|---|---|---|---|"]
+    for b in band:
+        lines.append(f"| {b['kind']} | {b['map']} | {b['stop_reason']} | {100 * b['coverage']:.1f} | "
+                     f"{b['mean_entropy']:.3f} | {b['unknown']} | {b['unknown_wall']} "
+                     f"({100 * b['unknown_wall'] / max(b['unknown'], 1):.0f} %) |")
+    return lines + [""]
 
 
 # ------------------------------------------------------------------ the page
@@ -167,11 +264,13 @@ def _by_map(rows, key):
     return [[r[key] for r in rows if r[key] is not None]]
 
 
-def _ratio_ci(rows_x, rows_nf, reps=1000, seed=0):
-    """T90(x) / T90(nearest-frontier): ratio of means over the (map, seed) pairs where both reach 90 %."""
-    nf = {(r["map"], r["seed"]): r["t90_m"] for r in rows_nf}
-    pairs = [(r["t90_m"], nf[(r["map"], r["seed"])]) for r in rows_x
-             if r["t90_m"] is not None and nf.get((r["map"], r["seed"])) is not None]
+def _ratio_ci(rows_x, rows_nf, reps=1000, seed=0, key="run_t90_m"):
+    """T90(x) / T90(nearest-frontier): ratio of means over the (map, seed) pairs where both reach 90 %
+    (``key`` run_t90_m: on the run past the stop, the explorer's own T90; t90_m: within the stopped
+    episode)."""
+    nf = {(r["map"], r["seed"]): r.get(key) for r in rows_nf}
+    pairs = [(r[key], nf[(r["map"], r["seed"])]) for r in rows_x
+             if r.get(key) is not None and nf.get((r["map"], r["seed"])) is not None]
     if len(pairs) < 2:
         return None, len(pairs)
     a = np.array(pairs)
@@ -196,10 +295,13 @@ def _plot(rows, kind, agents, path):
         c = np.array([r["curve"] for r in rs]) * 100
         boot = c[rng.integers(len(c), size=(500, len(c)))].mean(1)
         lo, hi = np.quantile(boot, [0.025, 0.975], axis=0)
-        ax.plot(GRID, c.mean(0), label=f"{a} (n={len(rs)})")
+        line, = ax.plot(GRID, c.mean(0), label=f"{a} (n={len(rs)})")
         ax.fill_between(GRID, lo, hi, alpha=0.25)
+        ax.plot([np.mean([r["path_m"] for r in rs])], [100 * np.mean([r["coverage"] for r in rs])], "o",
+                color=line.get_color(), ms=5)
     ax.axhline(90, color="grey", lw=0.5, ls="--")
-    ax.set(xlabel="path length (m)", ylabel="coverage (%)", title=f"{kind}: coverage vs path (mean, 95 % CI)",
+    ax.set(xlabel="path length (m)", ylabel="coverage (%)",
+           title=f"{kind}: coverage vs path (mean, 95 % CI; dot: mean stop)",
            ylim=(0, 100), xlim=(0, GRID[-1]))
     ax.legend(fontsize=7, loc="lower right")
     fig.tight_layout()
@@ -241,19 +343,24 @@ on PyPI.
   (uniform), z_fail 0.05 (a max-range reading). Only z_hit and sigma_hit are the
   reference's; the other weights are this world's choice.
 * **Mapping**: log-odds occupancy with an inverse sensor model: logit(0.3) on
-  the cells a beam crosses, logit(0.9) on its end cell (none for a max-range
+  the cells a beam crosses, logit(0.7) on its end cell (p_occ = z_hit: an end
+  point is an obstacle when the reading is a hit; none for a max-range
   reading, which clears up to z_max: a mapper cannot tell a missed return from
   open space); one clamp per scan to p in [0.01, 0.99]. The numba update equals
-  the plain NumPy one (`robomaze.explore.reference`, tested).
+  the plain NumPy one (`robomaze.explore.reference`, tested). Until this page
+  the end cell took logit(0.9): about 42 % of wall hits end in the free cell
+  before the face (sigma_hit 0.05 m against 0.2 m cells), and +2.2 per such
+  hit outweighed -0.85 per crossing beam, so wall-adjacent free cells drifted
+  occupied and no explorer could pass 94.5-94.9 % coverage of a cave, however
+  long it drove (3 test maps, 400-900 m, no stop rule; 99 % with 0.7).
 * **Entropy and the stop rule** (the same for every explorer, so when to stop is
-  part of the score): binary entropy per cell, kept with the map. Stop when the
-  mean entropy over the cells the robot can still observe -- within z_max of
-  known free space, less interior rock (unknown regions that touch no known
-  free cell) -- falls to H(p_sat) ("saturated"), or when the mean relative
-  information contribution over the last 30 actions (each action's entropy
-  reduction over all the information gathered before it, the lecture's
-  RIC = I_new / I_near - 1) falls below 5e-3 ("ric"). Also ends at 99 %
-  coverage ("covered") or when no frontier is reachable ("no_frontier").
+  part of the score): binary entropy per cell, kept with the map. The episode
+  stops by the lecture's map-exploration termination (slides 31-38): the mean
+  entropy over the map's cells falls to H(p_sat), here over the cells the robot
+  can still observe -- within z_max of known free space, less interior rock
+  (unknown regions that touch no known free cell) -- ("saturated"). It also
+  ends at 99 % coverage ("covered"), when no frontier is reachable
+  ("no_frontier") or at the budget of 4000 moves.
 * **Motion**: one 8-connected cell per move, a scan after every move, only into
   cells the robot's own map holds free, no corner cutting; a move into a true
   wall the map wrongly holds free is stopped by a bumper that marks the wall
@@ -261,11 +368,14 @@ on PyPI.
 
 **Simplifications**, where the world is easier than a robot: the pose is known
 exactly (no SLAM, unlike the lecture's IIG with pose uncertainty); the robot is
-a point on the grid; the sensor spins. **Departures**: the RIC window counts
-*actions* (decisions: a macro-action to a frontier in goal mode, one move in step
-mode), not single scans: with 10 beams one 0.2 m move adds far less than 0.5 %
-of the map's information, so a 30-scan window stops every explorer on its first
-walk through known space; REFERENCES.md's reference counts "additions".
+a point on the grid; the sensor spins. **Departure from the issue's wording**:
+the relative information contribution (RIC, with REFERENCES.md's window of 30
+and 5e-3) is not a mission stop here. In the lecture it is the convergence
+test of the IIG *planner* (slides 28-30, "when to stop planning", its Q2),
+while the mission's end ("when to terminate", Q1) is the saturation corollary.
+As a mission stop it ended 93 % of the cave and 96 % of the rooms episodes
+of the last page, at 90.8 % and 91.7 % mean coverage. It stays an option (`ric_threshold` > 0), and every
+episode records where it would have fired (`ric_would_stop_cov`; below).
 
 ## The env
 
@@ -313,11 +423,14 @@ def _targets(rows):
         for a in ("information-gain", "cost-utility"):
             rs = [r for r in rows if r["agent"] == a and r["kind"] == kind]
             ratio, n = _ratio_ci(rs, nf)
+            inside, n_in = _ratio_ci(rs, nf, key="t90_m")
+            also = (f"; within the stopped episodes {_fmt(inside, False, 2)} ({n_in} pairs)" if inside
+                    else f"; within the stopped episodes n/a ({n_in} pairs)")
             if ratio is None:
                 out.append(f"| {a} T90 on {kind} | <= 0.85x nearest-frontier's | n/a ({n} pairs reach 90 %) | no |")
             else:
                 out.append(f"| {a} T90 on {kind} | <= 0.85x nearest-frontier's | {_fmt(ratio, False, 2)} "
-                           f"({n} pairs) | {'yes' if ratio[0] <= 0.85 else 'no'} |")
+                           f"({n} pairs){also} | {'yes' if ratio[0] <= 0.85 else 'no'} |")
     for a in (*EXPLORERS, "ppo", "random-step"):
         rs = [r for r in rows if r["agent"] == a]
         if rs:
@@ -325,30 +438,64 @@ def _targets(rows):
             prem = np.mean([r["premature_stop"] for r in rs])
             out.append(f"| {a}: ends with >= 95 % coverage | on >= 95 % of episodes | {100 * frac:.0f} % of "
                        f"{len(rs)} (premature stops {100 * prem:.0f} %) | {'yes' if frac >= 0.95 else 'no'} |")
+    out += ["", "T90 is read on each explorer's run past the stop (`run_past_stop=True`, identical to the stopped "
+            "episode up to the stop, tested), so that an episode the saturation rule ends below 90 % still "
+            "has one; the ratio is of means over the (map, seed) pairs where both explorers reach 90 %, CI by "
+            "resampling the pairs. The figure within the stopped episodes is beside it."]
     return out
 
 
 def _findings(rows):
-    """Which rule ends the classical explorers' episodes on each kind, and at what coverage."""
-    out = ["## What ends the episodes", ""]
+    """Which rule ends the classical explorers' episodes on each kind, at what coverage, what is left
+    unseen when the saturation rule fires, and where the RIC rule would have fired."""
+    from robomaze.explore.world import entropy
+
+    h_sat, h_clamp = float(entropy(0.05)), float(entropy(0.01))
+    lo_rows = [r["unknown_free_m2"] for r in rows if r["agent"] in EXPLORERS and r["kind"] in ("office", "open")
+               and r["stop_reason"] == "saturated" and r["coverage"] < 0.95]
+    unseen = f"{min(lo_rows):.0f}-{max(lo_rows):.0f} m² (median {np.median(lo_rows):.0f})" if lo_rows else "n/a"
+    slack = (h_sat - h_clamp) / (np.log(2.0) - h_clamp)
+    out = ["## What ends the episodes", "",
+           "| kind | episodes | saturated | covered | no frontier | budget | coverage where saturation fired (%) "
+           "| ... of those below 95 % | true free area still unknown there (m²) | further path to 95 % (m) "
+           "| RIC rule would fire at coverage (%) | ... below 95 % |",
+           "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for kind in sorted({r["kind"] for r in rows}):
         rs = [r for r in rows if r["kind"] == kind and r["agent"] in EXPLORERS]
         if not rs:
             continue
-        counts = {}
-        for r in rs:
-            counts[r["stop_reason"]] = counts.get(r["stop_reason"], 0) + 1
-        top = max(counts, key=counts.get)
-        cov = [r["coverage"] for r in rs if r["stop_reason"] == top]
-        out.append(f"* **{kind}**: the `{top}` rule ends {100 * counts[top] / len(rs):.0f} % of the classical "
-                   f"explorers' {len(rs)} episodes, at {100 * np.mean(cov):.1f} % coverage on average "
-                   f"({100 * np.mean([c >= 0.95 for c in cov]):.0f} % of them at >= 95 %).")
-    out += ["", "The saturation rule averages entropy over the cells still observable (within z_max of known "
-            "free space), where every known cell counts near its clamp (H(0.01) = 0.056 nats): in open and office "
-            "maps that mean reaches H(p_sat) = 0.199 nats while a tenth or so of the band is still unknown "
-            "slivers between the 10 beams. In caves, where rock behind half-seen walls keeps the band's entropy "
-            "high, the relative-information rule ends the walk first. Both are the lecture's rules with its "
-            "reference thresholds; neither is tuned here to reach the 95 % target.", ""]
+        n = len(rs)
+        cnt = {k: sum(r["stop_reason"] == k for r in rs) for k in ("saturated", "covered", "no_frontier", "budget")}
+        sat = [r for r in rs if r["stop_reason"] == "saturated"]
+        sat_lo = [r for r in sat if r["coverage"] < 0.95]
+        further = [r["run_t95_m"] - r["path_m"] for r in sat_lo if r.get("run_t95_m") is not None]
+        ric = [r["ric_would_stop_cov"] for r in rs if r.get("ric_would_stop_cov") is not None]
+        out.append(" | ".join([
+            f"| {kind}", str(n), *(f"{100 * cnt[k] / n:.0f} %" for k in cnt),
+            _fmt(_ci_mean([[r["coverage"] for r in sat]]), True) if sat else "n/a",
+            f"{len(sat_lo)}/{len(sat)}",
+            _fmt(_ci_mean([[r["unknown_free_m2"] for r in sat]]), False) if sat else "n/a",
+            (_fmt(_ci_mean([further]), False, 0) + f" ({len(further)} reach 95 %)") if further else "n/a",
+            (_fmt(_ci_mean([ric]), True) + f" ({len(ric)} of {n} fire)") if ric else "n/a",
+            f"{100 * np.mean([c < 0.95 for c in ric]):.0f} %" if ric else "n/a"]) + " |")
+    out += ["", "Counts over the four classical explorers; coverage, unknown area and further path over the "
+            "episodes the saturation rule ended (the further path is on the run past the stop).", "",
+            "**Why the faithful rule stops early.** The rule compares a *mean* with H(p_sat). A known cell sits "
+            f"near the clamp, H(0.01) = {h_clamp:.3f} nats, an unknown one at ln 2 = 0.693, so the mean reaches "
+            f"H(p_sat) = {h_sat:.3f} while up to {100 * slack:.0f} % of the counted cells are still wholly "
+            "unknown: the lecture's bound is the sup for a *completely* explored map (every cell at p_sat or "
+            "better), a necessary condition that the mean turns into a stop. In office and open maps, where the "
+            "rule fires, most unknown cells it counted at the stop are true free space (unexplored rooms, hall "
+            f"corners: table below), so it stops with {unseen} of floor unseen. In caves and rooms the opposite "
+            "error keeps it from firing: almost every unknown cell it still counts at the end is true wall, rock "
+            "behind faces whose cells the 10 beams have not all hit; through those unhit face cells the rock "
+            "stays connected to known free space, so the interior-rock test (unknown regions touching no known "
+            "free cell) keeps it, the mean stays above H(p_sat), and the truth's 99 % end or the budget comes "
+            "first. That test is too weak (a line-of-sight test of which cells a beam could still reach would "
+            "drop the rock); it is not changed here, so the cave and rooms episodes end mostly by the truth's "
+            "99 % rule, not by the robot's. Neither threshold is tuned: p_sat 0.05 and the clamp 0.01 are the "
+            "issue's.", ""]
+    out += _band_text()
     return out
 
 
@@ -357,22 +504,26 @@ def cmd_page(args):
 
     rows = [r for r in _existing() if r.get("lam") is None]
     sweep = [r for r in _existing() if r.get("lam") is not None]
-    # only whole seeds of the classical explorers (a run cut short leaves its last seed partial)
+    # only whole seeds of each classical explorer (a run cut short leaves its last seed partial)
     per_seed = {}
     for r in rows:
         if r["agent"] in EXPLORERS:
-            per_seed[r["seed"]] = per_seed.get(r["seed"], 0) + 1
+            per_seed[(r["agent"], r["seed"])] = per_seed.get((r["agent"], r["seed"]), 0) + 1
     full = max(per_seed.values(), default=0)
-    partial = sorted(s for s, n in per_seed.items() if n < full)
-    rows = [r for r in rows if r["agent"] not in EXPLORERS or r["seed"] not in partial]
+    partial = sorted(k for k, n in per_seed.items() if n < full)
+    rows = [r for r in rows if r["agent"] not in EXPLORERS or (r["agent"], r["seed"]) not in partial]
+    seeds_of = {a: sorted({r["seed"] for r in rows if r["agent"] == a}) for a in EXPLORERS}
     agents = [a for a in (*EXPLORERS, "ppo", "random-step") if any(r["agent"] == a for r in rows)]
     lines = []
     for kind in KINDS:
         _plot(rows, kind, agents, os.path.join(OUT, f"coverage_{kind}.png"))
         lines += [f"### {kind}", "", f"![coverage vs path, {kind}](coverage_{kind}.png)", "",
+                  "Curves: the classical explorers' runs past the stop (the step-mode agents' episodes); a dot "
+                  "marks the mean path and coverage at the stop.", "",
                   "| explorer | episodes | coverage at stop (%) | ended >= 95 % (%) | premature stops (%) | "
-                  "T90 (m) | reached 90 % | T90 / nearest-frontier's | AUC (%) | map accuracy (%) | path (m) |",
-                  "|---|---|---|---|---|---|---|---|---|---|---|"]
+                  "T90 (m) | reached 90 % | T90 / nearest-frontier's | AUC (%) | map accuracy (%) | path (m) | "
+                  "free area unknown at the stop (m²) |",
+                  "|---|---|---|---|---|---|---|---|---|---|---|---|"]
         nf = [r for r in rows if r["agent"] == "nearest-frontier" and r["kind"] == kind]
         for a in agents:
             rs = [r for r in rows if r["agent"] == a and r["kind"] == kind]
@@ -382,14 +533,21 @@ def cmd_page(args):
                 r["ended95"] = float(r["coverage"] >= 0.95)
                 r["premature"] = float(r["premature_stop"])
             ratio, n_pairs = _ratio_ci(rs, nf) if a != "nearest-frontier" else (None, 0)
-            reached = sum(r["t90_m"] is not None for r in rs)
+            t90 = "run_t90_m" if all("run_t90_m" in r for r in rs) else "t90_m"  # step-mode rows: no run past
+            for r in rs:
+                r["t90_shown"] = r[t90]
+            reached = sum(r["t90_shown"] is not None for r in rs)
             lines.append(" | ".join([
                 f"| {a}", str(len(rs)), _fmt(_ci_mean(_by_map(rs, "coverage")), True),
                 _fmt(_ci_mean(_by_map(rs, "ended95")), True, 0), _fmt(_ci_mean(_by_map(rs, "premature")), True, 0),
-                _fmt(_ci_mean(_by_map(rs, "t90_m")), False, 0), f"{reached}/{len(rs)}",
+                _fmt(_ci_mean(_by_map(rs, "t90_shown")), False, 0), f"{reached}/{len(rs)}",
                 "—" if a == "nearest-frontier" else (f"{_fmt(ratio, False, 2)} ({n_pairs} pairs)" if ratio else "n/a"),
                 _fmt(_ci_mean(_by_map(rs, "auc")), True), _fmt(_ci_mean(_by_map(rs, "map_accuracy")), True),
-                _fmt(_ci_mean(_by_map(rs, "path_m")), False, 0)]) + " |")
+                _fmt(_ci_mean(_by_map(rs, "path_m")), False, 0),
+                _fmt(_ci_mean(_by_map(rs, "unknown_free_m2")), False, 1) if "unknown_free_m2" in rs[0] else "n/a"])
+                + " |")
+        lines += ["", "T90 and its ratio on the run past the stop (step-mode rows: within the episode); the other "
+                  "columns at the stop."]
         lines.append("")
         reasons = {}
         for r in rows:
@@ -399,6 +557,10 @@ def cmd_page(args):
         lines.append("Stop reasons: " + "; ".join(f"{a}: " + ", ".join(f"{k} {v}" for k, v in sorted(d.items()))
                                                  for a, d in reasons.items()) + ".")
         lines.append("")
+    if not sweep:
+        lines += ["### cost-utility: the lambda sweep", "",
+                  "Not rerun since the inverse model's p_occ changed (0.9 -> 0.7): the previous sweep's rows "
+                  "are of the old world and left off. `python scripts/explore_results.py sweep` makes it.", ""]
     if sweep:
         lines += ["### cost-utility: the lambda sweep", "",
                   "u = gain (bits) - lambda x path (m); cave and office test maps.", "",
@@ -414,12 +576,14 @@ def cmd_page(args):
                                  f"{_fmt(_ci_mean(_by_map(rs, 'auc')), True)} |")
         lines.append("")
     n_maps = len({r["map"] for r in rows}) if rows else 0
-    n_seeds = len({r["seed"] for r in rows if r["agent"] in EXPLORERS}) if rows else 0
     ppo = [r for r in rows if r["agent"] == "ppo"]
+    seeds_txt = "; ".join(f"{a} {len(v)} ({', '.join(map(str, v))})" for a, v in seeds_of.items())
     header = (f"Generated by `python scripts/explore_results.py page` from {len(rows)} episodes in runs.jsonl: "
-              f"{n_maps} test maps per kind x {n_seeds} seeds for the classical explorers"
-              + (f" (seed(s) {partial} left out: not complete in runs.jsonl)" if partial else "")
-              + (f"; PPO {len(ppo)} episodes after {ppo[0]['budget']} training steps ({ppo[0]['train_s']} s)"
+              f"{n_maps} test maps per kind, seeds per classical explorer: {seeds_txt}"
+              + (f" (partial seeds left out: {partial})" if partial else "")
+              + (f"; PPO {len(ppo)} episodes after {ppo[0]['budget']} training steps ({ppo[0]['train_s']} s of "
+                 f"training on one core at load {ppo[0].get('load', 'n/a')}, {ppo[0].get('eval_s', 'n/a')} s of "
+                 "evaluation)"
                  if ppo else "; PPO not run") + ".")
     speed = _speed()
     body = header + "\n\n" + "\n".join(_targets(rows) + [speed, ""] + _findings(rows) + lines)
@@ -435,10 +599,12 @@ def cmd_page(args):
 REPRODUCE = """
 ## Reproduce
 
-    python scripts/explore_results.py run --maps 20 --seeds 5   # classical explorers -> runs.jsonl (resumable)
+    python scripts/explore_results.py run --maps 20 --seeds 5 --max-minutes 13   # classical explorers -> runs.jsonl
+                                                                # (one core; resumes where it stopped)
     python scripts/explore_results.py sweep                     # the lambda sweep
-    python scripts/explore_results.py ppo --budget 20000        # PPO
-    python scripts/explore_results.py randomstep                # the step-mode floor
+    python scripts/explore_results.py ppo --budget 30000 --maps 2   # PPO
+    python scripts/explore_results.py randomstep --maps 2       # the step-mode floor
+    python scripts/explore_results.py band                      # what the saturation rule counts at the end
     python scripts/explore_results.py page                      # this page
     python scripts/bench_explore.py                             # speed, beside NumPy
     robomaze video --env robomaze/Explore-v0 --agent information-gain --out explore.mp4
@@ -453,7 +619,9 @@ def _speed():
     out = subprocess.run([sys.executable, os.path.join(here, "bench_explore.py"), "--json"], capture_output=True,
                          text=True, check=True)
     r = json.loads(out.stdout.strip().splitlines()[-1])
-    return ("\nSpeed (`python scripts/bench_explore.py`, process CPU time, best of 5; numba | plain NumPy): "
+    load = os.getloadavg()[0]
+    return (f"\nSpeed (`python scripts/bench_explore.py`, process CPU time, best of 5, load {load:.1f} when the "
+            "page was made; numba | plain NumPy): "
             f"a 100 x 100 step (scan + map update) {r['step_numba_ms']:.3f} ms | {r['step_numpy_ms']:.3f} ms "
             f"(target <= 0.2: {'met' if r['step_numba_ms'] <= 0.2 else 'not met'}); frontier extraction "
             f"{r['frontiers_numba_ms']:.3f} ms | {r['frontiers_numpy_ms']:.3f} ms (target <= 1: "
@@ -485,15 +653,19 @@ def main(argv=None):
         q = sub.add_parser(name)
         q.add_argument("--maps", type=int, default=20 if name == "run" else 10)
         q.add_argument("--seeds", type=int, default=5 if name == "run" else 1)
-        q.add_argument("--workers", type=int, default=2)
+        q.add_argument("--workers", type=int, default=1)  # one core: the machine's heavy-slot rule
+        q.add_argument("--max-minutes", type=float, default=None)
     q = sub.add_parser("ppo")
     q.add_argument("--budget", type=int, default=20_000)
     q.add_argument("--maps", type=int, default=5)
     q = sub.add_parser("randomstep")
     q.add_argument("--maps", type=int, default=5)
+    q = sub.add_parser("band")
+    q.add_argument("--maps", type=int, default=2)
     sub.add_parser("page")
     args = p.parse_args(argv)
-    {"run": cmd_run, "sweep": cmd_sweep, "ppo": cmd_ppo, "randomstep": cmd_randomstep, "page": cmd_page}[args.cmd](args)
+    {"run": cmd_run, "sweep": cmd_sweep, "ppo": cmd_ppo, "randomstep": cmd_randomstep, "band": cmd_band,
+     "page": cmd_page}[args.cmd](args)
 
 
 if __name__ == "__main__":
