@@ -116,13 +116,13 @@ def test_a_world_without_a_grid_is_refused():
 
 
 # ----------------------------------------------------------------- labels
-def test_the_hard_default_needs_the_random_tilt():
-    # Why the learners score action 0 too: from a hard maze's start no diagonal route reaches the goal.
-    from robomaze.maze import moves_to_goal
-
+def test_cells_where_only_the_random_tilt_is_optimal_are_labelled_with_it():
+    # Why the learners score action 0 too: on a hard maze some cells are left best by the
+    # random axis tilt alone, and a diagonal-only label set could not say so.
     m = generate(16, seed=TEST_SEED_BASE, difficulty="hard")
-    assert moves_to_goal(m, action_set="diagonal")[m.start] == -1
     labels, mask = G.vi_labels(m)
+    only_random = mask & labels[0] & ~labels[1:].any(axis=0)
+    assert only_random.sum() >= 1
     assert mask[m.start] and labels[:, m.start[0], m.start[1]].any()
 
 
