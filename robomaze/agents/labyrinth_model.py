@@ -5,7 +5,8 @@ Never the episode's MuJoCo world. Per tilt axis a linear second-order servo
 `identify_servo` to a step on a nominal open board, stepped exactly: its fast
 pole, about -100/s, would make Euler unstable at the model's step), the ball
 rolling without slip, ``dv/dt = 5/7 g sin(tilt) - c v`` with ``c =
-BALL_DRAG / 1.4`` (the board's published drag on the effective 7/5 m), and
+BALL_DRAG / 1.4`` (the board's drag on the effective 7/5 m; 0 since the board
+became drag-free, whose rolling resistance of 0.00118 g the model leaves out), and
 walls as boxes: a ball disc overlapping a wall cell is pushed out along the
 contact normal and its normal velocity reflected with the walls' published
 restitution (no spin, no friction along the wall). Sign convention as the
