@@ -161,6 +161,10 @@ def page(rows: dict, args) -> None:
     lines += [
         "",
         "N: evaluation mazes per agent (the first `episodes` of each seed); 95 % CIs are Wilson intervals.",
+        "",
+        "Board: the mpc, path-pd and random rows ran on the drag-free board (rolling resistance 0.00118,",
+        "no viscous drag; `robomaze/maze/board.py`); the sac, ppo and vision rows were measured on the",
+        "earlier board with 1.5/s of viscous drag and are to be run again.",
         "completion_time_s and the bound are medians (over seeds of each seed's median) of the completed",
         "episodes only; n/a where none completed. The bound is sqrt(2 L / a) with L the path length and",
         "a = 5/7 g sin(10 deg), the tilt limit: a ball accelerating at the steepest tilt the whole way,",
