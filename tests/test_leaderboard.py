@@ -445,3 +445,19 @@ def test_quick_preset_smoke_on_a_tiny_matrix(monkeypatch, tmp_path):
     p, _ = _cli("--envs", "robomaze/TiltMaze-v0", "--agents", "[rq]*", "--seeds", "1", "--dry-run",
                 "--out", str(out), env=env)
     assert p.returncode == 0 and "2 runs" in p.stdout and "measured" in p.stdout
+
+
+def test_pages_warn_of_mixed_code_only_within_one_env_and_agent(tmp_path):
+    # Per-task fingerprints differ between agents by design; one agent's rows of two codes do not.
+    from robomaze.bench.pages import write_pages
+
+    env = "robomaze/TiltMaze-v0"
+    rows = [dict(_row(env, "random", s, 0.1), code="aaaa") for s in range(3)]
+    rows += [dict(_row(env, "q-learning", s, 0.6), code="bbbb") for s in range(3)]
+    out = tmp_path / "lb"
+    out.mkdir()
+    write_pages(rows, str(out), preset="quick", pages_dir=None)
+    assert "made by different code" not in (out / "LEADERBOARD.md").read_text()
+    rows[0]["code"] = "cccc"
+    write_pages(rows, str(out), preset="quick", pages_dir=None)
+    assert f"**Rows of random on {env} were made by different code**" in (out / "LEADERBOARD.md").read_text()

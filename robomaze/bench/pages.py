@@ -436,10 +436,16 @@ def write_pages(rows: list[dict], out_dir: str, *, preset: str, pages_dir: str |
     if len(group) > 1:
         header += [f"Rows of the presets {', '.join('`' + p + '`' for p in group)} share these pages; the "
                    f"`preset` column says which preset made each row.", ""]
-    codes = sorted({str(r.get("code")) for r in rows})
-    if len(codes) > 1:
-        header += [f"**These rows were made by {len(codes)} different code versions** ({', '.join(codes)}): "
-                   f"compare them with care.", ""]
+    # A row's code is the fingerprint of what its env and agent import (robomaze.bench.fingerprint),
+    # so agents differ by design; only one (env, agent) made by several codes is worth a warning.
+    per_pair: dict = {}
+    for r in rows:
+        per_pair.setdefault((r.get("env"), r.get("agent")), set()).add(str(r.get("code")))
+    mixed = sorted(f"{agent} on {env}" for (env, agent), c in per_pair.items() if len(c) > 1)
+    if mixed:
+        header += [f"**Rows of {', '.join(mixed)} were made by different code**: compare them with care.", ""]
+    header += ["A row's code fingerprint covers the sources its env and agent import, so rows of other "
+               "agents or families may differ in it without a change to this row's code.", ""]
     if meta.get("versions"):
         header += ["Versions: " + ", ".join(f"{k} {v}" for k, v in sorted(meta["versions"].items())), ""]
     header += ["Columns: `truncated` counts evaluations that ended at a cap (games at the tick cap, mazes at the "
