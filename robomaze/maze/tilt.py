@@ -201,6 +201,12 @@ def roll_all(walls: np.ndarray, goal: Cell, direction, max_cells: int | None = N
 
     Wall cells map to themselves. Agrees with `roll` cell for cell (tested).
     """
+    return _roll_all(walls, goal, direction, max_cells)
+
+
+def _roll_all(walls: np.ndarray, goal: Cell, direction, max_cells: int | None = None,
+              visited: np.ndarray | None = None) -> np.ndarray:
+    """`roll_all`'s loop; with ``visited`` (H*W, H*W) it also marks the flat cells each roll passes."""
     if isinstance(direction, Move):
         direction, max_cells = direction.direction, direction.cells
     h, w = walls.shape
@@ -210,6 +216,9 @@ def roll_all(walls: np.ndarray, goal: Cell, direction, max_cells: int | None = N
     r = rr.ravel().copy()
     c = cc.ravel().copy()
     active = ~walls.ravel() & ~((r == goal[0]) & (c == goal[1]))
+    if visited is not None:
+        start = np.flatnonzero(~walls.ravel())
+        visited[start, start] = True
     last_h = np.zeros_like(active)  # True when the previous orthogonal move was horizontal
     dr, dc = direction
     gr, gc = goal
@@ -235,6 +244,8 @@ def roll_all(walls: np.ndarray, goal: Cell, direction, max_cells: int | None = N
         moved = (move_r != 0) | (move_c != 0)
         r[idx] = ri + move_r
         c[idx] = ci + move_c
+        if visited is not None:
+            visited[idx[moved], r[idx[moved]] * w + c[idx[moved]]] = True
         at_goal = (r[idx] == gr) & (c[idx] == gc)
         active[idx] = moved & ~at_goal
     return np.stack([r.reshape(h, w), c.reshape(h, w)], axis=-1)
@@ -251,49 +262,8 @@ def roll_all_visits(walls: np.ndarray, direction) -> tuple[np.ndarray, np.ndarra
     generator uses this to try many goals on one layout for the price of one roll.
     """
     h, w = walls.shape
-    rest = roll_all(walls, (-1, -1), direction)  # no cell is the goal
     visited = np.zeros((h * w, h * w), dtype=bool)
-    # Re-run the roll step by step to record the path (same rule as roll_all).
-    if isinstance(direction, Move):
-        direction, max_cells = direction.direction, direction.cells
-    else:
-        max_cells = None
-    pad = np.ones((h + 2, w + 2), dtype=bool)
-    pad[1:-1, 1:-1] = walls
-    rr, cc = np.meshgrid(np.arange(h), np.arange(w), indexing="ij")
-    r = rr.ravel().copy()
-    c = cc.ravel().copy()
-    src = np.arange(h * w)
-    active = ~walls.ravel()
-    visited[src[active], (r * w + c)[active]] = True
-    last_h = np.zeros_like(active)
-    dr, dc = direction
-    for _ in range(h + w + 2 if max_cells is None else int(max_cells)):
-        if not active.any():
-            break
-        idx = np.flatnonzero(active)
-        ri, ci = r[idx], c[idx]
-        v = (~pad[ri + 1 + dr, ci + 1]) if dr != 0 else np.zeros(idx.size, bool)
-        hz = (~pad[ri + 1, ci + 1 + dc]) if dc != 0 else np.zeros(idx.size, bool)
-        if dr != 0 and dc != 0:
-            d = ~pad[ri + 1 + dr, ci + 1 + dc]
-            diag = v & hz & d
-            tie = v & hz & ~d
-            go_h = (hz & ~v) | (tie & last_h[idx])
-            go_v = (v & ~hz) | (tie & ~last_h[idx])
-            move_r = np.where(diag | go_v, dr, 0)
-            move_c = np.where(diag | go_h, dc, 0)
-            last_h[idx] = np.where(go_h, True, np.where(go_v, False, last_h[idx]))
-        else:
-            move_r = np.where(v, dr, 0)
-            move_c = np.where(hz, dc, 0)
-        moved = (move_r != 0) | (move_c != 0)
-        r[idx] = ri + move_r
-        c[idx] = ci + move_c
-        visited[idx[moved], r[idx[moved]] * w + c[idx[moved]]] = True
-        active[idx] = moved
-    if not (np.stack([r.reshape(h, w), c.reshape(h, w)], axis=-1) == rest).all():
-        raise RuntimeError("roll_all_visits disagrees with roll_all")  # one rule, two loops: keep them in step
+    rest = _roll_all(walls, (-1, -1), direction, visited=visited)  # no cell is the goal
     return rest, visited
 
 
