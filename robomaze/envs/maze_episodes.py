@@ -10,21 +10,15 @@ was given ``max_steps``.
 from __future__ import annotations
 
 from robomaze.maze import KINDS, Maze, as_maze, generate
-from robomaze.maze.generate import DIFFICULTIES, UNSOLVABLE_KINDS
+from robomaze.maze.generate import DIFFICULTIES, unsolvable_kind
 from robomaze.maze.tilt import step_limit
 
 RESET_OPTIONS = frozenset({"layout", "kind", "unsolvable", "difficulty"})
 
 
 def check_unsolvable(value):
-    """``unsolvable`` as the generator takes it: False, "sealed" or "cut" (True = "sealed")."""
-    if value is True:
-        return "sealed"
-    if value in (False, None):
-        return False
-    if value not in UNSOLVABLE_KINDS:
-        raise ValueError(f"unknown unsolvable {value!r}: expected True, False or one of {UNSOLVABLE_KINDS}")
-    return value
+    """``unsolvable`` as the envs keep it: False, "sealed" or "cut" (True = "sealed")."""
+    return unsolvable_kind(value) or False
 
 
 def check_difficulty(value: str) -> str:

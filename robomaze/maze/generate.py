@@ -174,13 +174,18 @@ def _check(size, kind, difficulty, min_moves, unsolvable) -> str | None:
         raise ValueError(f"unknown difficulty {difficulty!r}: expected one of {DIFFICULTIES}")
     if min_moves is not None and (int(min_moves) != min_moves or min_moves < 1):
         raise ValueError(f"min_moves must be an integer >= 1, got {min_moves!r}")
-    if unsolvable is True:
+    return unsolvable_kind(unsolvable)
+
+
+def unsolvable_kind(value) -> str | None:
+    """``unsolvable`` as the generator takes it: None, "sealed" or "cut" (True = "sealed")."""
+    if value is True:
         return "sealed"
-    if unsolvable in (False, None):
+    if value in (False, None):
         return None
-    if unsolvable not in UNSOLVABLE_KINDS:
-        raise ValueError(f"unknown unsolvable kind {unsolvable!r}: expected True, False or one of {UNSOLVABLE_KINDS}")
-    return unsolvable
+    if value not in UNSOLVABLE_KINDS:
+        raise ValueError(f"unknown unsolvable kind {value!r}: expected True, False or one of {UNSOLVABLE_KINDS}")
+    return value
 
 
 def validate(size: int, *, kind: str = "perfect", difficulty: str = "easy", min_moves: int | None = None,
