@@ -240,3 +240,22 @@ def test_eval_reports_agreement_along_episodes_and_from_rest():
     s = summarize(rows, wall_time_s=1.0)
     assert s["mdp_agreement"] == pytest.approx(9 / 10)  # every tilt of every episode
     assert s["mdp_agreement_rest"] == pytest.approx(1 / 2)  # first tilts: the ball at rest on the start's centre
+
+
+@pytest.mark.parametrize("tie_prior, reaches", [(0.0, False), (0.2, True)])
+def test_a_twin_look_at_a_corner_tie_leaves_the_other_branch_possible(tie_prior, reaches):
+    # The README's seed-0 maze: its goal lies behind corner ties whose likely branch
+    # the nominal twin always takes. Counting the twin's look as the truth
+    # (tie_prior 0) made the goal unreachable -- every action worth the same, the
+    # plan the random tilt everywhere -- though the board solves it (11 tilts).
+    from robomaze.agents.tabular import value_iteration
+
+    maze = generate(16, seed=0, difficulty="hard")
+    twin = IcubBoardWorld(maze, diagonal_ratio=0.8)  # the env's nominal board
+    pm = reachable_model(twin, tilt_model(maze, action_set="all"), tie_prior=tie_prior)
+    twin.close()
+    q = value_iteration(pm.model).q[pm.model.state(maze.start)]
+    never = -0.01 / (1 - 0.99)  # the return of a ball that never reaches the goal
+    assert bool(q.max() > never + 1e-3) is reaches
+    if reaches:
+        assert int(q.argmax()) != 0  # a planned diagonal, not the random tilt

@@ -144,6 +144,37 @@ def test_replanning_folds_a_random_tilt_as_one_draw():
         ReplanningPolicy(model, random_prior=0.0)
 
 
+def test_replanning_weighs_a_corner_tie_look_by_the_world():
+    # A tie split seen once: the grid world draws every tie afresh (the random
+    # prior, 4), a physical board takes the same branch again (the one-look 0.2).
+    from robomaze.agents.maze import ReplanningPolicy, tie_prior_for
+    from robomaze.envs.ball_maze import BallMazeEnv
+    from robomaze.envs.icub_maze import IcubMazeEnv
+    from robomaze.envs.tilt_maze import TiltMazeEnv
+
+    m = generate(16, seed=0, difficulty="hard")
+    model = tilt_model(m)
+    live = model.prob > 0
+    s, a = next((int(s), int(a)) for s, a in zip(*np.nonzero(live.sum(axis=2) > 1)) if a > 0)
+    k = int(np.argmin(np.where(live[s, a], model.prob[s, a], 2.0)))  # the tie's unlikely branch
+    s2, p0 = int(model.succ[s, a, k]), float(model.prob[s, a, k])
+    cell = tuple(int(v) for v in model.cells[s2])
+
+    def folded(**kw):
+        pol = ReplanningPolicy(model, **kw)
+        pol._prev = (s, a)
+        pol({"ball": np.array(cell)}, {})
+        mdl = pol.model()
+        return float(mdl.prob[s, a][mdl.succ[s, a] == s2].sum())
+
+    assert folded() == pytest.approx(p0 * 4 / 5 + 1 / 5)
+    assert folded(tie_prior=0.2) == pytest.approx(p0 * 0.2 / 1.2 + 1 / 1.2)
+    assert tie_prior_for(TiltMazeEnv) is None
+    assert tie_prior_for(BallMazeEnv) == tie_prior_for(IcubMazeEnv) == 0.2
+    with pytest.raises(ValueError, match="tie_prior"):
+        ReplanningPolicy(model, tie_prior=0.0)
+
+
 def _exact_solve_rate(model, actions_by_state, start, steps):
     from robomaze.maze.tilt import finish_probability
 

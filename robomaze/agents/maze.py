@@ -91,7 +91,7 @@ def _make_policy_fn(env, agent: str, *, budget: int | None, seed: int):
     if not inner.solvable:
         return None  # refusal happens in run_episode
     if agent == "value-iteration":
-        return ReplanningPolicy(inner.tabular_model())
+        return replanner(inner)
     policy = plan(inner.tabular_model(), known_maze(inner), agent, budget=budget, seed=seed)
     return lambda obs, info: policy.act(obs)
 
@@ -120,27 +120,35 @@ class ReplanningPolicy:
     Action 0, the random tilt, is random by design: one look shows one draw,
     not what the action does, so its observations are folded in with the
     larger prior ``random_prior`` (4: the model counts as one draw of each of
-    four directions). So is any tilt the model itself gives more than one rest
-    cell (a diagonal that meets a corner tie, `robomaze.maze.tilt`): with the
-    small prior, one look at a tie's likely branch would make the planner
-    believe the roll sure, and it would bet on tilts that fail the other way
-    (in the grid world, where the model is exact, that cost a 500-maze check
-    its 1.0).
+    four directions). A tilt the model itself gives more than one rest cell (a
+    diagonal that meets a corner tie, `robomaze.maze.tilt`) gets ``tie_prior``,
+    which depends on the world (`tie_prior_for`). Where every roll draws the tie
+    afresh (the grid world), one look at the likely branch must not make the
+    roll look sure -- with the small prior the planner bet on tilts that fail
+    the other way, and a 500-maze check lost its 1.0 -- so the tie gets the
+    random prior. On a physical board the tie is decided by how the ball
+    arrives, and the same tilt from the same rest cell takes the same branch
+    (from (1, 1) of the hard seed-0 16x16 maze, SE went to (9, 13) five times
+    of five, where the MDP gives that branch 0.16); there a look is evidence,
+    and the tie gets the one-look prior.
     """
 
     def __init__(self, model, *, gamma: float = 0.99, prior: float = 0.2, random_prior: float = 4.0,
-                 smooth: bool = True):
+                 tie_prior: float | None = None, smooth: bool = True):
         if prior <= 0:
             raise ValueError(f"prior must be > 0, got {prior}")
         if random_prior <= 0:
             raise ValueError(f"random_prior must be > 0, got {random_prior}")
+        if tie_prior is not None and tie_prior <= 0:
+            raise ValueError(f"tie_prior must be > 0, got {tie_prior}")
         self.base, self.gamma, self.prior, self.smooth = model, gamma, float(prior), smooth
         self.random_prior = float(random_prior)
+        self.tie_prior = self.random_prior if tie_prior is None else float(tie_prior)
         # (state, action) pairs the model itself calls random: more than one distinct successor.
         live = np.sort(np.where(model.prob > 0, model.succ, -1), axis=2)
         distinct = ((np.diff(live, axis=2) != 0) & (live[:, :, 1:] >= 0)).sum(axis=2) + (live[:, :, 0] >= 0)
-        self._random = distinct > 1
-        self._random[:, 0] = True
+        self._weight = np.where(distinct > 1, self.tie_prior, self.prior)
+        self._weight[:, 0] = self.random_prior
         self.counts: dict[tuple[int, int], dict[int, int]] = {}
         self._prev: tuple[int, int] | None = None
         self.replans = 0
@@ -167,7 +175,7 @@ class ReplanningPolicy:
         reward = np.concatenate([base.reward, np.repeat(base.reward[:, :, :1], extra, axis=2)], axis=2)
         for (s, a), seen in self.counts.items():
             n = sum(seen.values())
-            w = self.random_prior if self._random[s, a] else self.prior
+            w = float(self._weight[s, a])
             prob[s, a, : k - extra] *= w / (w + n)
             for j, (s2, c) in enumerate(sorted(seen.items())):
                 succ[s, a, k - extra + j] = s2
@@ -189,6 +197,17 @@ class ReplanningPolicy:
         a = self.policy(cell) if s >= 0 else 0
         self._prev = (s, a) if s >= 0 else None
         return a
+
+
+def tie_prior_for(inner) -> float | None:
+    """The replanner's corner-tie prior in this world: None (the random prior) where the
+    env draws each tie afresh (``inner.corner_ties_repeat`` false), else the one-look prior."""
+    return 0.2 if getattr(inner, "corner_ties_repeat", False) else None
+
+
+def replanner(inner) -> ReplanningPolicy:
+    """The value-iteration agent for the maze ``inner`` was just reset to."""
+    return ReplanningPolicy(inner.tabular_model(), tie_prior=tie_prior_for(inner))
 
 
 def make_policy(env, agent: str, *, seed: int, budget: int | None = None, **_hyperparameters):

@@ -8,7 +8,7 @@ import time
 
 import gymnasium as gym
 
-from robomaze.agents.maze import ReplanningPolicy, evaluate, known_maze, plan, run_episode
+from robomaze.agents.maze import evaluate, known_maze, plan, replanner, run_episode
 from robomaze.maze import ACTION_NAMES, Maze, generate, load_layouts
 
 # --world NAME -> the env id that world is. Later worlds (physics, icub) add rows.
@@ -51,7 +51,7 @@ def solve(args) -> int:
     policy = policy_fn = None
     if inner.solvable:
         if args.agent == "value-iteration":  # the same replanning agent `robomaze eval` scores
-            policy_fn = ReplanningPolicy(inner.tabular_model())
+            policy_fn = replanner(inner)
             policy = policy_fn.policy
         else:
             policy = plan(inner.tabular_model(), known_maze(inner), args.agent, budget=args.budget, seed=args.seed)

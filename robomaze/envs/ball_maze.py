@@ -163,6 +163,9 @@ class BallMazeEnv(gym.Env):
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 8}
+    # A corner tie is decided by the physics of the ball's approach, so the same tilt from the
+    # same rest cell tends to take the same branch (`robomaze.agents.maze.tie_prior_for`).
+    corner_ties_repeat = True
     world_class = BallMazeWorld  # a subclass may step a world with more rules (robomaze.envs.labyrinth)
 
     def __init__(self, layout: Any = None, *, size: int = 16, kind: str = "perfect", unsolvable: bool | str = False,

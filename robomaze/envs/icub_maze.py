@@ -159,6 +159,9 @@ class IcubMazeEnv(gym.Env):
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 4}
+    # A corner tie is decided by the physics of the ball's approach, so the same tilt from the
+    # same rest cell tends to take the same branch (`robomaze.agents.maze.tie_prior_for`).
+    corner_ties_repeat = True
 
     def __init__(self, layout: Any = None, *, size: int = 16, kind: str = "perfect", unsolvable: bool = False,
                  obs_mode: str = "vision", render_mode: str | None = None, model: str = "reachable",

@@ -123,6 +123,9 @@ class TiltMazeEnv(gym.Env):
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 4}
+    # Each corner tie is a fresh draw from np_random (with corner_tie="stochastic"): a planner's
+    # look at one says nothing about the next (`robomaze.agents.maze.tie_prior_for`).
+    corner_ties_repeat = False
 
     def __init__(self, layout: Any = None, *, size: int = 16, kind: str = "perfect", unsolvable: bool | str = False,
                  difficulty: str = "hard", action_set: str = "diagonal", slip: float = 0.0,

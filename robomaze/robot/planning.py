@@ -19,7 +19,11 @@ the uniform mixture of the four axis tilts N, E, S, W.
   its four outcomes from every state explored so far, and all eight tilts from
   the cells that reveals. Where the random tilt was not sampled from a sampled
   cell the model keeps the ball where it is (the planner does not count on an
-  untried move). Cells never reached keep the MDP's transitions.
+  untried move). Cells never reached keep the MDP's transitions. Where the
+  MDP splits a sampled tilt at a corner tie, the twin's one look is a look, not
+  the truth: the tie's fitted distribution stays in with weight ``TIE_PRIOR``
+  (0.2 looks). Without it a twin whose every tie fell the likely way calls a
+  hard maze unreachable, and the plan degenerates into random tilts.
 * ``"sampled"``: `robomaze.maze.sampled.sample_model` on the twin, ``samples``
   runs of all eight tilts from every free cell (slow: ~1000 tilts per 16x16 maze).
 """
@@ -37,6 +41,9 @@ from robomaze.maze.tilt import AXIS_DIRECTIONS, move_distributions
 from .scene import IcubBoardWorld
 
 MODELS = ("mdp", "sampled", "reachable")
+# A twin's look at a corner tie against the tie's fitted distribution: the
+# replanner's one-look prior (`robomaze.agents.maze.ReplanningPolicy`).
+TIE_PRIOR = 0.2
 
 
 @dataclass
@@ -80,8 +87,11 @@ def planning_model(maze: Maze, *, kind: str = "reachable", world_kwargs: dict | 
 
 
 def reachable_model(twin: IcubBoardWorld, exact: TabularModel, *, reach_states: int = 1, goal_reward: float = 1.0,
-                    step_cost: float = 0.01) -> PlanningModel:
-    """The "reachable" model on ``twin`` (its maze); ``exact`` is its 9-action tilt MDP."""
+                    step_cost: float = 0.01, tie_prior: float = TIE_PRIOR) -> PlanningModel:
+    """The "reachable" model on ``twin`` (its maze); ``exact`` is its 9-action tilt MDP.
+    ``tie_prior``: the weight, in twin looks, of the MDP's distribution on a sampled corner tie."""
+    if tie_prior < 0:
+        raise ValueError(f"tie_prior must be >= 0, got {tie_prior}")
     maze = twin.maze
     goal = tuple(maze.goal)
     diag = directions("diagonal")
@@ -138,7 +148,13 @@ def reachable_model(twin: IcubBoardWorld, exact: TabularModel, *, reach_states: 
             counts = observed.get((cell, d))
             if counts:
                 total = float(sum(counts.values()))
-                dists.append({int(exact.index[c2]): n2 / total for c2, n2 in counts.items()})
+                seen = {int(exact.index[c2]): n2 / total for c2, n2 in counts.items()}
+                if len(mdp[s][k]) > 1:
+                    # A corner tie: the nominal twin shows one branch, but which branch a
+                    # roll takes turns on deviations the twin does not have (servo error,
+                    # friction), so the tie's fitted distribution stays in as a prior.
+                    seen = _blend(seen, total, mdp[s][k], tie_prior)
+                dists.append(seen)
             elif cell in tried:
                 # A cell whose diagonals were sampled but not the random tilt: the
                 # planner does not count on an untried move (the MDP's axis rolls would
@@ -149,6 +165,14 @@ def reachable_model(twin: IcubBoardWorld, exact: TabularModel, *, reach_states: 
         per_sa.append([_mix(dists[len(diag):])] + dists[:len(diag)])
     return PlanningModel(_tabular(per_sa, exact, goal_reward, step_cost), "reachable", samples=samples,
                          random_sampled=random_sampled)
+
+
+def _blend(seen: dict, n: float, prior: dict, weight: float) -> dict:
+    """``n`` looks at a move (``seen``: their frequencies) with ``prior`` counted as ``weight`` looks."""
+    out = {s2: p * n / (n + weight) for s2, p in seen.items()}
+    for s2, p in prior.items():
+        out[s2] = out.get(s2, 0.0) + p * weight / (n + weight)
+    return out
 
 
 def _mix(dists: list[dict]) -> dict:
