@@ -3,6 +3,7 @@
     python scripts/maze_generalise.py run --agents imitation,vin --n 20,100,1000 --seeds 0,1 --test-mazes 1000
     python scripts/maze_generalise.py run --agents vin --n 1000 --seeds 0 --also-32     # + 32x32 transfer
     python scripts/maze_generalise.py run --agents vin --n 1000 --seeds 0 --ballmaze 20  # + BallMaze physics
+    python scripts/maze_generalise.py run --agents vin --n 1000 --seeds 0 --icub 20      # + the iCub's eye
     python scripts/maze_generalise.py run --agents reference,exact --seeds 0,1 --test-mazes 1000
     python scripts/maze_generalise.py run --agents vin --n 1000 --seeds 0 --max-wall 600   # resumable: rerun
     python scripts/maze_generalise.py page       # envs/maze/generalise.md and generalise.png from runs
@@ -184,6 +185,12 @@ def run(args):
                     _append(_row(name, n, seed, 16, "robomaze/BallMaze-v0", budget, sb, rb, split.record(),
                                  train_wall_s, {"mdp_agreement": sb.get("mdp_agreement")}))
                     print("  BallMaze", sb["solve_rate"], flush=True)
+                if args.icub:
+                    # The iCub acts on the grid its eye read (`_obs_grid`), never on the true layout.
+                    si, ri = evaluate_mazes("robomaze/IcubMaze-v0", learner, test[: args.icub], seed=seed)
+                    _append(_row(name, n, seed, 16, "robomaze/IcubMaze-v0", budget, si, ri, split.record(),
+                                 train_wall_s, {"mdp_agreement": si.get("mdp_agreement")}))
+                    print("  IcubMaze", si["solve_rate"], flush=True)
 
 
 def _ci(rows):
@@ -366,6 +373,8 @@ def main():
     r.add_argument("--budget", type=int, default=None, help="override the agent's default budget")
     r.add_argument("--also-32", action="store_true", help="also evaluate on 32x32 test mazes")
     r.add_argument("--ballmaze", type=int, default=0, metavar="K", help="also run K test mazes on BallMaze-v0")
+    r.add_argument("--icub", type=int, default=0, metavar="K",
+                   help="also run K test mazes on IcubMaze-v0, from the vision reading")
     r.add_argument("--lr-drop-at", type=float, default=None, metavar="F",
                    help="vin: learning rate / 10 from this fraction of the budget on")
     r.add_argument("--k-eval", type=float, default=None, help="vin: sweeps per cell when acting (default 40)")

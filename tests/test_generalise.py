@@ -115,6 +115,18 @@ def test_a_world_without_a_grid_is_refused():
         G.grid_of(None, {"pixels": np.zeros((4, 4, 3))})
 
 
+def test_the_icub_reading_is_reduced_to_the_maze_cells_the_ball_is_given_on():
+    # The eye reads a 16-cell maze at 32 x 32 (block 2); ball and goal come on the
+    # 16 x 16 planning grid, so the learner's grid is the reading reduced by the block.
+    maze = generate(16, seed=6)
+    env = gym.make("robomaze/IcubMaze-v0", layout=maze)
+    obs, info = env.reset(seed=0)
+    assert obs["walls"].shape == (32, 32) and obs["block"] == 2 and info["vision_maze_ok"]
+    g = G.grid_of(env, obs)
+    env.close()
+    np.testing.assert_array_equal(g, grid_array(maze.walls, maze.start, maze.goal, maze.start))
+
+
 # ----------------------------------------------------------------- labels
 def test_cells_where_only_the_random_tilt_is_optimal_are_labelled_with_it():
     # Why the learners score action 0 too: on a hard maze some cells are left best by the

@@ -51,7 +51,7 @@ import numpy as np
 
 from robomaze.agents.maze import run_episode, summarize
 from robomaze.maze import ACTION_NAMES, Maze
-from robomaze.maze.grid_obs import GRID_CHANNELS, grid_array
+from robomaze.maze.grid_obs import GRID_CHANNELS, grid_array, reduce_blocks
 from robomaze.maze.split import Split, walls_hash
 from robomaze.maze.tilt import almost_sure_states, expected_moves_model, tilt_model
 
@@ -148,7 +148,9 @@ def grid_of(env, obs) -> np.ndarray:
         raise ValueError("this world's observation cannot provide a maze grid: it needs the ball and "
                          "goal cells (use a 'state' or 'vision' observation mode)")
     if "walls" in obs:
-        walls = obs["walls"]
+        # The eye reads at its own grid (32 for any maze); ball and goal are given on the
+        # planning grid, which is the reading reduced by the block size vision inferred.
+        walls = reduce_blocks(obs["walls"], int(obs.get("block", 1)))
     else:
         maze = getattr(env.unwrapped, "maze", None)
         if maze is None:
