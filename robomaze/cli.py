@@ -22,13 +22,16 @@ class UsageError(Exception):
 _USER_ERRORS = (MazeFormatError, UsageError, ValueError, KeyError, FileNotFoundError)
 
 
-def _add_maze_args(p: argparse.ArgumentParser, *, layout: bool = True) -> None:
+_MAZE_AGENTS = ("value-iteration", "sarsa", "q-learning")
+
+
+def _add_maze_args(p: argparse.ArgumentParser, *, layout: bool = True, agents: tuple = _MAZE_AGENTS) -> None:
     if layout:
         p.add_argument("--layout", default="random", help="layout file, or 'random' to generate (default)")
     p.add_argument("--size", type=int, default=16, help="grid size of generated mazes (default 16)")
     p.add_argument("--kind", choices=KINDS, default="perfect", help="generator kind (default perfect)")
     p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--agent", default="value-iteration", choices=("value-iteration", "sarsa", "q-learning"))
+    p.add_argument("--agent", default="value-iteration", choices=agents)
     p.add_argument("--budget", type=int, default=None, help="simulated tilts for SARSA / Q-learning")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--action-set", dest="action_set", choices=("diagonal", "all", "pulse"), default="diagonal",
@@ -59,7 +62,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="vision grid size n for --observe camera and --world icub (default 32)")
 
     p = sub.add_parser("eval", help="solve many mazes and report solve and refusal rates")
-    _add_maze_args(p, layout=False)
+    # random: the floor, scored by the same loop on the same mazes (it never refuses)
+    _add_maze_args(p, layout=False, agents=_MAZE_AGENTS + ("random",))
     p.add_argument("--world", choices=sorted(WORLDS), default="grid")
     p.add_argument("--mazes", type=int, default=20, help="number of generated solvable mazes")
     p.add_argument("--unsolvable", type=int, default=0, metavar="K", help="add K generated unsolvable mazes")

@@ -86,6 +86,19 @@ def test_eval_json_keys(capsys):
     assert row["moves_over_optimal"] == 1.0
 
 
+def test_eval_scores_the_random_floor_on_the_same_mazes(capsys, tmp_path):
+    rows = {}
+    for agent in ("value-iteration", "random"):
+        path = tmp_path / f"{agent}.jsonl"
+        code, out, _ = run_cli(capsys, "eval", "--world", "grid", "--agent", agent, "--mazes", "12", "--seed", "3",
+                               "--rows", str(path), "--json")
+        assert code == 0 and json.loads(out)["agent"] == agent
+        rows[agent] = [json.loads(line) for line in path.read_text().splitlines()]
+    assert [r["layout_hash"] for r in rows["random"]] == [r["layout_hash"] for r in rows["value-iteration"]]
+    solved = {a: sum(r["solved"] for r in rs) for a, rs in rows.items()}
+    assert solved["value-iteration"] == 12 and solved["random"] <= 6  # hard mazes: the floor is low
+
+
 def test_corner_tie_outside_the_grid_world_is_one_line_exit_2(capsys):
     code, _, err = run_cli(capsys, "solve", "--world", "physics", "--corner-tie", "deterministic")
     assert code == 2 and err.count("\n") == 1 and "--corner-tie deterministic applies to --world grid only" in err
