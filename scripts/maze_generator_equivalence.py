@@ -10,6 +10,12 @@ fingerprint with the current code and compares wall grid, start and goal maze
 by maze. The verdict goes to envs/maze/generator_equivalence.json, which
 `scripts/maze_generalise.py page` reads: rows of an old fingerprint count as
 current only where every compared maze was identical.
+
+    python scripts/maze_generator_equivalence.py --old 7150a8935a --adopt
+
+``--adopt`` (after an identical verdict on record): copy the old fingerprint's
+cached chunks that the current one lacks, so a run on the current code does not
+spend ~1 s a maze regenerating identical sets.
 """
 
 from __future__ import annotations
@@ -18,6 +24,7 @@ import argparse
 import hashlib
 import json
 import os
+import shutil
 import sys
 import time
 
@@ -32,17 +39,40 @@ from robomaze.maze.split import DEFAULT_GEN_KWARGS, _cache_dir, _generator_finge
 OUT = os.path.join(os.path.dirname(HERE), "envs", "maze", "generator_equivalence.json")
 
 
+def _set_dir(size: int, kwargs: dict, fingerprint: str):
+    key = json.dumps({"size": size, **kwargs}, sort_keys=True)
+    return _cache_dir() / f"s{size}-{hashlib.sha1((key + fingerprint).encode()).hexdigest()[:12]}"
+
+
+def adopt(args, kwargs: dict, root, new: str) -> None:
+    rows = json.load(open(OUT)) if os.path.exists(OUT) else []
+    if not any(r["old"] == args.old and r["new"] == new and r["size"] == args.size and r["gen_kwargs"] == kwargs
+               and r["identical"] for r in rows):
+        raise SystemExit(f"no identical verdict {args.old} -> {new} on record in {OUT}: compare first (--chunks)")
+    dest = _set_dir(args.size, kwargs, new)
+    dest.mkdir(parents=True, exist_ok=True)
+    copied = 0
+    for path in sorted(root.glob("*.npz")):
+        if not (dest / path.name).exists():
+            shutil.copyfile(path, dest / path.name)
+            copied += 1
+    print(f"{copied} chunks of {args.old} adopted as {new} in {dest}")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--old", required=True, help="the earlier generator fingerprint (a row's split.generator)")
     ap.add_argument("--size", type=int, default=16)
-    ap.add_argument("--chunks", required=True, help="cached chunk names (START-LEN) of the old fingerprint")
+    ap.add_argument("--chunks", help="cached chunk names (START-LEN) of the old fingerprint")
+    ap.add_argument("--adopt", action="store_true",
+                    help="copy the old fingerprint's cached chunks under the current one (needs an identical verdict)")
     args = ap.parse_args()
     kwargs = dict(DEFAULT_GEN_KWARGS)
-    key = json.dumps({"size": args.size, **kwargs}, sort_keys=True)
-    tag = hashlib.sha1((key + args.old).encode()).hexdigest()[:12]
-    root = _cache_dir() / f"s{args.size}-{tag}"
-    new = _generator_fingerprint()
+    root, new = _set_dir(args.size, kwargs, args.old), _generator_fingerprint()
+    if args.adopt:
+        return adopt(args, kwargs, root, new)
+    if not args.chunks:
+        raise SystemExit("--chunks is needed to compare (or --adopt to copy a verified set)")
     compared, differ, t0 = 0, [], time.perf_counter()
     for name in args.chunks.split(","):
         path = root / f"{name}.npz"
