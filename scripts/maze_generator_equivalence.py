@@ -15,7 +15,8 @@ current only where every compared maze was identical.
 
 ``--adopt`` (after an identical verdict on record): copy the old fingerprint's
 cached chunks that the current one lacks, so a run on the current code does not
-spend ~1 s a maze regenerating identical sets.
+spend ~1 s a maze regenerating identical sets, and the VIN checkpoints fitted on
+them (`scripts/maze_generalise.py` names them by fingerprint).
 """
 
 from __future__ import annotations
@@ -27,6 +28,7 @@ import os
 import shutil
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -57,6 +59,14 @@ def adopt(args, kwargs: dict, root, new: str) -> None:
             shutil.copyfile(path, dest / path.name)
             copied += 1
     print(f"{copied} chunks of {args.old} adopted as {new} in {dest}")
+    # The VIN checkpoints of scripts/maze_generalise.py carry the fingerprint in their
+    # names: a fit on identical mazes is the same fit.
+    ckpt = Path(os.path.expanduser(os.environ.get("ROBOMAZE_VIN_CKPT", "~/.cache/robomaze/vin")))
+    for path in sorted(ckpt.glob(f"vin-*-{args.old}*.pt")):
+        target = path.with_name(path.name.replace(args.old, new))
+        if not target.exists():
+            shutil.copyfile(path, target)
+            print(f"adopted {path.name} as {target.name}")
 
 
 def main() -> None:
