@@ -29,7 +29,7 @@ OUT = os.environ.get("EXPLORE_OUT") or os.path.join(os.path.dirname(os.path.dirn
                                                      "envs", "explore")  # EXPLORE_OUT: a scratch page
 RUNS = os.path.join(OUT, "runs.jsonl")
 GRID = np.arange(0.0, 402.0, 2.0)  # path lengths (m) the coverage curves are stored at
-EXPLORERS = ("nearest-frontier", "information-gain", "cost-utility", "random-frontier")
+EXPLORERS = ("nearest-frontier", "information-gain", "cost-utility", "random-frontier", "frontier-tour")
 LAMBDAS = (0.5, 1.0, 2.0, 4.0, 8.0)
 
 
@@ -51,7 +51,10 @@ def _episode(task):
     from robomaze.agents.explore import TEST_MAP_SEED, RandomFrontier, run_episode
 
     agent, lam, kind, i, seed = task
-    cls = CLASSES[agent]
+    if agent == "frontier-tour":  # robomaze.agents.explore_tour, its own module
+        from robomaze.agents.explore_tour import FrontierTour as cls
+    else:
+        cls = CLASSES[agent]
     kw = {"seed": seed} if cls is RandomFrontier else {}
     if lam is not None:
         kw["lam"] = lam
@@ -128,7 +131,7 @@ def _run_tasks(tasks, workers, max_minutes=None):
 
 
 def cmd_run(args):
-    from robomaze.explore import KINDS
+    KINDS = tuple(args.kinds)
 
     # the three explorers the targets compare first, seed by seed; the random floor (the longest
     # episodes: it drives to the move budget) after them, so that a run cut short keeps whole seeds
@@ -560,8 +563,10 @@ def _targets(rows):
     out = ["## The issue's targets", "", "| check | target | measured | met |", "|---|---|---|---|"]
     for kind in ("cave", "office"):
         nf = [r for r in rows if r["agent"] == "nearest-frontier" and r["kind"] == kind]
-        for a in ("information-gain", "cost-utility"):
+        for a in ("information-gain", "cost-utility", "frontier-tour"):
             rs = [r for r in rows if r["agent"] == a and r["kind"] == kind]
+            if not rs:
+                continue
             ratio, n = _ratio_ci(rs, nf)
             inside, n_in = _ratio_ci(rs, nf, key="t90_m")
             also = (f"; within the stopped episodes {_fmt(inside, False, 2)} ({n_in} pairs)" if inside
@@ -651,8 +656,8 @@ def cmd_page(args):
     for r in rows:
         if r["agent"] in EXPLORERS:
             per_seed[(r["agent"], r["seed"])] = per_seed.get((r["agent"], r["seed"]), 0) + 1
-    full = max(per_seed.values(), default=0)
-    partial = sorted(k for k, n in per_seed.items() if n < full)
+    full = {a: max((n for (b, _), n in per_seed.items() if b == a), default=0) for a in EXPLORERS}
+    partial = sorted(k for k, n in per_seed.items() if n < full[k[0]])
     rows = [r for r in rows if r["agent"] not in EXPLORERS or (r["agent"], r["seed"]) not in partial]
     seeds_of = {a: sorted({r["seed"] for r in rows if r["agent"] == a}) for a in EXPLORERS}
     agents = [a for a in (*EXPLORERS, "ppo", "random-step") if any(r["agent"] == a for r in rows)]
@@ -823,6 +828,8 @@ def main(argv=None):
         q.add_argument("--max-minutes", type=float, default=None)
         if name == "run":
             q.add_argument("--agents", nargs="+", default=list(EXPLORERS), choices=EXPLORERS)
+            q.add_argument("--kinds", nargs="+", default=["cave", "rooms", "office", "open"],
+                           choices=["cave", "rooms", "office", "open"])
     q = sub.add_parser("ppo")
     q.add_argument("--budget", type=int, default=20_000)
     q.add_argument("--maps", type=int, default=5)
