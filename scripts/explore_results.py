@@ -30,6 +30,7 @@ OUT = os.environ.get("EXPLORE_OUT") or os.path.join(os.path.dirname(os.path.dirn
 RUNS = os.path.join(OUT, "runs.jsonl")
 GRID = np.arange(0.0, 402.0, 2.0)  # path lengths (m) the coverage curves are stored at
 EXPLORERS = ("nearest-frontier", "information-gain", "cost-utility", "random-frontier", "frontier-tour")
+CLASSICAL = EXPLORERS[:4]  # the lecture's one-step explorers and the floor (frontier-tour: cave and office only)
 LAMBDAS = (0.5, 1.0, 2.0, 4.0, 8.0)
 
 
@@ -315,6 +316,114 @@ def _office_text():
     return lines + [OFFICE_WHY, ""]
 
 
+def _tour_text(rows):
+    """frontier-tour: its choice on training maps (tour_tune.json) and its test-map rows beside the others."""
+    path = os.path.join(OUT, "tour_tune.json")
+    lines = ["## Planning the order of the frontier clusters (`frontier-tour`)", "",
+             "`robomaze.agents.explore_tour.FrontierTour` orders the nearest (up to 12) reachable frontier "
+             "clusters into one open tour from the robot and drives to its first cluster; every decision plans "
+             "again. The tour minimises J = lambda x L + sum_i w_i t_i (L the tour's length, t_i the path driven "
+             "before cluster i is reached, w_i its utility), the cost-utility trade-off over a whole tour: the "
+             "second term is the area above the utility-vs-path curve the tour would draw (a weighted "
+             "minimum-latency tour), and it adds up edge by edge, so Held and Karp's subset programme finds "
+             "the best order exactly (tested against brute force). Path lengths between clusters are Dijkstra's "
+             "on the robot's map; only the belief is read. This is the order planning of TARE's global level "
+             "and of TSP goal selection (Kulich et al. 2011), with the lecture's utility in the tour's cost.", ""]
+    if os.path.exists(path):
+        with open(path) as fh:
+            d = json.load(fh)
+        for kind in ("office", "cave"):
+            if kind not in d or not d[kind]["maps"]:
+                continue
+            lines += [f"Choosing the setting on {d[kind]['maps']} {kind} *training* maps (map seeds 100+, reset "
+                      "seed = map; `python scripts/explore_tour_tune.py`), T90 on the run past the stop:", "",
+                      "| variant | T90 (m) | / nearest-frontier's |", "|---|---|---|"]
+            names = {"tour:none:1": "tour, length only (the shortest open tour)",
+                     "tour:gain:0": "tour, gain-weighted latency, lambda 0", "tour:gain:10": "... lambda 10 bits",
+                     "tour:gain:100": "... lambda 100 bits", "tour:size:0": "tour, size-weighted latency, lambda 0 "
+                     "(**the default**)", "tour:size:200": "... lambda 200 cells"}
+            lines += [f"| {names.get(v, v)} | {r['t90_m']:.0f} | {r['ratio']:.2f} |" for v, r in d[kind]["rows"].items()]
+            lines.append("")
+    lines += ["A wall-completion prior (an unknown run of up to 4 cells between two occupied cells of one row or "
+              "column taken for the unhit rest of the wall, and clusters facing only such runs set aside) changed "
+              "the choice on 1 of the 12 office training maps, with the nearest and with the length-only tour "
+              "alike, and was dropped: the ten beams leave wall faces wholly unknown, not dashed, and about "
+              "half of the targets nearest-frontier picks on offices are streaks of free cells that missed "
+              "returns (z_fail, read as max range) carve through walls and doors.", ""]
+    for kind in ("office", "cave"):
+        nf = [r for r in rows if r["agent"] == "nearest-frontier" and r["kind"] == kind]
+        rs = [r for r in rows if r["agent"] == "frontier-tour" and r["kind"] == kind]
+        if not rs:
+            continue
+        ratio, n = _ratio_ci(rs, nf)
+        lines.append(f"Test maps, {kind}: frontier-tour's T90 / nearest-frontier's {_fmt(ratio, False, 2)} over "
+                     f"{n} (map, seed) pairs (target <= 0.85).")
+    lines += ["", "Reading it: on the training maps no order of the *current* clusters, exact or weighted, beats "
+              "nearest-first by the 15 % the issue asks on offices; the spread between maps (one map 0.73, "
+              "another 1.20 for the default) is larger than the mean difference. The tour plans over the "
+              "clusters the map shows now; in an office most of what is left is rooms whose doors are not yet "
+              "frontiers, so the planned order keeps being replaced (each decision sees a new set), and a "
+              "nearest-first robot already leaves few rooms half seen. What the tour would need is a "
+              "prediction of the unseen rooms (a map-prediction prior) to plan over, not a better solver.", ""]
+    return lines
+
+
+def _budget_text(rows):
+    """random-frontier against the move budget: is 4000 moves the faithful setting?"""
+    rf = [r for r in rows if r["agent"] == "random-frontier"]
+    cl = [r for r in rows if r["agent"] in ("nearest-frontier", "information-gain", "cost-utility")]
+    if not rf or not cl:
+        return []
+    out = ["", "### random-frontier and the move budget", "",
+           "| kind | random-frontier: ended >= 95 % | ... ran out of moves | ... path at the end (m, mean) | "
+           "... path to 95 % where reached (m, mean) | the three one-step explorers: path at the end (m, mean / "
+           "max) |", "|---|---|---|---|---|---|"]
+    for kind in ("cave", "rooms", "office", "open"):
+        a = [r for r in rf if r["kind"] == kind]
+        b = [r for r in cl if r["kind"] == kind]
+        if not a:
+            continue
+        t95 = [r["run_t95_m"] for r in a if r.get("run_t95_m") is not None]
+        out.append(f"| {kind} | {100 * np.mean([r['coverage'] >= 0.95 for r in a]):.0f} % of {len(a)} | "
+                   f"{100 * np.mean([r['stop_reason'] == 'budget' for r in a]):.0f} % | "
+                   f"{np.mean([r['path_m'] for r in a]):.0f} | {np.mean(t95):.0f} ({len(t95)}) | "
+                   f"{np.mean([r['path_m'] for r in b]):.0f} / {max(r['path_m'] for r in b):.0f} |")
+    out += ["", "The budget stays at 4000 cell moves (about 0.9 km of path). It is 2-5x the mean path at which "
+            "the three one-step explorers end on every kind, and above the longest episode any of them drove "
+            "but for three information-gain caves it also cut; a floor that picks a frontier at random "
+            "criss-crosses the map and needs more. Raising the budget until random-frontier passes would "
+            "only measure patience: the >= 95 % target is met by every explorer that chooses its frontier, "
+            "and the random floor's 69 % (none of it a premature stop) is its honest score, as a trivial "
+            "policy's should be.", ""]
+    return out
+
+
+def _ppo_text():
+    path = os.path.join(OUT, "ppo_check.json")
+    if not os.path.exists(path):
+        return []
+    with open(path) as fh:
+        d = json.load(fh)
+    out = ["", "### Why PPO scores 0 %: a small check", "",
+           f"`python scripts/explore_ppo_check.py --budget {d['budget']} --steps {d['steps']}` (the quick preset's "
+           f"PPO, {d['train_s']:.0f} s of training at load {d['load']}; the first cave and office test maps, "
+           f"{d['steps']} steps each):", "",
+           "| policy, map | moves made | refused moves | longest run of one repeated refused move | coverage |",
+           "|---|---|---|---|---|"]
+    out += [f"| {k} | {r['moved']} | {r['refused']} | {r['longest_repeat_refused']} | {100 * r['coverage']:.1f} % |"
+            for k, r in d["rows"].items()]
+    out += ["", PPO_WHY, ""]
+    return out
+
+
+PPO_WHY = """In step mode a move the map does not allow leaves the robot in place and takes no scan, so
+the next observation is the same; a policy acted deterministically (as the evaluation does,
+`predict(deterministic=True)`) then repeats the refused move until the budget: the page's PPO
+episodes drove 0-2 m in 4000 steps. The table shows whether the trained policy falls into that
+trap and what sampling its actions instead does. This is reported, not mended: the evaluation
+stays deterministic like every other agent's, and the env stays as documented."""
+
+
 def _own_text():
     path = os.path.join(OUT, "own_stop.json")
     if not os.path.exists(path):
@@ -540,6 +649,7 @@ docstring is the full reference.
 | `information-gain` | the frontier whose scan (36 rays) has the largest expected entropy reduction, by ray casting on the belief: a ray reaches a cell with the probability that the cells before it are free; an unknown cell blocks with the share of known cells that are occupied (the prior 0.5 would make unknown space opaque) |
 | `cost-utility` | u = gain (bits) - lambda * path (m), lambda = 1 bit/m (swept below) |
 | `random-frontier` | a uniformly random reachable frontier (the floor) |
+| `frontier-tour` | (`robomaze.agents.explore_tour`) the first cluster of the exact open tour over the 12 nearest clusters that minimises lambda x length + sum of cluster size x path before reaching it; lambda 0 (section "Planning the order of the frontier clusters") |
 | `ppo` | stable-baselines3 PPO in step mode, NatureCNN on the crop + MLP on the pose, trained on maps apart from the test maps |
 
 Frontier clusters under 10 cells are passed over while larger ones exist
@@ -616,7 +726,7 @@ def _findings(rows):
            "| ... below 95 % | RIC rule would fire at coverage (%) | ... below 95 % |",
            "|---|---|" + "---|" * (len(ends) + 7)]
     for kind in sorted({r["kind"] for r in rows}):
-        rs = [r for r in rows if r["kind"] == kind and r["agent"] in EXPLORERS]
+        rs = [r for r in rows if r["kind"] == kind and r["agent"] in CLASSICAL]
         if not rs:
             continue
         n = len(rs)
@@ -643,7 +753,7 @@ def _findings(rows):
             "(or not before the move budget). A stop that weighs what is left against the path it "
             "costs (a per-frontier gain threshold) would end sooner; it is not built.", ""]
     out += _band_text() + _own_text()
-    return out + _office_text()
+    return out + _office_text() + _tour_text(rows)
 
 
 def cmd_page(args):
@@ -737,7 +847,8 @@ def cmd_page(args):
                  "episodes end on the move budget far from any stop (2-71 % coverage), so the change of stop rule "
                  "cannot alter them." if any(r.get("carried_from_version") for r in rows) else ""))
     speed = _speed()
-    body = header + "\n\n" + "\n".join(_targets(rows) + [speed, ""] + _findings(rows) + lines)
+    body = header + "\n\n" + "\n".join(_targets(rows) + _budget_text(rows) + _ppo_text() + [speed, ""]
+                                      + _findings(rows) + lines)
     with open(os.path.join(OUT, "study.md"), "w") as fh:  # results.md is the leaderboard's
         fh.write("<!-- generated by scripts/explore_results.py page; do not edit -->\n\n" + body)
     with open(os.path.join(OUT, "README.md"), "w") as fh:
@@ -758,7 +869,8 @@ draws the robot to far targets). What remains is the office's structure: rooms o
 1.6 m corridors, each entered through a 1 m door. Nearest-first finishes the room it is in
 before it leaves, a good tour of the rooms; a one-scan gain cannot see that leaving a room half
 seen costs a return trip, so cost-utility at best matches nearest-frontier there. Beating it
-would take planning over the order of the rooms (a tour), not a better one-step utility."""
+would take planning over the order of the rooms (a tour), not a better one-step utility: the
+next section builds that tour and measures it."""
 
 
 REPRODUCE = """
@@ -766,6 +878,10 @@ REPRODUCE = """
 
     python scripts/explore_results.py run --maps 20 --seeds 5 --max-minutes 13   # classical explorers -> runs.jsonl
                                                                 # (one core; resumes where it stopped)
+    python scripts/explore_results.py run --maps 20 --seeds 5 --agents frontier-tour --kinds office cave \
+        --max-minutes 13                                        # frontier-tour's rows (run again to resume)
+    python scripts/explore_tour_tune.py --cave 0                # frontier-tour's setting, office training maps
+    python scripts/explore_ppo_check.py                         # why PPO scores 0 %
     python scripts/explore_results.py sweep                     # the lambda sweep
     python scripts/explore_results.py ppo --budget 30000 --maps 2   # PPO
     python scripts/explore_results.py randomstep --maps 2       # the step-mode floor

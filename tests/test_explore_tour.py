@@ -51,3 +51,11 @@ def test_bad_arguments_raise(kw, match):
         FrontierTour(**kw)
     with pytest.raises(ValueError, match="at most 20"):
         best_tour(np.ones(21), np.ones((21, 21)), np.ones(21), 1.0)
+
+
+def test_run_one_row_through_the_catalog():
+    from robomaze.bench.run import run_one
+
+    row = run_one("robomaze/Explore-v0", "frontier-tour", 0, None, n_maps=1, kinds=("open",))
+    m = row["metrics"]
+    assert m["episodes"] == 1 and 0.5 < m["coverage"] <= 1 and "auc_open" in m and row["budget"] == 0

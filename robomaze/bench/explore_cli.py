@@ -9,7 +9,7 @@ import math
 def add_parser(sub) -> None:
     p = sub.add_parser("explore", help="one exploration episode of an explorer on a drawn map or a map file")
     p.add_argument("--agent", default="nearest-frontier",
-                   choices=("nearest-frontier", "information-gain", "cost-utility", "random-frontier"))
+                   choices=("nearest-frontier", "information-gain", "cost-utility", "random-frontier", "frontier-tour"))
     p.add_argument("--kind", default="cave", help="map kind when no --map: cave, rooms, office, open")
     p.add_argument("--map", default=None, metavar="FILE", help="a PNG (dark = wall) or a text map (# wall, . free)")
     p.add_argument("--map-scale", type=int, default=1, help="cells per map character or pixel")
@@ -39,7 +39,10 @@ def explore(args) -> int:
             raise ValueError(f"--start must be ROW,COL, got {args.start!r}")
     env = gym.make("robomaze/Explore-v0", map_kind=args.kind, map=args.map, map_scale=args.map_scale,
                    cell_size=args.cell_size, beams=args.beams, z_max=args.z_max, p_sat=args.p_sat, start=start)
-    cls = EXPLORERS[args.agent]
+    if args.agent == "frontier-tour":
+        from robomaze.agents.explore_tour import FrontierTour as cls
+    else:
+        cls = EXPLORERS[args.agent]
     policy = cls(seed=args.seed) if cls is RandomFrontier else cls()
     row = run_episode(policy, env, seed=args.seed,
                       map_seed=args.map_seed if args.map_seed is not None else 1_000_000)
