@@ -347,9 +347,12 @@ def _tour_text(rows):
     lines += ["A wall-completion prior (an unknown run of up to 4 cells between two occupied cells of one row or "
               "column taken for the unhit rest of the wall, and clusters facing only such runs set aside) changed "
               "the choice on 1 of the 12 office training maps, with the nearest and with the length-only tour "
-              "alike, and was dropped: the ten beams leave wall faces wholly unknown, not dashed, and about "
-              "half of the targets nearest-frontier picks on offices are streaks of free cells that missed "
-              "returns (z_fail, read as max range) carve through walls and doors.", ""]
+              "alike, and was dropped: it found almost no dashed faces to set aside. Looking at the belief instead "
+              "(a light check, not a script): of the 404 targets nearest-frontier picked before 90 % coverage on 4 "
+              "office training maps, 235 lay on free cells that a 3 x 3 opening of the free space removes, streaks "
+              "one or two cells wide that missed returns (z_fail, read as max range) carve through doors and "
+              "walls; path to them gained coverage at the same rate per metre as path to the others (0.0041 vs "
+              "0.0044 per m).", ""]
     for kind in ("office", "cave"):
         nf = [r for r in rows if r["agent"] == "nearest-frontier" and r["kind"] == kind]
         rs = [r for r in rows if r["agent"] == "frontier-tour" and r["kind"] == kind]
@@ -358,13 +361,13 @@ def _tour_text(rows):
         ratio, n = _ratio_ci(rs, nf)
         lines.append(f"Test maps, {kind}: frontier-tour's T90 / nearest-frontier's {_fmt(ratio, False, 2)} over "
                      f"{n} (map, seed) pairs (target <= 0.85).")
-    lines += ["", "Reading it: on the training maps no order of the *current* clusters, exact or weighted, beats "
-              "nearest-first by the 15 % the issue asks on offices; the spread between maps (one map 0.73, "
-              "another 1.20 for the default) is larger than the mean difference. The tour plans over the "
-              "clusters the map shows now; in an office most of what is left is rooms whose doors are not yet "
-              "frontiers, so the planned order keeps being replaced (each decision sees a new set), and a "
-              "nearest-first robot already leaves few rooms half seen. What the tour would need is a "
-              "prediction of the unseen rooms (a map-prediction prior) to plan over, not a better solver.", ""]
+    lines += ["", "Reading it: on the training maps no order of the *current* clusters, exact or weighted, came "
+              "near the 15 % the issue asks on offices, and the spread between maps (0.73 to 1.20 for the "
+              "default) is wider than its mean difference from nearest-first. A likely reason, not measured: "
+              "the tour plans over the clusters the map shows now, and in an office much of what is left is "
+              "rooms whose doors are not yet frontiers, so each decision plans over a new set and the planned "
+              "order is replaced before it pays. Planning over the unseen rooms would need a prediction of "
+              "them (a map-prediction prior), not a better solver.", ""]
     return lines
 
 
@@ -388,9 +391,16 @@ def _budget_text(rows):
                    f"{100 * np.mean([r['stop_reason'] == 'budget' for r in a]):.0f} % | "
                    f"{np.mean([r['path_m'] for r in a]):.0f} | {np.mean(t95):.0f} ({len(t95)}) | "
                    f"{np.mean([r['path_m'] for r in b]):.0f} / {max(r['path_m'] for r in b):.0f} |")
-    out += ["", "The budget stays at 4000 cell moves (about 0.9 km of path). It is 2-5x the mean path at which "
-            "the three one-step explorers end on every kind, and above the longest episode any of them drove "
-            "but for three information-gain caves it also cut; a floor that picks a frontier at random "
+    budget_m = np.mean([r["path_m"] for r in rf if r["stop_reason"] == "budget"])
+    means = [np.mean([r["path_m"] for r in cl if r["kind"] == k]) for k in sorted({r["kind"] for r in cl})]
+    cut = [r for r in cl if r["stop_reason"] == "budget"]
+    cut_txt = ", ".join(f"{n} {a} {k}" for (a, k), n in sorted(
+        {(r["agent"], r["kind"]): sum((q["agent"], q["kind"]) == (r["agent"], r["kind"]) for q in cut)
+         for r in cut}.items()))
+    out += ["", f"The budget stays at 4000 cell moves ({budget_m:.0f} m of path on average where it cut "
+            f"random-frontier). It is {budget_m / max(means):.1f}-{budget_m / min(means):.1f}x the mean path at "
+            f"which the three one-step explorers end, kind by kind, and it cut {len(cut)} of their {len(cl)} "
+            f"episodes ({cut_txt or 'none'}); a floor that picks a frontier at random "
             "criss-crosses the map and needs more. Raising the budget until random-frontier passes would "
             "only measure patience: the >= 95 % target is met by every explorer that chooses its frontier, "
             "and the random floor's 69 % (none of it a premature stop) is its honest score, as a trivial "
@@ -412,16 +422,29 @@ def _ppo_text():
            "|---|---|---|---|---|"]
     out += [f"| {k} | {r['moved']} | {r['refused']} | {r['longest_repeat_refused']} | {100 * r['coverage']:.1f} % |"
             for k, r in d["rows"].items()]
-    out += ["", PPO_WHY, ""]
+    rows = d["rows"]
+    det = [v for k, v in rows.items() if k.startswith("ppo deterministic")]
+    smp = [v for k, v in rows.items() if k.startswith("ppo sampled")]
+    rnd = [v for k, v in rows.items() if k.startswith("random heading")]
+    out += ["", PPO_WHY, "",
+            f"Measured: acted deterministically, the policy made {min(v['moved'] for v in det)}-"
+            f"{max(v['moved'] for v in det)} moves and then repeated one refused move for the remaining "
+            f"{min(v['longest_repeat_refused'] for v in det)}-{max(v['longest_repeat_refused'] for v in det)} "
+            f"steps; with its actions sampled it kept moving and covered {100 * min(v['coverage'] for v in smp):.0f}-"
+            f"{100 * max(v['coverage'] for v in smp):.0f} % in {d['steps']} steps, where a random heading covers "
+            f"{100 * min(v['coverage'] for v in rnd):.0f}-{100 * max(v['coverage'] for v in rnd):.0f} %. So the 0 % is "
+            "first this trap, then a budget far too small to learn exploring: sampled, it is about a "
+            "random walk. (The check's PPO is the quick preset's; the page's 30 000-step PPO drove 0-2 m, the same "
+            "signature, but was not re-run here.) This is reported, not mended: the evaluation stays deterministic like every other "
+            "agent's, and the env stays as documented (a mend would scan on a refused move, or give the policy "
+            "memory; either changes what PPO is measured on).", ""]
     return out
 
 
 PPO_WHY = """In step mode a move the map does not allow leaves the robot in place and takes no scan, so
 the next observation is the same; a policy acted deterministically (as the evaluation does,
-`predict(deterministic=True)`) then repeats the refused move until the budget: the page's PPO
-episodes drove 0-2 m in 4000 steps. The table shows whether the trained policy falls into that
-trap and what sampling its actions instead does. This is reported, not mended: the evaluation
-stays deterministic like every other agent's, and the env stays as documented."""
+`predict(deterministic=True)`) then picks the same refused move again, for ever: the page's PPO
+episodes drove 0-2 m in 4000 steps."""
 
 
 def _own_text():
@@ -805,6 +828,9 @@ def cmd_page(args):
                 + " |")
         lines += ["", "T90 and its ratio on the run past the stop (step-mode rows: within the episode); the other "
                   "columns at the stop."]
+        missing = [a for a in EXPLORERS if not any(r["agent"] == a and r["kind"] == kind for r in rows)]
+        if missing:
+            lines.append(f"Not run on {kind} maps: {', '.join(missing)} (n/a).")
         lines.append("")
         reasons = {}
         for r in rows:
