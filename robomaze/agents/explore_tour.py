@@ -22,10 +22,12 @@ add up edge by edge (an edge of length d driven while a set S is still unvisited
 d * (lam + w(S))), so Held and Karp's subset dynamic programme solves it exactly; the
 ``max_nodes`` nearest clusters go into the tour when there are more.
 
-The setting (size, lam 0) was chosen on office training maps among the gain and size
-weights, lam 0 to infinity (scripts/explore_tour_tune.py, envs/explore/tour_tune.json); a
-wall-completion prior that set aside clusters facing only half-hit wall was tried there too
-and changed the choice on 1 map of 12, so it was dropped.
+The setting (size, lam 0) was chosen on 12 office training maps among the gain weight (lam 0,
+10, 100 bits), the size weight (lam 0, 200) and length alone (scripts/explore_tour_tune.py,
+envs/explore/tour_tune.json); a wall-completion prior that set aside clusters facing only
+half-hit wall was tried there too and changed the choice on 1 map of 12, so it was dropped.
+On the test maps (envs/explore, 5 seeds x 20 maps) its T90 is 0.93x nearest-frontier's on
+offices, short of the issue's 0.85, and 0.72x on caves.
 
 Path lengths between clusters are Dijkstra's on the robot's map (known free cells), like the
 env's robot-to-cluster costs. Only the belief is read, never the true map.
