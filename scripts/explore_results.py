@@ -29,7 +29,8 @@ OUT = os.environ.get("EXPLORE_OUT") or os.path.join(os.path.dirname(os.path.dirn
                                                      "envs", "explore")  # EXPLORE_OUT: a scratch page
 RUNS = os.path.join(OUT, "runs.jsonl")
 GRID = np.arange(0.0, 402.0, 2.0)  # path lengths (m) the coverage curves are stored at
-EXPLORERS = ("nearest-frontier", "information-gain", "cost-utility", "random-frontier")
+EXPLORERS = ("nearest-frontier", "information-gain", "cost-utility", "random-frontier", "frontier-tour")
+CLASSICAL = EXPLORERS[:4]  # the lecture's one-step explorers and the floor (frontier-tour: cave and office only)
 LAMBDAS = (0.5, 1.0, 2.0, 4.0, 8.0)
 
 
@@ -51,7 +52,10 @@ def _episode(task):
     from robomaze.agents.explore import TEST_MAP_SEED, RandomFrontier, run_episode
 
     agent, lam, kind, i, seed = task
-    cls = CLASSES[agent]
+    if agent == "frontier-tour":  # robomaze.agents.explore_tour, its own module
+        from robomaze.agents.explore_tour import FrontierTour as cls
+    else:
+        cls = CLASSES[agent]
     kw = {"seed": seed} if cls is RandomFrontier else {}
     if lam is not None:
         kw["lam"] = lam
@@ -128,7 +132,7 @@ def _run_tasks(tasks, workers, max_minutes=None):
 
 
 def cmd_run(args):
-    from robomaze.explore import KINDS
+    KINDS = tuple(args.kinds)
 
     # the three explorers the targets compare first, seed by seed; the random floor (the longest
     # episodes: it drives to the move budget) after them, so that a run cut short keeps whole seeds
@@ -310,6 +314,137 @@ def _office_text():
         lines += [f"| {v} | {r['t90_m']:.0f} | {r['ratio']:.2f} |" for v, r in va["rows"].items()]
         lines.append("")
     return lines + [OFFICE_WHY, ""]
+
+
+def _tour_text(rows):
+    """frontier-tour: its choice on training maps (tour_tune.json) and its test-map rows beside the others."""
+    path = os.path.join(OUT, "tour_tune.json")
+    lines = ["## Planning the order of the frontier clusters (`frontier-tour`)", "",
+             "`robomaze.agents.explore_tour.FrontierTour` orders the nearest (up to 12) reachable frontier "
+             "clusters into one open tour from the robot and drives to its first cluster; every decision plans "
+             "again. The tour minimises J = lambda x L + sum_i w_i t_i (L the tour's length, t_i the path driven "
+             "before cluster i is reached, w_i its utility), the cost-utility trade-off over a whole tour: the "
+             "second term is the area above the utility-vs-path curve the tour would draw (a weighted "
+             "minimum-latency tour), and it adds up edge by edge, so Held and Karp's subset programme finds "
+             "the best order exactly (tested against brute force). Path lengths between clusters are Dijkstra's "
+             "on the robot's map; only the belief is read. This is the order planning of TARE's global level "
+             "and of TSP goal selection (Kulich et al. 2011), with the lecture's utility in the tour's cost.", ""]
+    if os.path.exists(path):
+        with open(path) as fh:
+            d = json.load(fh)
+        for kind in ("office", "cave"):
+            if kind not in d or not d[kind]["maps"]:
+                continue
+            lines += [f"Choosing the setting on {d[kind]['maps']} {kind} *training* maps (map seeds 100+, reset "
+                      "seed = map; `python scripts/explore_tour_tune.py`), T90 on the run past the stop:", "",
+                      "| variant | T90 (m) | / nearest-frontier's |", "|---|---|---|"]
+            names = {"tour:none:1": "tour, length only (the shortest open tour)",
+                     "tour:gain:0": "tour, gain-weighted latency, lambda 0", "tour:gain:10": "... lambda 10 bits",
+                     "tour:gain:100": "... lambda 100 bits", "tour:size:0": "tour, size-weighted latency, lambda 0 "
+                     "(**the default**)", "tour:size:200": "... lambda 200 cells"}
+            lines += [f"| {names.get(v, v)} | {r['t90_m']:.0f} | {r['ratio']:.2f} |" for v, r in d[kind]["rows"].items()]
+            lines.append("")
+    lines += ["A wall-completion prior (an unknown run of up to 4 cells between two occupied cells of one row or "
+              "column taken for the unhit rest of the wall, and clusters facing only such runs set aside) changed "
+              "the choice on 1 of the 12 office training maps, with the nearest and with the length-only tour "
+              "alike, and was dropped: it found almost no dashed faces to set aside. Looking at the belief instead "
+              "(a light check, not a script): of the 404 targets nearest-frontier picked before 90 % coverage on 4 "
+              "office training maps, 235 lay on free cells that a 3 x 3 opening of the free space removes, streaks "
+              "one or two cells wide that missed returns (z_fail, read as max range) carve through doors and "
+              "walls; path to them gained coverage at the same rate per metre as path to the others (0.0041 vs "
+              "0.0044 per m).", ""]
+    for kind in ("office", "cave"):
+        nf = [r for r in rows if r["agent"] == "nearest-frontier" and r["kind"] == kind]
+        rs = [r for r in rows if r["agent"] == "frontier-tour" and r["kind"] == kind]
+        if not rs:
+            continue
+        ratio, n = _ratio_ci(rs, nf)
+        lines.append(f"Test maps, {kind}: frontier-tour's T90 / nearest-frontier's {_fmt(ratio, False, 2)} over "
+                     f"{n} (map, seed) pairs (target <= 0.85).")
+    lines += ["", "Reading it: on the training maps no order of the *current* clusters, exact or weighted, came "
+              "near the 15 % the issue asks on offices, and the spread between maps (0.73 to 1.20 for the "
+              "default) is wider than its mean difference from nearest-first. A likely reason, not measured: "
+              "the tour plans over the clusters the map shows now, and in an office much of what is left is "
+              "rooms whose doors are not yet frontiers, so each decision plans over a new set and the planned "
+              "order is replaced before it pays. Planning over the unseen rooms would need a prediction of "
+              "them (a map-prediction prior), not a better solver.", ""]
+    return lines
+
+
+def _budget_text(rows):
+    """random-frontier against the move budget: is 4000 moves the faithful setting?"""
+    rf = [r for r in rows if r["agent"] == "random-frontier"]
+    cl = [r for r in rows if r["agent"] in ("nearest-frontier", "information-gain", "cost-utility")]
+    if not rf or not cl:
+        return []
+    out = ["", "### random-frontier and the move budget", "",
+           "| kind | random-frontier: ended >= 95 % | ... ran out of moves | ... path at the end (m, mean) | "
+           "... path to 95 % where reached (m, mean) | the three one-step explorers: path at the end (m, mean / "
+           "max) |", "|---|---|---|---|---|---|"]
+    for kind in ("cave", "rooms", "office", "open"):
+        a = [r for r in rf if r["kind"] == kind]
+        b = [r for r in cl if r["kind"] == kind]
+        if not a:
+            continue
+        t95 = [r["run_t95_m"] for r in a if r.get("run_t95_m") is not None]
+        out.append(f"| {kind} | {100 * np.mean([r['coverage'] >= 0.95 for r in a]):.0f} % of {len(a)} | "
+                   f"{100 * np.mean([r['stop_reason'] == 'budget' for r in a]):.0f} % | "
+                   f"{np.mean([r['path_m'] for r in a]):.0f} | {np.mean(t95):.0f} ({len(t95)}) | "
+                   f"{np.mean([r['path_m'] for r in b]):.0f} / {max(r['path_m'] for r in b):.0f} |")
+    budget_m = np.mean([r["path_m"] for r in rf if r["stop_reason"] == "budget"])
+    means = [np.mean([r["path_m"] for r in cl if r["kind"] == k]) for k in sorted({r["kind"] for r in cl})]
+    cut = [r for r in cl if r["stop_reason"] == "budget"]
+    cut_txt = ", ".join(f"{n} {a} {k}" for (a, k), n in sorted(
+        {(r["agent"], r["kind"]): sum((q["agent"], q["kind"]) == (r["agent"], r["kind"]) for q in cut)
+         for r in cut}.items()))
+    out += ["", f"The budget stays at 4000 cell moves ({budget_m:.0f} m of path on average where it cut "
+            f"random-frontier). It is {budget_m / max(means):.1f}-{budget_m / min(means):.1f}x the mean path at "
+            f"which the three one-step explorers end, kind by kind, and it cut {len(cut)} of their {len(cl)} "
+            f"episodes ({cut_txt or 'none'}); a floor that picks a frontier at random "
+            "criss-crosses the map and needs more. Raising the budget until random-frontier passes would "
+            "only measure patience: the >= 95 % target is met by every explorer that chooses its frontier, "
+            "and the random floor's 69 % (none of it a premature stop) is its honest score, as a trivial "
+            "policy's should be.", ""]
+    return out
+
+
+def _ppo_text():
+    path = os.path.join(OUT, "ppo_check.json")
+    if not os.path.exists(path):
+        return []
+    with open(path) as fh:
+        d = json.load(fh)
+    out = ["", "### Why PPO scores 0 %: a small check", "",
+           f"`python scripts/explore_ppo_check.py --budget {d['budget']} --steps {d['steps']}` (the quick preset's "
+           f"PPO, {d['train_s']:.0f} s of training at load {d['load']}; the first cave and office test maps, "
+           f"{d['steps']} steps each):", "",
+           "| policy, map | moves made | refused moves | longest run of one repeated refused move | coverage |",
+           "|---|---|---|---|---|"]
+    out += [f"| {k} | {r['moved']} | {r['refused']} | {r['longest_repeat_refused']} | {100 * r['coverage']:.1f} % |"
+            for k, r in d["rows"].items()]
+    rows = d["rows"]
+    det = [v for k, v in rows.items() if k.startswith("ppo deterministic")]
+    smp = [v for k, v in rows.items() if k.startswith("ppo sampled")]
+    rnd = [v for k, v in rows.items() if k.startswith("random heading")]
+    out += ["", PPO_WHY, "",
+            f"Measured: acted deterministically, the policy made {min(v['moved'] for v in det)}-"
+            f"{max(v['moved'] for v in det)} moves and then repeated one refused move for the remaining "
+            f"{min(v['longest_repeat_refused'] for v in det)}-{max(v['longest_repeat_refused'] for v in det)} "
+            f"steps; with its actions sampled it kept moving and covered {100 * min(v['coverage'] for v in smp):.0f}-"
+            f"{100 * max(v['coverage'] for v in smp):.0f} % in {d['steps']} steps, where a random heading covers "
+            f"{100 * min(v['coverage'] for v in rnd):.0f}-{100 * max(v['coverage'] for v in rnd):.0f} %. So the 0 % is "
+            "first this trap, then a budget far too small to learn exploring: sampled, it is about a "
+            "random walk. (The check's PPO is the quick preset's; the page's 30 000-step PPO drove 0-2 m, the same "
+            "signature, but was not re-run here.) This is reported, not mended: the evaluation stays deterministic like every other "
+            "agent's, and the env stays as documented (a mend would scan on a refused move, or give the policy "
+            "memory; either changes what PPO is measured on).", ""]
+    return out
+
+
+PPO_WHY = """In step mode a move the map does not allow leaves the robot in place and takes no scan, so
+the next observation is the same; a policy acted deterministically (as the evaluation does,
+`predict(deterministic=True)`) then picks the same refused move again, for ever: the page's PPO
+episodes drove 0-2 m in 4000 steps."""
 
 
 def _own_text():
@@ -537,6 +672,7 @@ docstring is the full reference.
 | `information-gain` | the frontier whose scan (36 rays) has the largest expected entropy reduction, by ray casting on the belief: a ray reaches a cell with the probability that the cells before it are free; an unknown cell blocks with the share of known cells that are occupied (the prior 0.5 would make unknown space opaque) |
 | `cost-utility` | u = gain (bits) - lambda * path (m), lambda = 1 bit/m (swept below) |
 | `random-frontier` | a uniformly random reachable frontier (the floor) |
+| `frontier-tour` | (`robomaze.agents.explore_tour`) the first cluster of the exact open tour over the 12 nearest clusters that minimises lambda x length + sum of cluster size x path before reaching it; lambda 0 (section "Planning the order of the frontier clusters") |
 | `ppo` | stable-baselines3 PPO in step mode, NatureCNN on the crop + MLP on the pose, trained on maps apart from the test maps |
 
 Frontier clusters under 10 cells are passed over while larger ones exist
@@ -560,8 +696,10 @@ def _targets(rows):
     out = ["## The issue's targets", "", "| check | target | measured | met |", "|---|---|---|---|"]
     for kind in ("cave", "office"):
         nf = [r for r in rows if r["agent"] == "nearest-frontier" and r["kind"] == kind]
-        for a in ("information-gain", "cost-utility"):
+        for a in ("information-gain", "cost-utility", "frontier-tour"):
             rs = [r for r in rows if r["agent"] == a and r["kind"] == kind]
+            if not rs:
+                continue
             ratio, n = _ratio_ci(rs, nf)
             inside, n_in = _ratio_ci(rs, nf, key="t90_m")
             also = (f"; within the stopped episodes {_fmt(inside, False, 2)} ({n_in} pairs)" if inside
@@ -611,7 +749,7 @@ def _findings(rows):
            "| ... below 95 % | RIC rule would fire at coverage (%) | ... below 95 % |",
            "|---|---|" + "---|" * (len(ends) + 7)]
     for kind in sorted({r["kind"] for r in rows}):
-        rs = [r for r in rows if r["kind"] == kind and r["agent"] in EXPLORERS]
+        rs = [r for r in rows if r["kind"] == kind and r["agent"] in CLASSICAL]
         if not rs:
             continue
         n = len(rs)
@@ -638,7 +776,7 @@ def _findings(rows):
             "(or not before the move budget). A stop that weighs what is left against the path it "
             "costs (a per-frontier gain threshold) would end sooner; it is not built.", ""]
     out += _band_text() + _own_text()
-    return out + _office_text()
+    return out + _office_text() + _tour_text(rows)
 
 
 def cmd_page(args):
@@ -651,8 +789,8 @@ def cmd_page(args):
     for r in rows:
         if r["agent"] in EXPLORERS:
             per_seed[(r["agent"], r["seed"])] = per_seed.get((r["agent"], r["seed"]), 0) + 1
-    full = max(per_seed.values(), default=0)
-    partial = sorted(k for k, n in per_seed.items() if n < full)
+    full = {a: max((n for (b, _), n in per_seed.items() if b == a), default=0) for a in EXPLORERS}
+    partial = sorted(k for k, n in per_seed.items() if n < full[k[0]])
     rows = [r for r in rows if r["agent"] not in EXPLORERS or (r["agent"], r["seed"]) not in partial]
     seeds_of = {a: sorted({r["seed"] for r in rows if r["agent"] == a}) for a in EXPLORERS}
     agents = [a for a in (*EXPLORERS, "ppo", "random-step") if any(r["agent"] == a for r in rows)]
@@ -690,6 +828,9 @@ def cmd_page(args):
                 + " |")
         lines += ["", "T90 and its ratio on the run past the stop (step-mode rows: within the episode); the other "
                   "columns at the stop."]
+        missing = [a for a in EXPLORERS if not any(r["agent"] == a and r["kind"] == kind for r in rows)]
+        if missing:
+            lines.append(f"Not run on {kind} maps: {', '.join(missing)} (n/a).")
         lines.append("")
         reasons = {}
         for r in rows:
@@ -732,7 +873,8 @@ def cmd_page(args):
                  "episodes end on the move budget far from any stop (2-71 % coverage), so the change of stop rule "
                  "cannot alter them." if any(r.get("carried_from_version") for r in rows) else ""))
     speed = _speed()
-    body = header + "\n\n" + "\n".join(_targets(rows) + [speed, ""] + _findings(rows) + lines)
+    body = header + "\n\n" + "\n".join(_targets(rows) + _budget_text(rows) + _ppo_text() + [speed, ""]
+                                      + _findings(rows) + lines)
     with open(os.path.join(OUT, "study.md"), "w") as fh:  # results.md is the leaderboard's
         fh.write("<!-- generated by scripts/explore_results.py page; do not edit -->\n\n" + body)
     with open(os.path.join(OUT, "README.md"), "w") as fh:
@@ -753,7 +895,8 @@ draws the robot to far targets). What remains is the office's structure: rooms o
 1.6 m corridors, each entered through a 1 m door. Nearest-first finishes the room it is in
 before it leaves, a good tour of the rooms; a one-scan gain cannot see that leaving a room half
 seen costs a return trip, so cost-utility at best matches nearest-frontier there. Beating it
-would take planning over the order of the rooms (a tour), not a better one-step utility."""
+would take planning over the order of the rooms (a tour), not a better one-step utility: the
+next section builds that tour and measures it."""
 
 
 REPRODUCE = """
@@ -761,6 +904,10 @@ REPRODUCE = """
 
     python scripts/explore_results.py run --maps 20 --seeds 5 --max-minutes 13   # classical explorers -> runs.jsonl
                                                                 # (one core; resumes where it stopped)
+    python scripts/explore_results.py run --maps 20 --seeds 5 --agents frontier-tour --kinds office cave \
+        --max-minutes 13                                        # frontier-tour's rows (run again to resume)
+    python scripts/explore_tour_tune.py --cave 0                # frontier-tour's setting, office training maps
+    python scripts/explore_ppo_check.py                         # why PPO scores 0 %
     python scripts/explore_results.py sweep                     # the lambda sweep
     python scripts/explore_results.py ppo --budget 30000 --maps 2   # PPO
     python scripts/explore_results.py randomstep --maps 2       # the step-mode floor
@@ -823,6 +970,8 @@ def main(argv=None):
         q.add_argument("--max-minutes", type=float, default=None)
         if name == "run":
             q.add_argument("--agents", nargs="+", default=list(EXPLORERS), choices=EXPLORERS)
+            q.add_argument("--kinds", nargs="+", default=["cave", "rooms", "office", "open"],
+                           choices=["cave", "rooms", "office", "open"])
     q = sub.add_parser("ppo")
     q.add_argument("--budget", type=int, default=20_000)
     q.add_argument("--maps", type=int, default=5)
