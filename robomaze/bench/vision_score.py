@@ -70,7 +70,8 @@ OUT_OF_VIEW = ("board_out_of_view", "markers_missing")
 
 
 def score_scene(scene: RenderedScene, n: int, *, repeats: int = 5, reread: str = "none",
-                max_view_deg: float | None = MAX_VIEW_DEG, refuse_uncertain: bool = True) -> dict:
+                max_view_deg: float | None = MAX_VIEW_DEG, refuse_uncertain: bool = True,
+                reread_ball: bool = True, pipeline_options: dict | None = None) -> dict:
     """Run the pipeline on one scene; a row of per-scene figures.
 
     ``refuse_uncertain``: a cell whose vote is unclear refuses the view
@@ -80,26 +81,34 @@ def score_scene(scene: RenderedScene, n: int, *, repeats: int = 5, reread: str =
     with the board tilted towards the camera (``scene.reread(tilt_deg=10)``, then
     the further tilts of `REREAD_TILTS_DEG` while undecided) and read again; every view's evidence (per-cell vote
     margins, pads seen) is fused (`robomaze.vision.fusion.fuse`), and the ball is
-    read in the last view. The row keeps the first view's refusal as
+    read in the last view. With ``reread_ball`` a ball not found (``ball_missing``:
+    hidden behind a wall from this camera) also asks for the next tilt, the grid
+    fused over the views so far. The row keeps the first view's refusal as
     ``first_failure``, counts the views read (``views``) and is scored on the
-    fused reading. Readability stays the first view's."""
+    fused reading. Readability stays the first view's. ``pipeline_options``:
+    extra `VisionPipeline` keywords (``face_band``, ``snap_blocks``)."""
     if reread not in REREADS:
         raise ValueError(f"unknown reread {reread!r}: expected one of {', '.join(REREADS)}")
-    row, pipe = _read_offline(scene, n, max_view_deg=max_view_deg, refuse_uncertain=refuse_uncertain)
+    opts = dict(max_view_deg=max_view_deg, refuse_uncertain=refuse_uncertain, **(pipeline_options or {}))
+    row, pipe = _read_offline(scene, n, **opts)
     row.update(hidden_marker=scene.hidden_marker, markers_in_view=bool(scene.markers_in_view),
                conditions=scene.conditions)
-    if not (reread == "tilt" and row["failure"] in REREAD_REASONS and scene.reread is not None):
-        row["reread"] = False
-        row["views"] = 1
-        row.pop("_evidence", None)
-        return _score_online(row, pipe, scene, n, repeats=repeats) if row["failure"] is None else row
+    evidence = [row["_evidence"]] if row.get("_evidence") is not None else []
+    row.pop("_evidence", None)
+    can = reread == "tilt" and scene.reread is not None
+    if row["failure"] is None:
+        row = _score_online(row, pipe, scene, n, repeats=repeats)
+        if not (can and reread_ball and row["failure"] == "ball_missing"):
+            row.update(reread=False, views=1)
+            return row
+    elif not (can and row["failure"] in REREAD_REASONS):
+        row.update(reread=False, views=1)
+        return row
     first = row
-    evidence = [first.pop("_evidence")] if first.get("_evidence") is not None else []
-    first.pop("_evidence", None)
     views, again = 1, first
     for tilt, turn in REREAD_TILTS_DEG:
         view = scene.reread(tilt_deg=tilt, turn_deg=turn) if turn else scene.reread(tilt_deg=tilt)
-        again, pipe = _read_offline(view, n, max_view_deg=max_view_deg, refuse_uncertain=refuse_uncertain)
+        again, pipe = _read_offline(view, n, **opts)
         views += 1
         again.update(reread_tilt_deg=tilt, reread_turn_deg=turn)
         if again.get("_evidence") is not None:
@@ -114,21 +123,21 @@ def score_scene(scene: RenderedScene, n: int, *, repeats: int = 5, reread: str =
             continue
         pipe.adopt(fused)
         again.update(failure=None, fused=len(evidence) > 1)
-        scene = view
+        again = _score_online(again, pipe, view, n, repeats=repeats)
+        if reread_ball and again["failure"] == "ball_missing":
+            continue
         break
     again.update(hidden_marker=first["hidden_marker"], markers_in_view=first["markers_in_view"],
                  conditions=first["conditions"], first_failure=first["failure"], reread=True,
                  view_deg_first=first.get("view_deg"), views=views, views_with_evidence=len(evidence))
-    if again["failure"] is not None:
-        return again
-    return _score_online(again, pipe, scene, n, repeats=repeats)
+    return again
 
 
-def _read_offline(scene: RenderedScene, n: int, *, max_view_deg: float | None, refuse_uncertain: bool):
+def _read_offline(scene: RenderedScene, n: int, *, max_view_deg: float | None, refuse_uncertain: bool, **options):
     """One view's offline reading: (row, pipeline); the row's ``_evidence`` is what the view
     said about the grid (also when it refused for a pad or an unclear cell)."""
     pipe = VisionPipeline(n, layout=scene.layout, camera=scene.camera, max_view_deg=max_view_deg,
-                          refuse_uncertain=refuse_uncertain)
+                          refuse_uncertain=refuse_uncertain, **options)
     row: dict = {"maze": scene.maze.name, "size": int(scene.maze.shape[0])}
     t0 = time.perf_counter()
     try:

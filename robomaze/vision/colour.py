@@ -180,8 +180,18 @@ def apply_gains(rgb: np.ndarray, gains: np.ndarray) -> np.ndarray:
     return cv2.transform(rgb, np.diag(np.asarray(gains, dtype=np.float64)))
 
 
-def refit_faces(labels: np.ndarray, value: np.ndarray, cells: int, *, separation: float = 0.9
-                ) -> tuple[np.ndarray, dict]:
+# Where a wall-coloured cell's brightness sits between this frame's face and top brightness
+# (0 = the faces' median, 1 = the tops'), `refit_faces` cannot say which it is. Measured on
+# 62 eye views (issue 14, session 4: seed 0's scenes read wrong, some of their re-read views
+# and 6 read right): cells whose floor no pixel shows and read correctly as faces (hidden
+# corridors) lay at 0.31 or below (99th percentile of 1355 such cells); the wall tops misread
+# as faces (in a shadow, or the light's fall-off near the board's edge; 58 cells in 11 views)
+# at 0.38-0.54. The earlier rule split at 0.5.
+FACE_BAND = (0.3, 0.55)
+
+
+def refit_faces(labels: np.ndarray, value: np.ndarray, cells: int, *, separation: float = 0.9,
+                band: tuple[float, float] | None = FACE_BAND) -> tuple[np.ndarray, dict]:
     """Fit this frame's wall-face brightness and relabel dim wall-coloured pixels as faces.
 
     `rectify.mark_wall_faces` finds faces by geometry at the end of each run of
@@ -192,6 +202,13 @@ def refit_faces(labels: np.ndarray, value: np.ndarray, cells: int, *, separation
     (median below ``separation`` of the tops'), every wall-coloured pixel
     below the midpoint of the two medians is a face. When lighting makes faces
     as bright as tops, nothing changes (and the corridor stays unread).
+
+    ``band`` (lo, hi), on the scale 0 = the faces' median brightness, 1 = the
+    tops': a cell whose wall pixels' median lies below ``lo`` is a face, at
+    ``hi`` or above a top, and in between *ambiguous*: kept as a top, and
+    returned in ``info["ambiguous"]`` ((n, n) bool) so that the pipeline counts
+    its vote as too close to call (`FACE_BAND`). ``band=None`` is the earlier
+    rule: a face where most of a cell's wall pixels lie below the midpoint.
     """
     wall, side = labels == WALL, labels == SIDE
     info = {"face_refit": False}
@@ -208,8 +225,24 @@ def refit_faces(labels: np.ndarray, value: np.ndarray, cells: int, *, separation
     n = int(cells)
     k = labels.shape[0] // n
     w = wall[: n * k, : n * k].reshape(n, k, n, k)
-    dim = (wall & (value < thr))[: n * k, : n * k].reshape(n, k, n, k)
-    face_cells = dim.sum(axis=(1, 3)) > 0.5 * np.maximum(1, w.sum(axis=(1, 3)))
+    if band is None:
+        dim = (wall & (value < thr))[: n * k, : n * k].reshape(n, k, n, k)
+        face_cells = dim.sum(axis=(1, 3)) > 0.5 * np.maximum(1, w.sum(axis=(1, 3)))
+    else:
+        lo, hi = band
+        if not 0.0 <= lo <= hi <= 1.0:
+            raise ValueError(f"band must be 0 <= lo <= hi <= 1, got {band!r}")
+        # Each cell's median over its wall pixels, on the face (0) .. top (1) scale.
+        v = np.where(w, value[: n * k, : n * k].reshape(n, k, n, k).astype(np.float32), np.nan)
+        v = v.transpose(0, 2, 1, 3).reshape(n, n, k * k)
+        has = w.any(axis=(1, 3))
+        med = np.full((n, n), np.inf, dtype=np.float32)
+        if has.any():
+            med[has] = np.nanmedian(v[has], axis=-1)
+        z = (med - face_v) / max(1.0, top_v - face_v)
+        face_cells = has & (z < lo)
+        info["ambiguous"] = has & (z >= lo) & (z < hi)
+        info["face_z"] = z
     relabel = np.zeros_like(wall)
     relabel[: n * k, : n * k] = (np.repeat(np.repeat(face_cells, k, axis=0), k, axis=1)) & wall[: n * k, : n * k]
     out = labels.copy()

@@ -25,8 +25,9 @@ import numpy as np
 from robomaze.maze import Maze
 
 from .ball import BallReading, find_ball, read_ball, redness
-from .colour import (DEFAULT_THRESHOLDS, ColourThresholds, apply_gains, check_frame, classify, red_mask, refit_faces,
-                     to_hsv, white_balance_gains)
+from .blocks import infer_block
+from .colour import (DEFAULT_THRESHOLDS, FACE_BAND, ColourThresholds, apply_gains, check_frame, classify, red_mask,
+                     refit_faces, to_hsv, white_balance_gains)
 from .colour import GOAL as GOAL_CLASS
 from .colour import START as START_CLASS
 from .colour import PATH as PATH_CLASS
@@ -36,11 +37,11 @@ from .errors import (BallNotFoundError, BoardNotFoundError, BoardOutOfViewError,
                      GridUncertainError, MarkerGeometryError,
                      GridUnverifiableError, NotCalibratedError, PadHiddenError, PadNotFoundError, ViewTooObliqueError,
                      VisionError)
-from .fusion import GridEvidence, uncertain_cells
+from .fusion import UNCERTAIN_MARGIN, GridEvidence, uncertain_cells
 from .geometry import BoardLayout, CameraModel, camera_pose, metric_to_grid, plane_homography
 from .markers import (find_markers, match_expected, min_region_area, red_regions, red_regions_coarse,
                       split_markers_and_ball)
-from .rectify import (BOARD_PX, cell_fractions, extract_grid, mark_wall_faces, find_maze_box, find_pad, grid_homography, marker_square_homography,
+from .rectify import (BOARD_PX, CORE_MARGIN, cell_fractions, extract_grid, mark_wall_faces, find_maze_box, find_pad, grid_homography, marker_square_homography,
                       px_per_cell, warp_grid)
 
 GRID_SIZES = (16, 32, 50)
@@ -49,6 +50,11 @@ DEFAULT_GRID = 32
 # Off the board's normal beyond this, the eye camera's grids were mostly wrong when not refused
 # (measured: 16 of the 21 silent wrong grids of 195 eye scenes lay beyond 38 degrees; see vision.md).
 MAX_VIEW_DEG = 38.0
+# An ambiguous cell's vote (`colour.FACE_BAND`) counts at most this much either way: under
+# `fusion.UNCERTAIN_MARGIN`, so one view alone cannot decide it.
+AMBIGUOUS_MARGIN = 0.1
+AMBIGUOUS_FLOOR = 0.1  # ... and only where less than this share of the cell's core shows floor
+AMBIGUOUS_REACH = 0.8  # ... and a wall face could cover its core (face length, cells)
 
 
 @dataclass(frozen=True, eq=False)
@@ -117,6 +123,14 @@ class VisionPipeline:
     majority (off by default: the thesis's grid study reads at 16 and 50 cells, where
     grid cells straddle maze cells by design; ``vision-eval`` turns it on).
 
+    ``face_band``: a wall-coloured cell whose brightness lies between this frame's
+    faces and tops (`colour.FACE_BAND`) is ambiguous, its vote capped at
+    `AMBIGUOUS_MARGIN` (too close to call); None: the earlier midpoint rule.
+    ``snap_blocks``: where the reading is made of k x k blocks (a 16-maze read at
+    32: `blocks.infer_block`, from the reading alone), each block's cells take the
+    block's mean vote, so one misread cell of a block is outvoted by its three
+    neighbours and a split block is too close to call (False: cell by cell).
+
     >>> pipe = VisionPipeline(grid_size=32)
     >>> board = pipe.analyse_offline(empty_board_frame)   # doctest: +SKIP
     >>> now = pipe.analyse_online(frame_with_ball)        # doctest: +SKIP
@@ -125,7 +139,8 @@ class VisionPipeline:
 
     def __init__(self, grid_size: int = DEFAULT_GRID, *, thresholds: ColourThresholds = DEFAULT_THRESHOLDS,
                  layout: BoardLayout | None = None, camera: CameraModel | None = None, cell_px: int | None = None,
-                 keep_images: bool = False, max_view_deg: float | None = MAX_VIEW_DEG, refuse_uncertain: bool = False):
+                 keep_images: bool = False, max_view_deg: float | None = MAX_VIEW_DEG, refuse_uncertain: bool = False,
+                 face_band: tuple[float, float] | None = FACE_BAND, snap_blocks: bool = True):
         if int(grid_size) != grid_size or grid_size < 4:
             raise ValueError(f"grid_size must be an integer >= 4, got {grid_size!r}")
         if camera is not None and layout is None:
@@ -141,6 +156,10 @@ class VisionPipeline:
         self.keep_images = keep_images
         self.max_view_deg = max_view_deg
         self.refuse_uncertain = bool(refuse_uncertain)
+        if face_band is not None and not 0.0 <= face_band[0] <= face_band[1] <= 1.0:
+            raise ValueError(f"face_band must be (lo, hi) with 0 <= lo <= hi <= 1, or None, got {face_band!r}")
+        self.face_band = None if face_band is None else (float(face_band[0]), float(face_band[1]))
+        self.snap_blocks = bool(snap_blocks)
         self._view: dict | None = None  # the last offline frame's geometry (for `adopt`)
         self.view_deg: float | None = None  # the last frame's camera angle off the board's normal (camera mode)
         self.offline: VisionResult | None = None
@@ -232,11 +251,15 @@ class VisionPipeline:
         rect = apply_gains(rect, gains)
         rect_hsv = to_hsv(rect)
         labels = classify(rect_hsv, th)
-        face_info = {}
+        face_info, ambiguous, shift = {}, None, None
         if self.camera is not None and self.layout.wall_height > 0:
             shift = self._face_shift(n)
             labels = mark_wall_faces(labels, shift)
-            labels, face_info = refit_faces(labels, rect_hsv[..., 2], n)
+            labels, face_info = refit_faces(labels, rect_hsv[..., 2], n, band=self.face_band)
+            ambiguous = face_info.pop("ambiguous", None)
+            self._face_z = face_info.pop("face_z", None)
+            if ambiguous is not None:
+                face_info["ambiguous_cells"] = int(ambiguous.sum())
             # Where a wall's face hangs over more than a grid cell, a corridor behind it
             # can be hidden whole, and only a face's shading tells it from a wall top.
             # If this light shades faces like tops, such a reading cannot be checked.
@@ -250,6 +273,27 @@ class VisionPipeline:
                     f"{ratio:.2f}): the grid cannot be checked; re-read from another tilt or light",
                     face_reach_cells=reach, face_top_ratio=ratio)
         walls, diag, margin = extract_grid(labels, n, with_margin=True)
+        if ambiguous is not None and ambiguous.any():
+            # Only where the cell's own floor is out of sight does its vote rest on how
+            # bright its wall colour is (where floor shows, the floor decides).
+            ambiguous &= cell_fractions(labels, n, FLOOR_CLASSES, margin=CORE_MARGIN) < AMBIGUOUS_FLOOR
+            # ... and only where a wall's face reaches far enough to cover the cell's core
+            # were the cell free: elsewhere a free cell would show some floor, so one that
+            # shows none is a wall whatever its brightness.
+            k = self.cell_px
+            reach = np.hypot(shift[..., 0], shift[..., 1])[: n * k, : n * k].reshape(n, k, n, k).mean(axis=(1, 3)) / k
+            ambiguous &= reach >= AMBIGUOUS_REACH
+            margin = np.where(ambiguous, np.clip(margin, -AMBIGUOUS_MARGIN, AMBIGUOUS_MARGIN), margin)
+            diag["ambiguous_cells"] = int(ambiguous.sum())
+        if self.snap_blocks:
+            k = infer_block(margin >= 0)
+            if k > 1:
+                mean = margin.reshape(n // k, k, n // k, k).mean(axis=(1, 3))
+                margin = np.repeat(np.repeat(mean, k, axis=0), k, axis=1).astype(np.float32)
+            diag["block"] = k
+        walls = margin >= 0
+        diag.update(min_cell_margin=float(np.abs(margin).min()),
+                    uncertain_cells=int((np.abs(margin) < UNCERTAIN_MARGIN).sum()))
         diag.update(white_balance=[round(float(g), 4) for g in gains], **face_info)
         if diag["classified_fraction"] < 0.6:
             raise BoardNotFoundError(f"only {100 * diag['classified_fraction']:.0f}% of the maze area has path or "
