@@ -59,6 +59,20 @@ def reduce_grid(grid: np.ndarray, k: int) -> np.ndarray:
     return g.reshape(n // k, k, n // k, k).mean(axis=(1, 3)) >= 0.5
 
 
+def snap_to_blocks(margin: np.ndarray, *, tolerance: float = DEFAULT_TOLERANCE) -> tuple[np.ndarray, int]:
+    """Per-cell vote margins (> 0 wall) -> each k x k block's mean margin on all its cells, and k
+    (`infer_block` of the margins' walls; k = 1: unchanged). A reading made of blocks (a
+    16-maze read at 32) has one true value per block: one misread cell is outvoted by its
+    block, and a block split evenly has a mean near 0, too close to call."""
+    m = np.asarray(margin, dtype=np.float32)
+    k = infer_block(m >= 0, tolerance=tolerance)
+    if k == 1:
+        return m.copy(), 1
+    n = m.shape[0]
+    mean = m.reshape(n // k, k, n // k, k).mean(axis=(1, 3))
+    return np.repeat(np.repeat(mean, k, axis=0), k, axis=1).astype(np.float32), k
+
+
 def block_cell(position, k: int, side: int) -> tuple[int, int]:
     """The planning-grid cell of a (row, col) position in reading-grid units."""
     r, c = (int(np.floor(float(v) / k)) for v in position)
@@ -84,4 +98,5 @@ def planning_maze(grid: np.ndarray, start, goal, *, block: int | None = None,
         raise BoardNotFoundError(f"the reduced grid is not a valid maze: {exc}") from exc
 
 
-__all__ = ["DEFAULT_TOLERANCE", "block_cell", "infer_block", "mixed_fraction", "planning_maze", "reduce_grid"]
+__all__ = ["DEFAULT_TOLERANCE", "block_cell", "infer_block", "mixed_fraction", "planning_maze", "reduce_grid",
+           "snap_to_blocks"]

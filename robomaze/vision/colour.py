@@ -242,7 +242,6 @@ def refit_faces(labels: np.ndarray, value: np.ndarray, cells: int, *, separation
         z = (med - face_v) / max(1.0, top_v - face_v)
         face_cells = has & (z < lo)
         info["ambiguous"] = has & (z >= lo) & (z < hi)
-        info["face_z"] = z
     relabel = np.zeros_like(wall)
     relabel[: n * k, : n * k] = (np.repeat(np.repeat(face_cells, k, axis=0), k, axis=1)) & wall[: n * k, : n * k]
     out = labels.copy()

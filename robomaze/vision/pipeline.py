@@ -25,7 +25,7 @@ import numpy as np
 from robomaze.maze import Maze
 
 from .ball import BallReading, find_ball, read_ball, redness
-from .blocks import infer_block
+from .blocks import snap_to_blocks
 from .colour import (DEFAULT_THRESHOLDS, FACE_BAND, ColourThresholds, apply_gains, check_frame, classify, red_mask,
                      refit_faces, to_hsv, white_balance_gains)
 from .colour import GOAL as GOAL_CLASS
@@ -257,7 +257,6 @@ class VisionPipeline:
             labels = mark_wall_faces(labels, shift)
             labels, face_info = refit_faces(labels, rect_hsv[..., 2], n, band=self.face_band)
             ambiguous = face_info.pop("ambiguous", None)
-            self._face_z = face_info.pop("face_z", None)
             if ambiguous is not None:
                 face_info["ambiguous_cells"] = int(ambiguous.sum())
             # Where a wall's face hangs over more than a grid cell, a corridor behind it
@@ -286,11 +285,7 @@ class VisionPipeline:
             margin = np.where(ambiguous, np.clip(margin, -AMBIGUOUS_MARGIN, AMBIGUOUS_MARGIN), margin)
             diag["ambiguous_cells"] = int(ambiguous.sum())
         if self.snap_blocks:
-            k = infer_block(margin >= 0)
-            if k > 1:
-                mean = margin.reshape(n // k, k, n // k, k).mean(axis=(1, 3))
-                margin = np.repeat(np.repeat(mean, k, axis=0), k, axis=1).astype(np.float32)
-            diag["block"] = k
+            margin, diag["block"] = snap_to_blocks(margin)
         walls = margin >= 0
         diag.update(min_cell_margin=float(np.abs(margin).min()),
                     uncertain_cells=int((np.abs(margin) < UNCERTAIN_MARGIN).sum()))
