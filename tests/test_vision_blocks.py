@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from robomaze.maze import generate
-from robomaze.vision.blocks import block_cell, infer_block, planning_maze, reduce_grid
+from robomaze.vision.blocks import block_cell, infer_block, planning_maze, reduce_grid, snap_to_blocks
 from robomaze.vision.errors import BoardNotFoundError
 
 
@@ -43,3 +43,21 @@ def test_block_cell_and_bad_input():
     walls[2:4, 2:4] = False
     with pytest.raises(BoardNotFoundError, match="goal pad"):
         planning_maze(walls, (2, 2), (10, 10), block=2)
+
+
+def test_snapping_votes_outvotes_one_misread_cell_and_leaves_a_split_block_unclear():
+    maze = generate(16, seed=5)
+    margin = np.where(maze.rasterize(32), 0.8, -0.8).astype(np.float32)
+    free = np.argwhere(~maze.walls)[0] * 2  # a free block's top-left cell
+    margin[tuple(free)] = 1.0  # one of its four cells misread as a confident wall
+    wall = np.argwhere(maze.walls)[0] * 2
+    margin[wall[0], wall[1]:wall[1] + 2] = -0.8  # a wall block read half free: split 2:2
+    snapped, k = snap_to_blocks(margin)
+    assert k == 2
+    r, c = free
+    assert (snapped[r:r + 2, c:c + 2] < -0.25).all()  # (1 - 0.8 * 3) / 4 = -0.35: free, clearly
+    assert np.abs(snapped[wall[0]:wall[0] + 2, wall[1]:wall[1] + 2]).max() < 1e-6  # too close to call
+    # a true 32-maze reading has no blocks: unchanged
+    m32 = np.where(generate(32, seed=1).rasterize(32), 0.7, -0.7).astype(np.float32)
+    same, k32 = snap_to_blocks(m32)
+    assert k32 == 1 and np.array_equal(same, m32)

@@ -127,3 +127,37 @@ def test_the_reread_loop_fuses_every_view_with_evidence_and_skips_views_out_of_f
     assert len(adopted) == 1 and not adopted[0].walls[2, 2] and "_evidence" not in row
     one = vs.score_scene(scene(), 5, reread="none")
     assert one["failure"] == "grid_uncertain" and one["views"] == 1 and "_evidence" not in one
+
+
+def test_a_hidden_ball_asks_for_the_next_tilt_and_the_grid_is_fused_over_both_views(monkeypatch):
+    import robomaze.bench.vision_score as vs
+    from robomaze.vision.scene import RenderedScene
+
+    adopted = []
+
+    class Pipe:
+        def adopt(self, ev):
+            adopted.append(ev)
+
+    def read(scene, n, **kw):
+        return {"maze": "m", "size": 5, "failure": None, "view_deg": 30.0, "_evidence": _view(_board())}, Pipe()
+
+    def online(row, pipe, scene, n, *, repeats):  # the ball shows only once the board is tilted
+        if scene.conditions["tilt"] is None:
+            return dict(row, failure="ball_missing")
+        return dict(row, exact_grid=True, scored_tilt=scene.conditions["tilt"])
+
+    monkeypatch.setattr(vs, "_read_offline", read)
+    monkeypatch.setattr(vs, "_score_online", online)
+    frames = np.zeros((4, 4, 3), np.uint8)
+
+    def scene(tilt=None):
+        return RenderedScene(maze=None, offline=frames, online=frames, ball_grid=(1.0, 1.0), hidden_marker=None,
+                             layout=None, camera=None, conditions={"tilt": tilt},
+                             reread=lambda tilt_deg, turn_deg=0.0: scene((tilt_deg, turn_deg)))
+
+    row = vs.score_scene(scene(), 5, reread="tilt")
+    assert row["failure"] is None and row["first_failure"] == "ball_missing" and row["views"] == 2
+    assert row["scored_tilt"] == (10.0, 0.0) and row["fused"] and len(adopted) == 1
+    off = vs.score_scene(scene(), 5, reread="tilt", reread_ball=False)  # the refusal stands, counted
+    assert off["failure"] == "ball_missing" and off["views"] == 1 and not off["reread"]

@@ -222,3 +222,23 @@ def test_find_ball_refuses_where_the_paint_is_no_redder_than_the_path():
     frame[30:36, 30:36] = (215, 190, 40)
     corners = np.array([[10, 10], [110, 10], [110, 110], [10, 110]], float)
     assert find_ball(frame, corners, marker_redness=14.0, floor_redness=22.0) is None
+
+
+def test_refit_faces_leaves_a_wall_cell_between_face_and_top_brightness_ambiguous():
+    # 4 x 4 cells of 8 px: lit tops (row 0, V 200), geometric faces (row 1, V 100), and in row 2
+    # three wall-coloured cells at 0.1, 0.4 and 0.7 of the way from face to top brightness.
+    from robomaze.vision.colour import FACE_BAND, PATH, SIDE, WALL, refit_faces
+
+    n, k = 4, 8
+    cls = np.array([[WALL] * 4, [SIDE] * 4, [WALL, WALL, WALL, PATH], [PATH] * 4])
+    val = np.array([[200] * 4, [100] * 4, [110, 140, 170, 255], [255] * 4], dtype=np.uint8)
+    labels = np.kron(cls, np.ones((k, k), np.uint8)).astype(np.uint8)
+    value = np.kron(val, np.ones((k, k), np.uint8)).astype(np.uint8)
+    out, info = refit_faces(labels, value, n)
+    assert FACE_BAND[0] < 0.4 < FACE_BAND[1] < 0.7
+    assert info["face_refit"] and out[2 * k, 0] == SIDE and out[2 * k, k] == WALL and out[2 * k, 2 * k] == WALL
+    assert info["ambiguous"].tolist()[2] == [False, True, False, False] and info["ambiguous"].sum() == 1
+    old, info_old = refit_faces(labels, value, n, band=None)  # the midpoint rule: 140 < 150 is a face
+    assert old[2 * k, k] == SIDE and old[2 * k, 2 * k] == WALL and "ambiguous" not in info_old
+    with pytest.raises(ValueError, match="band"):
+        refit_faces(labels, value, n, band=(0.6, 0.4))

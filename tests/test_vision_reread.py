@@ -104,3 +104,26 @@ def test_rows_summary_reads_chunks_as_one_run_and_refuses_overlaps(tmp_path, cap
     assert out["n"] == 2 and out["read_rate"] == 0.5 and out["read_rate_ci95"][0] < 0.5 < out["read_rate_ci95"][1]
     assert mod.main([str(a), str(a)]) == 2
     assert "twice" in capsys.readouterr().err
+
+
+def test_paired_script_renders_each_reread_view_once_and_refuses_bad_arguments(capsys):
+    import importlib.util
+    import os
+    from types import SimpleNamespace
+
+    path = os.path.join(os.path.dirname(__file__), "..", "scripts", "vision_paired.py")
+    spec = importlib.util.spec_from_file_location("vision_paired", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    calls = []
+
+    def render(tilt_deg, turn_deg=0.0):
+        calls.append((tilt_deg, turn_deg))
+        return object()
+
+    scene, cache = mod.shared_rereads(SimpleNamespace(reread=render))
+    a, b = scene.reread(tilt_deg=10.0), scene.reread(tilt_deg=10.0, turn_deg=0.0)
+    c = scene.reread(tilt_deg=10.0, turn_deg=45.0)
+    assert a is b and c is not a and calls == [(10.0, 0.0), (10.0, 45.0)] and len(cache) == 2
+    assert mod.main(["--scenes", "1", "--out", "/nonexistent/x", "--settings", "new,bogus"]) == 2
+    assert "bogus" in capsys.readouterr().err
