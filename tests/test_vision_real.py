@@ -242,3 +242,18 @@ def test_refit_faces_leaves_a_wall_cell_between_face_and_top_brightness_ambiguou
     assert old[2 * k, k] == SIDE and old[2 * k, 2 * k] == WALL and "ambiguous" not in info_old
     with pytest.raises(ValueError, match="band"):
         refit_faces(labels, value, n, band=(0.6, 0.4))
+
+
+def test_a_red_speck_under_the_balls_size_floor_is_no_ball():
+    # Session 3's scene 515: a 3-pixel region read as the ball 20 cells from it. The pipeline
+    # passes min_area = MIN_BALL_SHARE of the ball's projected disc (eye camera: ~6 px).
+    from robomaze.vision.ball import find_ball
+    from robomaze.vision.pipeline import MIN_BALL_SHARE
+
+    frame = np.zeros((120, 120, 3), np.uint8)
+    frame[...] = (200, 170, 40)
+    frame[80, 80:83] = (230, 60, 40)  # 3 px, as red as a ball's core
+    corners = np.array([[10, 10], [110, 10], [110, 110], [10, 110]], float)
+    assert find_ball(frame, corners, marker_redness=150.0, floor_redness=34.0, min_area=3) is not None
+    assert find_ball(frame, corners, marker_redness=150.0, floor_redness=34.0, min_area=6) is None
+    assert 0.1 <= MIN_BALL_SHARE < 0.165  # under the smallest right reading measured

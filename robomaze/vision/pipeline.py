@@ -55,6 +55,11 @@ MAX_VIEW_DEG = 38.0
 AMBIGUOUS_MARGIN = 0.1
 AMBIGUOUS_FLOOR = 0.1  # ... and only where less than this share of the cell's core shows floor
 AMBIGUOUS_REACH = 0.8  # ... and a wall face could cover its core (face length, cells)
+# A ball region smaller than this share of the ball's projected disc is refused (ball_missing):
+# a speck of red-looking noise is not a ball, and a ball that much hidden is read after a tilt.
+# Measured (session 4, cached eye views): right readings down to 0.165 of the disc; a 3-pixel
+# region read 20 cells from the ball at 0.08 (scene 515's 45-degree re-read view).
+MIN_BALL_SHARE = 0.15
 
 
 @dataclass(frozen=True, eq=False)
@@ -405,6 +410,9 @@ class VisionPipeline:
             corners = match_expected(regions, expected, marker_area=self._marker_area)
             if corners is None:
                 raise
+        floor = self._min_ball_area()
+        if ball_region is not None and ball_region.area < floor:
+            ball_region = None  # a speck: look again by redness, with the same floor
         if window is not None and ball_region is not None:
             x0, y0, x1, y1 = window
             bx, by = ball_region.centroid
@@ -413,12 +421,23 @@ class VisionPipeline:
         if ball_region is None:
             ball_region = find_ball(frame, corners, marker_redness=self._marker_redness, gains=self._gains,
                                     floor_redness=self._floor_redness,
-                                    marker_radius_px=self._marker_radius_px, window=window)
+                                    marker_radius_px=self._marker_radius_px, window=window, min_area=floor)
         if ball_region is None:
             raise BallNotFoundError("the 4 corner markers are visible but no ball is: no region inside them is as "
-                                    "red as half the markers" + (" (in the tracker's window)" if window else ""),
-                                    found=4, corners=corners)
+                                    f"red as half the markers and at least {floor} px (a share {MIN_BALL_SHARE:g} of "
+                                    "the ball's disc)" + (" (in the tracker's window)" if window else ""),
+                                    found=4, corners=corners, min_area_px=floor)
         return corners, ball_region
+
+    def _min_ball_area(self) -> int:
+        """The smallest ball region accepted, in pixels: `MIN_BALL_SHARE` of the ball's disc as
+        this camera sees it from its distance (camera mode); 3 px otherwise."""
+        if self.camera is None or self._camera_centre is None or not self.layout.ball_radius:
+            return 3
+        x0, y0, x1, y1 = self.layout.maze_rect
+        dist = float(np.linalg.norm(self._camera_centre - [0.5 * (x0 + x1), 0.5 * (y0 + y1), 0.0]))  # metres
+        r_px = 0.5 * (self.camera.fx + self.camera.fy) * self.layout.ball_radius / max(dist, 1e-6)
+        return max(3, int(np.ceil(MIN_BALL_SHARE * np.pi * r_px * r_px)))
 
     def analyse_online(self, frame: np.ndarray, *, window: tuple[int, int, int, int] | None = None,
                        expected_corners: np.ndarray | None = None) -> VisionResult:
