@@ -135,6 +135,8 @@ class VisionPipeline:
     32: `blocks.infer_block`, from the reading alone), each block's cells take the
     block's mean vote, so one misread cell of a block is outvoted by its three
     neighbours and a split block is too close to call (False: cell by cell).
+    ``min_ball_share``: the smallest ball region read, as a share of the ball's
+    projected disc (`MIN_BALL_SHARE`; camera mode; None: 3 pixels, as before).
 
     >>> pipe = VisionPipeline(grid_size=32)
     >>> board = pipe.analyse_offline(empty_board_frame)   # doctest: +SKIP
@@ -145,7 +147,8 @@ class VisionPipeline:
     def __init__(self, grid_size: int = DEFAULT_GRID, *, thresholds: ColourThresholds = DEFAULT_THRESHOLDS,
                  layout: BoardLayout | None = None, camera: CameraModel | None = None, cell_px: int | None = None,
                  keep_images: bool = False, max_view_deg: float | None = MAX_VIEW_DEG, refuse_uncertain: bool = False,
-                 face_band: tuple[float, float] | None = FACE_BAND, snap_blocks: bool = True):
+                 face_band: tuple[float, float] | None = FACE_BAND, snap_blocks: bool = True,
+                 min_ball_share: float | None = MIN_BALL_SHARE):
         if int(grid_size) != grid_size or grid_size < 4:
             raise ValueError(f"grid_size must be an integer >= 4, got {grid_size!r}")
         if camera is not None and layout is None:
@@ -165,6 +168,9 @@ class VisionPipeline:
             raise ValueError(f"face_band must be (lo, hi) with 0 <= lo <= hi <= 1, or None, got {face_band!r}")
         self.face_band = None if face_band is None else (float(face_band[0]), float(face_band[1]))
         self.snap_blocks = bool(snap_blocks)
+        if min_ball_share is not None and not 0.0 <= min_ball_share < 1.0:
+            raise ValueError(f"min_ball_share must lie in [0, 1) or be None, got {min_ball_share!r}")
+        self.min_ball_share = min_ball_share
         self._view: dict | None = None  # the last offline frame's geometry (for `adopt`)
         self.view_deg: float | None = None  # the last frame's camera angle off the board's normal (camera mode)
         self.offline: VisionResult | None = None
@@ -424,20 +430,21 @@ class VisionPipeline:
                                     marker_radius_px=self._marker_radius_px, window=window, min_area=floor)
         if ball_region is None:
             raise BallNotFoundError("the 4 corner markers are visible but no ball is: no region inside them is as "
-                                    f"red as half the markers and at least {floor} px (a share {MIN_BALL_SHARE:g} of "
-                                    "the ball's disc)" + (" (in the tracker's window)" if window else ""),
+                                    f"red as half the markers and at least {floor} px (a share {self.min_ball_share} "
+                                    "of the ball's disc)" + (" (in the tracker's window)" if window else ""),
                                     found=4, corners=corners, min_area_px=floor)
         return corners, ball_region
 
     def _min_ball_area(self) -> int:
         """The smallest ball region accepted, in pixels: `MIN_BALL_SHARE` of the ball's disc as
         this camera sees it from its distance (camera mode); 3 px otherwise."""
-        if self.camera is None or self._camera_centre is None or not self.layout.ball_radius:
+        if (self.min_ball_share is None or self.camera is None or self._camera_centre is None
+                or not self.layout.ball_radius):
             return 3
         x0, y0, x1, y1 = self.layout.maze_rect
         dist = float(np.linalg.norm(self._camera_centre - [0.5 * (x0 + x1), 0.5 * (y0 + y1), 0.0]))  # metres
         r_px = 0.5 * (self.camera.fx + self.camera.fy) * self.layout.ball_radius / max(dist, 1e-6)
-        return max(3, int(np.ceil(MIN_BALL_SHARE * np.pi * r_px * r_px)))
+        return max(3, int(np.ceil(self.min_ball_share * np.pi * r_px * r_px)))
 
     def analyse_online(self, frame: np.ndarray, *, window: tuple[int, int, int, int] | None = None,
                        expected_corners: np.ndarray | None = None) -> VisionResult:
