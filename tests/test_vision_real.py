@@ -257,3 +257,24 @@ def test_a_red_speck_under_the_balls_size_floor_is_no_ball():
     assert find_ball(frame, corners, marker_redness=150.0, floor_redness=34.0, min_area=3) is not None
     assert find_ball(frame, corners, marker_redness=150.0, floor_redness=34.0, min_area=6) is None
     assert 0.1 <= MIN_BALL_SHARE < 0.165  # under the smallest right reading measured
+
+
+def test_a_ball_region_must_stand_out_of_the_empty_boards_redness():
+    # Session 4, scene 249: under a warm light a patch of orange path was as red as a hidden
+    # ball's sliver and was read as the ball 13 cells away; the empty board's frame had it too.
+    from robomaze.vision.ball import find_ball, redness
+
+    empty = np.zeros((120, 120, 3), np.uint8)
+    empty[...] = (200, 170, 40)
+    empty[80:83, 80:83] = (230, 150, 40)  # orange patch, redness 80, on the empty board too
+    corners = np.array([[10, 10], [110, 10], [110, 110], [10, 110]], float)
+    kw = dict(marker_redness=120.0, floor_redness=34.0)
+    assert find_ball(empty, corners, **kw) is not None  # by redness alone: taken for the ball
+    bg = redness(empty)
+    assert find_ball(empty, corners, background=bg, **kw) is None
+    now = empty.copy()
+    now[30:33, 40:43] = (220, 60, 50)  # the ball's sliver, not on the empty board
+    found = find_ball(now, corners, background=bg, **kw)
+    assert found is not None and abs(found.centroid[0] - 41) < 0.6 and abs(found.centroid[1] - 31) < 0.6
+    with pytest.raises(ValueError, match="background"):
+        find_ball(now, corners, background=bg[:60], **kw)

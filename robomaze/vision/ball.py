@@ -169,7 +169,7 @@ def redness(rgb: np.ndarray, gains=None) -> np.ndarray:
 
 def find_ball(frame: np.ndarray, corners: np.ndarray, *, marker_redness: float, gains=None, floor_redness: float = 0.0,
               marker_radius_px: np.ndarray | None = None, window: tuple[int, int, int, int] | None = None,
-              min_area: int = 3) -> Region | None:
+              min_area: int = 3, background: np.ndarray | None = None) -> Region | None:
     """The ball as the reddest connected region inside the marker quadrilateral (or ``window``,
     x0, y0, x1, y1, e.g. a tracker's prediction), markers excluded; None if there is none.
 
@@ -182,7 +182,13 @@ def find_ball(frame: np.ndarray, corners: np.ndarray, *, marker_redness: float, 
     in its core, where a fixed saturation floor loses it, and a few noisy
     pixels of path under a dim warm light do not (session 3: a ball hidden
     whole, read 18 cells away on such pixels). Among the candidate
-    regions the one with the most redness (area times mean) wins."""
+    regions the one with the most redness (area times mean) wins.
+
+    ``background`` (H x W uint8, aligned with ``frame``): the empty board's redness
+    where it lies in this frame (`VisionPipeline._ball_background`). A region then
+    counts only if its reddest pixel stands a quarter of the markers' redness above
+    the board's own there (the paint added, not the path's colour), and the region
+    with the most redness above the board wins."""
     h, w = frame.shape[:2]
     quad = np.asarray(corners, dtype=float).reshape(4, 2)
     if window is None:
@@ -199,6 +205,11 @@ def find_ball(frame: np.ndarray, corners: np.ndarray, *, marker_redness: float, 
         # 9 and 19 cells away on the path). Say so rather than guess.
         return None
     red = redness(np.ascontiguousarray(frame[y0:y1, x0:x1]), gains)
+    excess = None
+    if background is not None:
+        if background.shape[:2] != frame.shape[:2]:
+            raise ValueError(f"background shape {background.shape[:2]} does not match the frame's {frame.shape[:2]}")
+        excess = np.clip(red.astype(np.int16) - background[y0:y1, x0:x1].astype(np.int16), 0, 255)
     mask = (red > max(0.5 * marker_redness, floor_redness)).astype(np.uint8)
     # A region's core must stand out of the path's redness: a quarter of the way from the
     # path's brightest (noise, a warm light) to the paint's.
@@ -222,9 +233,14 @@ def find_ball(frame: np.ndarray, corners: np.ndarray, *, marker_redness: float, 
         if area < min_area:
             continue
         bx, by, bw, bh = (int(v) for v in stats[i, :4])
-        vals = red[by:by + bh, bx:bx + bw][labels[by:by + bh, bx:bx + bw] == i]
+        sel = labels[by:by + bh, bx:bx + bw] == i
+        vals = red[by:by + bh, bx:bx + bw][sel]
         if float(vals.max()) <= core:
             continue
+        if excess is not None:
+            vals = excess[by:by + bh, bx:bx + bw][sel]
+            if float(vals.max()) <= 0.25 * marker_redness:
+                continue
         mass = float(vals.sum())
         if mass > best_mass:
             best, best_mass = i, mass

@@ -181,6 +181,7 @@ class VisionPipeline:
         self._floor_redness = 0.0
         self._gains = np.ones(3)
         self._camera_centre: np.ndarray | None = None
+        self._offline_red: np.ndarray | None = None
 
     def _homographies(self, corners: np.ndarray, box) -> dict[str, np.ndarray]:
         """Image -> grid units for the wall tops ("grid"), the floor and the ball's centre."""
@@ -317,13 +318,15 @@ class VisionPipeline:
         # This view's geometry and light, kept before the pads are looked for: a view
         # refused for a pad or an unclear cell still reads the ball once its grid is
         # decided by other views too (`adopt`).
-        self._view = {"homography": hs["grid"], "corners": corners, "maze_box": box, "diagnostics": diag}
+        self._view = {"homography": hs["grid"], "corners": corners, "maze_box": box, "diagnostics": diag,
+                      "floor": hs["floor"]}
         self.offline = None  # an earlier frame's reading no longer matches this view's state
         self._marker_area = np.array([r.area for r in regions], dtype=float)  # per corner, TL TR BR BL
         self._marker_radius_px = np.sqrt(self._marker_area / np.pi)
         self._gains = gains
         # The paint's redness under this light, measured on the markers (the ball's threshold online).
         red = redness(frame, gains)
+        self._offline_red = red  # the empty board's redness: what a ball region must stand out of online
         self._marker_redness = float(np.median(red[mask > 0])) if (mask > 0).any() else 128.0
         # The yellow path is somewhat red too (more so under a warm light): a ball region's
         # core must stand out of the path's redness (`find_ball`).
@@ -426,6 +429,7 @@ class VisionPipeline:
                 ball_region = None  # a red blob, but not where the tracker expects the ball
         if ball_region is None:
             ball_region = find_ball(frame, corners, marker_redness=self._marker_redness, gains=self._gains,
+                                    background=self._ball_background(frame.shape, corners),
                                     floor_redness=self._floor_redness,
                                     marker_radius_px=self._marker_radius_px, window=window, min_area=floor)
         if ball_region is None:
@@ -434,6 +438,21 @@ class VisionPipeline:
                                     "of the ball's disc)" + (" (in the tracker's window)" if window else ""),
                                     found=4, corners=corners, min_area_px=floor)
         return corners, ball_region
+
+    def _ball_background(self, shape, corners) -> np.ndarray | None:
+        """The empty board's redness (the offline frame's) where it lies in this frame: warped
+        from the offline view to this one through the floor plane's homographies (the board
+        may have moved). `find_ball` then asks a region to be redder than the board was there:
+        under a warm light the orange path is nearly as red as a small hidden ball's sliver
+        (session 4, scene 249: an 8-pixel patch of path read as the ball 13 cells from it;
+        the sliver stood 71 above the empty board's redness, the patch 10)."""
+        if self._offline_red is None or self._view is None or self.offline is None:
+            return None
+        now = self._homographies(corners, self.offline.maze_box)["floor"]
+        warp = np.linalg.inv(now) @ self._view["floor"]
+        h, w = shape[:2]
+        return cv2.warpPerspective(self._offline_red, warp, (w, h), flags=cv2.INTER_LINEAR,
+                                   borderMode=cv2.BORDER_CONSTANT, borderValue=0)
 
     def _min_ball_area(self) -> int:
         """The smallest ball region accepted, in pixels: `MIN_BALL_SHARE` of the ball's disc as
