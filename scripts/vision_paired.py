@@ -13,10 +13,11 @@ from the scene's draw). One rows file per setting, readable by
     python scripts/vision_rows_summary.py DIR/rows_session3.jsonl --by-size
 
 Settings: ``session3`` is the pipeline as session 3 left it (the midpoint rule
-for wall faces, cell-by-cell votes, any ball region of 3 pixels or more, no
-re-read for a hidden ball); ``new`` is the current default
+for wall faces, cell-by-cell votes, any ball region of 3 pixels or more by
+redness alone, no re-read for a hidden ball); ``new`` is the current default
 (`robomaze.vision.colour.FACE_BAND`, block snapping,
-`robomaze.vision.pipeline.MIN_BALL_SHARE`, a hidden ball re-read after a tilt).
+`robomaze.vision.pipeline.MIN_BALL_SHARE`, a ball above the empty board's
+redness, a hidden ball re-read after a tilt).
 """
 
 from __future__ import annotations
@@ -35,7 +36,8 @@ from robomaze.bench.vision_score import score_scene  # noqa: E402
 from robomaze.maze import KINDS, generate  # noqa: E402
 
 SETTINGS = {
-    "session3": dict(reread_ball=False, pipeline_options=dict(face_band=None, snap_blocks=False, min_ball_share=None)),
+    "session3": dict(reread_ball=False, pipeline_options=dict(face_band=None, snap_blocks=False, min_ball_share=None,
+                                                          ball_background=False)),
     "new": dict(reread_ball=True, pipeline_options={}),
 }
 

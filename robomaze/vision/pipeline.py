@@ -137,6 +137,8 @@ class VisionPipeline:
     neighbours and a split block is too close to call (False: cell by cell).
     ``min_ball_share``: the smallest ball region read, as a share of the ball's
     projected disc (`MIN_BALL_SHARE`; camera mode; None: 3 pixels, as before).
+    ``ball_background``: a ball found by redness must stand out of the empty
+    board's redness at its place (`_ball_background`; False: redness alone).
 
     >>> pipe = VisionPipeline(grid_size=32)
     >>> board = pipe.analyse_offline(empty_board_frame)   # doctest: +SKIP
@@ -148,7 +150,7 @@ class VisionPipeline:
                  layout: BoardLayout | None = None, camera: CameraModel | None = None, cell_px: int | None = None,
                  keep_images: bool = False, max_view_deg: float | None = MAX_VIEW_DEG, refuse_uncertain: bool = False,
                  face_band: tuple[float, float] | None = FACE_BAND, snap_blocks: bool = True,
-                 min_ball_share: float | None = MIN_BALL_SHARE):
+                 min_ball_share: float | None = MIN_BALL_SHARE, ball_background: bool = True):
         if int(grid_size) != grid_size or grid_size < 4:
             raise ValueError(f"grid_size must be an integer >= 4, got {grid_size!r}")
         if camera is not None and layout is None:
@@ -171,6 +173,7 @@ class VisionPipeline:
         if min_ball_share is not None and not 0.0 <= min_ball_share < 1.0:
             raise ValueError(f"min_ball_share must lie in [0, 1) or be None, got {min_ball_share!r}")
         self.min_ball_share = min_ball_share
+        self.ball_background = bool(ball_background)
         self._view: dict | None = None  # the last offline frame's geometry (for `adopt`)
         self.view_deg: float | None = None  # the last frame's camera angle off the board's normal (camera mode)
         self.offline: VisionResult | None = None
@@ -446,7 +449,7 @@ class VisionPipeline:
         under a warm light the orange path is nearly as red as a small hidden ball's sliver
         (session 4, scene 249: an 8-pixel patch of path read as the ball 13 cells from it;
         the sliver stood 71 above the empty board's redness, the patch 10)."""
-        if self._offline_red is None or self._view is None or self.offline is None:
+        if not self.ball_background or self._offline_red is None or self._view is None or self.offline is None:
             return None
         now = self._homographies(corners, self.offline.maze_box)["floor"]
         warp = np.linalg.inv(now) @ self._view["floor"]
