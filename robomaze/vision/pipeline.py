@@ -273,7 +273,7 @@ class VisionPipeline:
             labels, face_info = refit_faces(labels, rect_hsv[..., 2], n, band=self.face_band)
             ambiguous = face_info.pop("ambiguous", None)
             if ambiguous is not None:
-                face_info["ambiguous_cells"] = int(ambiguous.sum())
+                face_info["ambiguous_band_cells"] = int(ambiguous.sum())  # before the floor and reach tests
             # Where a wall's face hangs over more than a grid cell, a corridor behind it
             # can be hidden whole, and only a face's shading tells it from a wall top.
             # If this light shades faces like tops, such a reading cannot be checked.
