@@ -222,3 +222,59 @@ def test_find_ball_refuses_where_the_paint_is_no_redder_than_the_path():
     frame[30:36, 30:36] = (215, 190, 40)
     corners = np.array([[10, 10], [110, 10], [110, 110], [10, 110]], float)
     assert find_ball(frame, corners, marker_redness=14.0, floor_redness=22.0) is None
+
+
+def test_refit_faces_leaves_a_wall_cell_between_face_and_top_brightness_ambiguous():
+    # 4 x 4 cells of 8 px: lit tops (row 0, V 200), geometric faces (row 1, V 100), and in row 2
+    # three wall-coloured cells at 0.1, 0.4 and 0.7 of the way from face to top brightness.
+    from robomaze.vision.colour import FACE_BAND, PATH, SIDE, WALL, refit_faces
+
+    n, k = 4, 8
+    cls = np.array([[WALL] * 4, [SIDE] * 4, [WALL, WALL, WALL, PATH], [PATH] * 4])
+    val = np.array([[200] * 4, [100] * 4, [110, 140, 170, 255], [255] * 4], dtype=np.uint8)
+    labels = np.kron(cls, np.ones((k, k), np.uint8)).astype(np.uint8)
+    value = np.kron(val, np.ones((k, k), np.uint8)).astype(np.uint8)
+    out, info = refit_faces(labels, value, n)
+    assert FACE_BAND[0] < 0.4 < FACE_BAND[1] < 0.7
+    assert info["face_refit"] and out[2 * k, 0] == SIDE and out[2 * k, k] == WALL and out[2 * k, 2 * k] == WALL
+    assert info["ambiguous"].tolist()[2] == [False, True, False, False] and info["ambiguous"].sum() == 1
+    old, info_old = refit_faces(labels, value, n, band=None)  # the midpoint rule: 140 < 150 is a face
+    assert old[2 * k, k] == SIDE and old[2 * k, 2 * k] == WALL and "ambiguous" not in info_old
+    with pytest.raises(ValueError, match="band"):
+        refit_faces(labels, value, n, band=(0.6, 0.4))
+
+
+def test_a_red_speck_under_the_balls_size_floor_is_no_ball():
+    # Session 3's scene 515: a 3-pixel region read as the ball 20 cells from it. The pipeline
+    # passes min_area = MIN_BALL_SHARE of the ball's projected disc (eye camera: ~6 px).
+    from robomaze.vision.ball import find_ball
+    from robomaze.vision.pipeline import MIN_BALL_SHARE
+
+    frame = np.zeros((120, 120, 3), np.uint8)
+    frame[...] = (200, 170, 40)
+    frame[80, 80:83] = (230, 60, 40)  # 3 px, as red as a ball's core
+    corners = np.array([[10, 10], [110, 10], [110, 110], [10, 110]], float)
+    assert find_ball(frame, corners, marker_redness=150.0, floor_redness=34.0, min_area=3) is not None
+    assert find_ball(frame, corners, marker_redness=150.0, floor_redness=34.0, min_area=6) is None
+    assert 0.1 <= MIN_BALL_SHARE < 0.165  # under the smallest right reading measured
+
+
+def test_a_ball_region_must_stand_out_of_the_empty_boards_redness():
+    # Session 4, scene 249: under a warm light a patch of orange path was as red as a hidden
+    # ball's sliver and was read as the ball 13 cells away; the empty board's frame had it too.
+    from robomaze.vision.ball import find_ball, redness
+
+    empty = np.zeros((120, 120, 3), np.uint8)
+    empty[...] = (200, 170, 40)
+    empty[80:83, 80:83] = (230, 150, 40)  # orange patch, redness 80, on the empty board too
+    corners = np.array([[10, 10], [110, 10], [110, 110], [10, 110]], float)
+    kw = dict(marker_redness=120.0, floor_redness=34.0)
+    assert find_ball(empty, corners, **kw) is not None  # by redness alone: taken for the ball
+    bg = redness(empty)
+    assert find_ball(empty, corners, background=bg, **kw) is None
+    now = empty.copy()
+    now[30:33, 40:43] = (220, 60, 50)  # the ball's sliver, not on the empty board
+    found = find_ball(now, corners, background=bg, **kw)
+    assert found is not None and abs(found.centroid[0] - 41) < 0.6 and abs(found.centroid[1] - 31) < 0.6
+    with pytest.raises(ValueError, match="background"):
+        find_ball(now, corners, background=bg[:60], **kw)

@@ -25,8 +25,9 @@ import numpy as np
 from robomaze.maze import Maze
 
 from .ball import BallReading, find_ball, read_ball, redness
-from .colour import (DEFAULT_THRESHOLDS, ColourThresholds, apply_gains, check_frame, classify, red_mask, refit_faces,
-                     to_hsv, white_balance_gains)
+from .blocks import snap_to_blocks
+from .colour import (DEFAULT_THRESHOLDS, FACE_BAND, ColourThresholds, apply_gains, check_frame, classify, red_mask,
+                     refit_faces, to_hsv, white_balance_gains)
 from .colour import GOAL as GOAL_CLASS
 from .colour import START as START_CLASS
 from .colour import PATH as PATH_CLASS
@@ -36,11 +37,11 @@ from .errors import (BallNotFoundError, BoardNotFoundError, BoardOutOfViewError,
                      GridUncertainError, MarkerGeometryError,
                      GridUnverifiableError, NotCalibratedError, PadHiddenError, PadNotFoundError, ViewTooObliqueError,
                      VisionError)
-from .fusion import GridEvidence, uncertain_cells
+from .fusion import UNCERTAIN_MARGIN, GridEvidence, uncertain_cells
 from .geometry import BoardLayout, CameraModel, camera_pose, metric_to_grid, plane_homography
 from .markers import (find_markers, match_expected, min_region_area, red_regions, red_regions_coarse,
                       split_markers_and_ball)
-from .rectify import (BOARD_PX, cell_fractions, extract_grid, mark_wall_faces, find_maze_box, find_pad, grid_homography, marker_square_homography,
+from .rectify import (BOARD_PX, CORE_MARGIN, cell_fractions, extract_grid, mark_wall_faces, find_maze_box, find_pad, grid_homography, marker_square_homography,
                       px_per_cell, warp_grid)
 
 GRID_SIZES = (16, 32, 50)
@@ -49,6 +50,16 @@ DEFAULT_GRID = 32
 # Off the board's normal beyond this, the eye camera's grids were mostly wrong when not refused
 # (measured: 16 of the 21 silent wrong grids of 195 eye scenes lay beyond 38 degrees; see vision.md).
 MAX_VIEW_DEG = 38.0
+# An ambiguous cell's vote (`colour.FACE_BAND`) counts at most this much either way: under
+# `fusion.UNCERTAIN_MARGIN`, so one view alone cannot decide it.
+AMBIGUOUS_MARGIN = 0.1
+AMBIGUOUS_FLOOR = 0.1  # ... and only where less than this share of the cell's core shows floor
+AMBIGUOUS_REACH = 0.8  # ... and a wall face could cover its core (face length, cells)
+# A ball region smaller than this share of the ball's projected disc is refused (ball_missing):
+# a speck of red-looking noise is not a ball, and a ball that much hidden is read after a tilt.
+# Measured (session 4, cached eye views): right readings down to 0.165 of the disc; a 3-pixel
+# region read 20 cells from the ball at 0.08 (scene 515's 45-degree re-read view).
+MIN_BALL_SHARE = 0.15
 
 
 @dataclass(frozen=True, eq=False)
@@ -117,6 +128,18 @@ class VisionPipeline:
     majority (off by default: the thesis's grid study reads at 16 and 50 cells, where
     grid cells straddle maze cells by design; ``vision-eval`` turns it on).
 
+    ``face_band``: a wall-coloured cell whose brightness lies between this frame's
+    faces and tops (`colour.FACE_BAND`) is ambiguous, its vote capped at
+    `AMBIGUOUS_MARGIN` (too close to call); None: the earlier midpoint rule.
+    ``snap_blocks``: where the reading is made of k x k blocks (a 16-maze read at
+    32: `blocks.infer_block`, from the reading alone), each block's cells take the
+    block's mean vote, so one misread cell of a block is outvoted by its three
+    neighbours and a split block is too close to call (False: cell by cell).
+    ``min_ball_share``: the smallest ball region read, as a share of the ball's
+    projected disc (`MIN_BALL_SHARE`; camera mode; None: 3 pixels, as before).
+    ``ball_background``: a ball found by redness must stand out of the empty
+    board's redness at its place (`_ball_background`; False: redness alone).
+
     >>> pipe = VisionPipeline(grid_size=32)
     >>> board = pipe.analyse_offline(empty_board_frame)   # doctest: +SKIP
     >>> now = pipe.analyse_online(frame_with_ball)        # doctest: +SKIP
@@ -125,7 +148,9 @@ class VisionPipeline:
 
     def __init__(self, grid_size: int = DEFAULT_GRID, *, thresholds: ColourThresholds = DEFAULT_THRESHOLDS,
                  layout: BoardLayout | None = None, camera: CameraModel | None = None, cell_px: int | None = None,
-                 keep_images: bool = False, max_view_deg: float | None = MAX_VIEW_DEG, refuse_uncertain: bool = False):
+                 keep_images: bool = False, max_view_deg: float | None = MAX_VIEW_DEG, refuse_uncertain: bool = False,
+                 face_band: tuple[float, float] | None = FACE_BAND, snap_blocks: bool = True,
+                 min_ball_share: float | None = MIN_BALL_SHARE, ball_background: bool = True):
         if int(grid_size) != grid_size or grid_size < 4:
             raise ValueError(f"grid_size must be an integer >= 4, got {grid_size!r}")
         if camera is not None and layout is None:
@@ -141,6 +166,14 @@ class VisionPipeline:
         self.keep_images = keep_images
         self.max_view_deg = max_view_deg
         self.refuse_uncertain = bool(refuse_uncertain)
+        if face_band is not None and not 0.0 <= face_band[0] <= face_band[1] <= 1.0:
+            raise ValueError(f"face_band must be (lo, hi) with 0 <= lo <= hi <= 1, or None, got {face_band!r}")
+        self.face_band = None if face_band is None else (float(face_band[0]), float(face_band[1]))
+        self.snap_blocks = bool(snap_blocks)
+        if min_ball_share is not None and not 0.0 <= min_ball_share < 1.0:
+            raise ValueError(f"min_ball_share must lie in [0, 1) or be None, got {min_ball_share!r}")
+        self.min_ball_share = min_ball_share
+        self.ball_background = bool(ball_background)
         self._view: dict | None = None  # the last offline frame's geometry (for `adopt`)
         self.view_deg: float | None = None  # the last frame's camera angle off the board's normal (camera mode)
         self.offline: VisionResult | None = None
@@ -151,6 +184,7 @@ class VisionPipeline:
         self._floor_redness = 0.0
         self._gains = np.ones(3)
         self._camera_centre: np.ndarray | None = None
+        self._offline_red: np.ndarray | None = None
 
     def _homographies(self, corners: np.ndarray, box) -> dict[str, np.ndarray]:
         """Image -> grid units for the wall tops ("grid"), the floor and the ball's centre."""
@@ -232,11 +266,14 @@ class VisionPipeline:
         rect = apply_gains(rect, gains)
         rect_hsv = to_hsv(rect)
         labels = classify(rect_hsv, th)
-        face_info = {}
+        face_info, ambiguous, shift = {}, None, None
         if self.camera is not None and self.layout.wall_height > 0:
             shift = self._face_shift(n)
             labels = mark_wall_faces(labels, shift)
-            labels, face_info = refit_faces(labels, rect_hsv[..., 2], n)
+            labels, face_info = refit_faces(labels, rect_hsv[..., 2], n, band=self.face_band)
+            ambiguous = face_info.pop("ambiguous", None)
+            if ambiguous is not None:
+                face_info["ambiguous_band_cells"] = int(ambiguous.sum())  # before the floor and reach tests
             # Where a wall's face hangs over more than a grid cell, a corridor behind it
             # can be hidden whole, and only a face's shading tells it from a wall top.
             # If this light shades faces like tops, such a reading cannot be checked.
@@ -250,6 +287,23 @@ class VisionPipeline:
                     f"{ratio:.2f}): the grid cannot be checked; re-read from another tilt or light",
                     face_reach_cells=reach, face_top_ratio=ratio)
         walls, diag, margin = extract_grid(labels, n, with_margin=True)
+        if ambiguous is not None and ambiguous.any():
+            # Only where the cell's own floor is out of sight does its vote rest on how
+            # bright its wall colour is (where floor shows, the floor decides).
+            ambiguous &= cell_fractions(labels, n, FLOOR_CLASSES, margin=CORE_MARGIN) < AMBIGUOUS_FLOOR
+            # ... and only where a wall's face reaches far enough to cover the cell's core
+            # were the cell free: elsewhere a free cell would show some floor, so one that
+            # shows none is a wall whatever its brightness.
+            k = self.cell_px
+            reach = np.hypot(shift[..., 0], shift[..., 1])[: n * k, : n * k].reshape(n, k, n, k).mean(axis=(1, 3)) / k
+            ambiguous &= reach >= AMBIGUOUS_REACH
+            margin = np.where(ambiguous, np.clip(margin, -AMBIGUOUS_MARGIN, AMBIGUOUS_MARGIN), margin)
+            diag["ambiguous_cells"] = int(ambiguous.sum())
+        if self.snap_blocks:
+            margin, diag["block"] = snap_to_blocks(margin)
+        walls = margin >= 0
+        diag.update(min_cell_margin=float(np.abs(margin).min()),
+                    uncertain_cells=int((np.abs(margin) < UNCERTAIN_MARGIN).sum()))
         diag.update(white_balance=[round(float(g), 4) for g in gains], **face_info)
         if diag["classified_fraction"] < 0.6:
             raise BoardNotFoundError(f"only {100 * diag['classified_fraction']:.0f}% of the maze area has path or "
@@ -267,13 +321,15 @@ class VisionPipeline:
         # This view's geometry and light, kept before the pads are looked for: a view
         # refused for a pad or an unclear cell still reads the ball once its grid is
         # decided by other views too (`adopt`).
-        self._view = {"homography": hs["grid"], "corners": corners, "maze_box": box, "diagnostics": diag}
+        self._view = {"homography": hs["grid"], "corners": corners, "maze_box": box, "diagnostics": diag,
+                      "floor": hs["floor"]}
         self.offline = None  # an earlier frame's reading no longer matches this view's state
         self._marker_area = np.array([r.area for r in regions], dtype=float)  # per corner, TL TR BR BL
         self._marker_radius_px = np.sqrt(self._marker_area / np.pi)
         self._gains = gains
         # The paint's redness under this light, measured on the markers (the ball's threshold online).
         red = redness(frame, gains)
+        self._offline_red = red  # the empty board's redness: what a ball region must stand out of online
         self._marker_redness = float(np.median(red[mask > 0])) if (mask > 0).any() else 128.0
         # The yellow path is somewhat red too (more so under a warm light): a ball region's
         # core must stand out of the path's redness (`find_ball`).
@@ -366,6 +422,9 @@ class VisionPipeline:
             corners = match_expected(regions, expected, marker_area=self._marker_area)
             if corners is None:
                 raise
+        floor = self._min_ball_area()
+        if ball_region is not None and ball_region.area < floor:
+            ball_region = None  # a speck: look again by redness, with the same floor
         if window is not None and ball_region is not None:
             x0, y0, x1, y1 = window
             bx, by = ball_region.centroid
@@ -373,13 +432,41 @@ class VisionPipeline:
                 ball_region = None  # a red blob, but not where the tracker expects the ball
         if ball_region is None:
             ball_region = find_ball(frame, corners, marker_redness=self._marker_redness, gains=self._gains,
+                                    background=self._ball_background(frame.shape, corners),
                                     floor_redness=self._floor_redness,
-                                    marker_radius_px=self._marker_radius_px, window=window)
+                                    marker_radius_px=self._marker_radius_px, window=window, min_area=floor)
         if ball_region is None:
             raise BallNotFoundError("the 4 corner markers are visible but no ball is: no region inside them is as "
-                                    "red as half the markers" + (" (in the tracker's window)" if window else ""),
-                                    found=4, corners=corners)
+                                    f"red as half the markers and at least {floor} px (a share {self.min_ball_share} "
+                                    "of the ball's disc)" + (" (in the tracker's window)" if window else ""),
+                                    found=4, corners=corners, min_area_px=floor)
         return corners, ball_region
+
+    def _ball_background(self, shape, corners) -> np.ndarray | None:
+        """The empty board's redness (the offline frame's) where it lies in this frame: warped
+        from the offline view to this one through the floor plane's homographies (the board
+        may have moved). `find_ball` then asks a region to be redder than the board was there:
+        under a warm light the orange path is nearly as red as a small hidden ball's sliver
+        (session 4, scene 249: an 8-pixel patch of path read as the ball 13 cells from it;
+        the sliver stood 71 above the empty board's redness, the patch 10)."""
+        if not self.ball_background or self._offline_red is None or self._view is None or self.offline is None:
+            return None
+        now = self._homographies(corners, self.offline.maze_box)["floor"]
+        warp = np.linalg.inv(now) @ self._view["floor"]
+        h, w = shape[:2]
+        return cv2.warpPerspective(self._offline_red, warp, (w, h), flags=cv2.INTER_LINEAR,
+                                   borderMode=cv2.BORDER_CONSTANT, borderValue=0)
+
+    def _min_ball_area(self) -> int:
+        """The smallest ball region accepted, in pixels: `MIN_BALL_SHARE` of the ball's disc as
+        this camera sees it from its distance (camera mode); 3 px otherwise."""
+        if (self.min_ball_share is None or self.camera is None or self._camera_centre is None
+                or not self.layout.ball_radius):
+            return 3
+        x0, y0, x1, y1 = self.layout.maze_rect
+        dist = float(np.linalg.norm(self._camera_centre - [0.5 * (x0 + x1), 0.5 * (y0 + y1), 0.0]))  # metres
+        r_px = 0.5 * (self.camera.fx + self.camera.fy) * self.layout.ball_radius / max(dist, 1e-6)
+        return max(3, int(np.ceil(self.min_ball_share * np.pi * r_px * r_px)))
 
     def analyse_online(self, frame: np.ndarray, *, window: tuple[int, int, int, int] | None = None,
                        expected_corners: np.ndarray | None = None) -> VisionResult:
