@@ -52,6 +52,36 @@ No disc moves more than ``dmax`` (v_max dt) in a step, pushed or not, which
 bounds who can meet whom: pairs farther apart than 2r + 2 dmax and walls
 farther than r + dmax cannot be reached and carry no constraint.
 
+How exactly it is solved (issue 15, fourth pass; tests/test_crowd_solver.py,
+scripts/crowd_solver_check.py, which compares with the exact projection
+from SciPy's NNLS in Lawson and Hanson's least-distance form):
+
+* Coordinate ascent stalls on a jammed contact network: on the benchmark's
+  greedy 90-agent room (300 decisions from the seed-0 starts) the move test
+  alone ran 95 % of steps to the 200-sweep cap, and its moves stayed
+  0.06-0.4 mm from the exact projection in a standing jam (up to 2 cm while
+  it forms) whether it ran 20, 200 or 2000 sweeps. The solver now also stops
+  once the KKT residual is below ``KKT_TOL`` (half the solver gap: every
+  contact holds to within it and every pressing one is shut to within it):
+  on the same run 29 sweeps a step on average instead of 190, the moves never
+  more than 0.2 mm farther from the exact projection than the old solver's.
+* Tried and not kept: Dostal's MPRGP (conjugate gradients on the pressing
+  contacts) converges to 1e-9 m where coordinate ascent stalls, but took
+  100-600 iterations of twice a sweep's cost on the jam; an active-set
+  polish from the solver's pressing set failed on the jam's redundant
+  contacts; sweeping only a working set between full sweeps slowed the
+  convergence more than it saved.
+* A defect found and left (issue 15): what the sweeps leave violated is
+  repaired by shrinking both moves of the contact, after six rounds to zero.
+  In a jam that cascades back through the crowd: on the greedy room's run
+  above, from about decision 25 on, walkers the exact projection leaves
+  free (their whole wanted move, 0.24 m) are stopped (at decision 45 the
+  median disc moved 1e-15 m where the exact projection moves it 0.13 m),
+  with the old and the new stopping test alike. Projecting the
+  leftover violations away first (up to 400 passes) removed it on the
+  states checked, at 1.5-3.6 ms a step; greedy then still got 4 and 3 of 90
+  out in 700 decisions (seeds 0 and 1), as before.
+
 Sequential contact (``contact="sequential"``, the model before it; `step_kernel`,
 `_move`): agents move one after another,
 nearest to their goal first. Each sweeps its disc along its displacement
@@ -104,14 +134,150 @@ _TANGENT = 1e-9  # |cos| below which a move counts as parallel to a contact surf
 _MGAP = 1e-4  # m the solver keeps between surfaces: room for its tolerance, so contact stays >= 2r
 _HARD = 1e-9  # m: what the final check demands beyond touching
 _TOL = 1e-7  # m: converged when no disc's move changes by more than this in a sweep
-SWEEPS = 200  # solver sweeps a step may use (it stops once converged; see the module docstring)
+SWEEPS = 200  # Hildreth sweeps a step may use (solver 0; it stops once converged; see the module docstring)
+KKT_TOL = 0.5 * _MGAP  # m: also converged once no contact is violated, nor pressing and open, by more than this (0: off)
 _SUBSTEPS = 1  # parts of a decision's move, each resolved where the discs stand after the last
 _OMEGA = 1.0  # over-relaxation of each projection (Hildreth converges for 0 < omega < 2)
 
 
 @njit(cache=True)
+def _contact_rows(idx, pos, nbr, nbr_n, walls, r, reach, wreach, key, ci, cj, cnx, cny, cb, ch, ck, wid):
+    """The candidate contacts of the movers ``idx`` where they stand (disc pairs
+    closer than ``reach``, walls closer than ``wreach``) as the rows of
+    `mutual_moves`'s half-planes: bodies (ci, cj; cj = -1 for wall wid), unit
+    normal (cnx, cny), bound cb (with the solver gap), hard bound ch (the
+    final check), sort key ck. Returns their number."""
+    m = idx.shape[0]
+    nw = walls.shape[0]
+    nc = 0
+    for q in range(m):
+        i = idx[q]
+        px, py = pos[i, 0], pos[i, 1]
+        for t in range(nbr_n[i]):
+            j = nbr[i, t]
+            if j <= i:
+                continue
+            dx, dy = px - pos[j, 0], py - pos[j, 1]
+            d = np.sqrt(dx * dx + dy * dy)
+            if d >= reach or d <= 0.0:
+                continue
+            ci[nc], cj[nc] = i, j
+            cnx[nc], cny[nc] = dx / d, dy / d
+            cb[nc] = min(2.0 * r + _MGAP - d, 0.0)
+            ch[nc] = min(2.0 * r + _HARD - d, 0.0)
+            ck[nc] = min(key[i], key[j])
+            nc += 1
+        for w in range(nw):
+            ax, ay = walls[w, 0, 0], walls[w, 0, 1]
+            ex, ey = walls[w, 1, 0] - ax, walls[w, 1, 1] - ay
+            den = max(ex * ex + ey * ey, 1e-18)
+            f = min(max(((px - ax) * ex + (py - ay) * ey) / den, 0.0), 1.0)
+            dx, dy = px - (ax + f * ex), py - (ay + f * ey)
+            d = np.sqrt(dx * dx + dy * dy)
+            if d >= wreach or d <= 0.0:
+                continue
+            ci[nc], cj[nc], wid[nc] = i, -1, w
+            cnx[nc], cny[nc] = dx / d, dy / d
+            cb[nc] = min(r + _MGAP - d, 0.0)
+            ch[nc] = min(r + _HARD - d, 0.0)
+            ck[nc] = key[i]
+            nc += 1
+    return nc
+
+
+@njit(cache=True, inline="always")
+def _kkt_residual(nc, ci, cj, cnx, cny, cb, lam, Dx, Dy):
+    """How far the moves (Dx, Dy) and impulses ``lam`` are from the projection's
+    optimality conditions, in metres: the largest violation of a contact's
+    half-plane, or opening of a pressing (lam > 0) contact."""
+    res = 0.0
+    for c in range(nc):
+        i, j = ci[c], cj[c]
+        av = cnx[c] * Dx[i] + cny[c] * Dy[i]
+        if j >= 0:
+            av -= cnx[c] * Dx[j] + cny[c] * Dy[j]
+        sl = av - cb[c]
+        if -sl > res:
+            res = -sl
+        if lam[c] > 0.0 and sl > res:
+            res = sl
+    return res
+
+
+@njit(cache=True)
+def _hildreth(idx, nc, ci, cj, cnx, cny, cb, ck, lam, Dx, Dy, Px, Py, sweeps, omega, kkt_tol):
+    """Hildreth's dual coordinate ascent from ``lam`` (with D = u + A^T lam in
+    (Dx, Dy) on entry), at most ``sweeps`` sweeps; returns the sweeps used.
+
+    Converged when either (a) no disc's move changed by more than ``_TOL`` in
+    a sweep (the only test before issue 15's fourth pass), or (b) the KKT
+    residual (`_kkt_residual`) is below ``kkt_tol``; (b) is tested before the
+    first sweep and after every sweep whose own contacts all met it when
+    visited. In a jam, (a) is almost never met: coordinate ascent stalls on
+    a jammed contact network (on the benchmark's greedy 90-agent room 95 % of
+    steps ran all 200 sweeps), its moves 0.06-0.4 mm from the exact
+    projection (SciPy's NNLS on the least-distance form) whether it runs 20,
+    200 or 2000 sweeps. The default ``kkt_tol`` is the solver gap ``_MGAP``:
+    every contact then holds to within the room kept for the solver (so the
+    hard no-overlap test holds without the repair) and every pressing one is
+    shut to within it. What that changes against (a) alone is measured in
+    tests/test_crowd.py and scripts/crowd_solver_check.py."""
+    m = idx.shape[0]
+    # Hildreth: project on one half-plane after another, keeping each
+    # impulse >= 0. The projection is unique, so the order only sets how
+    # fast it converges: contacts sorted by ``key`` (the goal distance: a
+    # jam's blocking runs from the door back through the crowd), swept
+    # forwards and backwards in turn
+    order = np.argsort(ck[:nc], kind="mergesort")
+    used = 0
+    if kkt_tol > 0.0 and _kkt_residual(nc, ci, cj, cnx, cny, cb, lam, Dx, Dy) < kkt_tol:
+        return 0
+    for q in range(m):
+        i = idx[q]
+        Px[i], Py[i] = Dx[i], Dy[i]
+    for s in range(sweeps):
+        worst = 0.0
+        seen = 0.0  # largest residual of a contact when its turn came in this sweep
+        used = s + 1
+        for t in range(nc):
+            c = order[t] if s % 2 == 0 else order[nc - 1 - t]
+            i, j = ci[c], cj[c]
+            if j >= 0:
+                av = cnx[c] * (Dx[i] - Dx[j]) + cny[c] * (Dy[i] - Dy[j])
+                dl = omega * (cb[c] - av) * 0.5
+            else:
+                av = cnx[c] * Dx[i] + cny[c] * Dy[i]
+                dl = omega * (cb[c] - av)
+            sl = av - cb[c]
+            if -sl > seen:
+                seen = -sl
+            if lam[c] > 0.0 and sl > seen:
+                seen = sl
+            if dl < -lam[c]:
+                dl = -lam[c]
+            if dl != 0.0:
+                lam[c] += dl
+                Dx[i] += dl * cnx[c]
+                Dy[i] += dl * cny[c]
+                if j >= 0:
+                    Dx[j] -= dl * cnx[c]
+                    Dy[j] -= dl * cny[c]
+        # (a): the moves are unique; in a jam the impulses are not, and may
+        # drift long after the moves have settled
+        for q in range(m):
+            i = idx[q]
+            worst = max(worst, abs(Dx[i] - Px[i]) + abs(Dy[i] - Py[i]))
+            Px[i], Py[i] = Dx[i], Dy[i]
+        if worst < _TOL:
+            break
+        if kkt_tol > 0.0 and seen < kkt_tol and _kkt_residual(nc, ci, cj, cnx, cny, cb, lam, Dx, Dy) < kkt_tol:
+            break
+    return used
+
+
+@njit(cache=True)
 def mutual_moves(idx, ux, uy, pos, nbr, nbr_n, walls, r, dmax, sweeps, crash_w, crash_a, key, warm, warm_w,
-                 substeps=_SUBSTEPS, omega=_OMEGA):
+                 substeps=_SUBSTEPS, omega=_OMEGA, kkt_tol=KKT_TOL):
     """Move the agents ``idx`` by the constrained displacements nearest to
     (ux, uy) (see the module docstring), in place on ``pos``, in ``substeps``
     equal parts (each re-linearised where the discs then stand, at most
@@ -149,39 +315,7 @@ def mutual_moves(idx, ux, uy, pos, nbr, nbr_n, walls, r, dmax, sweeps, crash_w, 
     pressing = 0
     most = 0
     for part in range(substeps):
-        nc = 0
-        for q in range(m):
-            i = idx[q]
-            px, py = pos[i, 0], pos[i, 1]
-            for t in range(nbr_n[i]):
-                j = nbr[i, t]
-                if j <= i:
-                    continue
-                dx, dy = px - pos[j, 0], py - pos[j, 1]
-                d = np.sqrt(dx * dx + dy * dy)
-                if d >= reach or d <= 0.0:
-                    continue
-                ci[nc], cj[nc] = i, j
-                cnx[nc], cny[nc] = dx / d, dy / d
-                cb[nc] = min(2.0 * r + _MGAP - d, 0.0)
-                ch[nc] = min(2.0 * r + _HARD - d, 0.0)
-                ck[nc] = min(key[i], key[j])
-                nc += 1
-            for w in range(nw):
-                ax, ay = walls[w, 0, 0], walls[w, 0, 1]
-                ex, ey = walls[w, 1, 0] - ax, walls[w, 1, 1] - ay
-                den = max(ex * ex + ey * ey, 1e-18)
-                f = min(max(((px - ax) * ex + (py - ay) * ey) / den, 0.0), 1.0)
-                dx, dy = px - (ax + f * ex), py - (ay + f * ey)
-                d = np.sqrt(dx * dx + dy * dy)
-                if d >= wreach or d <= 0.0:
-                    continue
-                ci[nc], cj[nc], wid[nc] = i, -1, w
-                cnx[nc], cny[nc] = dx / d, dy / d
-                cb[nc] = min(r + _MGAP - d, 0.0)
-                ch[nc] = min(r + _HARD - d, 0.0)
-                ck[nc] = key[i]
-                nc += 1
+        nc = _contact_rows(idx, pos, nbr, nbr_n, walls, r, reach, wreach, key, ci, cj, cnx, cny, cb, ch, ck, wid)
         for q in range(m):
             i = idx[q]
             Dx[i], Dy[i] = ux[i] / substeps, uy[i] / substeps
@@ -194,46 +328,7 @@ def mutual_moves(idx, ux, uy, pos, nbr, nbr_n, walls, r, dmax, sweeps, crash_w, 
                 if j >= 0:
                     Dx[j] -= lam[c] * cnx[c]
                     Dy[j] -= lam[c] * cny[c]
-        # Hildreth: project on one half-plane after another, keeping each
-        # impulse >= 0. The projection is unique, so the order only sets how
-        # fast it converges: contacts sorted by ``key`` (the goal distance: a
-        # jam's blocking runs from the door back through the crowd), swept
-        # forwards and backwards in turn
-        order = np.argsort(ck[:nc], kind="mergesort")
-        used = 0
-        for q in range(m):
-            i = idx[q]
-            Px[i], Py[i] = Dx[i], Dy[i]
-        for s in range(sweeps):
-            worst = 0.0
-            used = s + 1
-            for t in range(nc):
-                c = order[t] if s % 2 == 0 else order[nc - 1 - t]
-                i, j = ci[c], cj[c]
-                if j >= 0:
-                    av = cnx[c] * (Dx[i] - Dx[j]) + cny[c] * (Dy[i] - Dy[j])
-                    dl = omega * (cb[c] - av) * 0.5
-                else:
-                    av = cnx[c] * Dx[i] + cny[c] * Dy[i]
-                    dl = omega * (cb[c] - av)
-                if dl < -lam[c]:
-                    dl = -lam[c]
-                if dl != 0.0:
-                    lam[c] += dl
-                    Dx[i] += dl * cnx[c]
-                    Dy[i] += dl * cny[c]
-                    if j >= 0:
-                        Dx[j] -= dl * cnx[c]
-                        Dy[j] -= dl * cny[c]
-            # converged once no disc's move changes by more than _TOL in a
-            # sweep (the moves are unique; in a jam the impulses are not, and
-            # may drift long after the moves have settled)
-            for q in range(m):
-                i = idx[q]
-                worst = max(worst, abs(Dx[i] - Px[i]) + abs(Dy[i] - Py[i]))
-                Px[i], Py[i] = Dx[i], Dy[i]
-            if worst < _TOL:
-                break
+        used = _hildreth(idx, nc, ci, cj, cnx, cny, cb, ck, lam, Dx, Dy, Px, Py, sweeps, omega, kkt_tol)
         most = max(most, used)
         # a pushed disc moves at most h per part (what bounds the reach above)
         for q in range(m):
@@ -638,7 +733,7 @@ def _neighbour_lists(pos, idx, reach):
 @njit(cache=True)
 def step_kernel(pos, heading, speed, vel, active, actions, walls, target, axis, thr, sign, goal_dist,
                 path_length, crashes_wall, crashes_agent, arrival_step, steps, par, max_iter, push_depth,
-                keep_right, terms, flags, mutual=False, sweeps=200, warm=None, warm_w=None):
+                keep_right, terms, flags, mutual=False, sweeps=200, warm=None, warm_w=None, kkt_tol=KKT_TOL):
     """One decision of every active agent, in place on the world's arrays.
 
     ``par``: dt, dv, dtheta, v_max, r, then the rewards goal, crash_wall,
@@ -695,7 +790,8 @@ def step_kernel(pos, heading, speed, vel, active, actions, walls, target, axis, 
             wm, wmw = np.zeros((n, n)), np.zeros((n, walls.shape[0]))
         else:
             wm, wmw = warm, warm_w
-        mutual_moves(idx, ux, uy, pos, nbr, nbr_n, walls, r, dmax, sweeps, crash_w, crash_a, goal_dist, wm, wmw)
+        mutual_moves(idx, ux, uy, pos, nbr, nbr_n, walls, r, dmax, sweeps, crash_w, crash_a, goal_dist, wm, wmw,
+                     _SUBSTEPS, _OMEGA, kkt_tol)
     else:
         _sequential(idx, ux, uy, pos, heading, speed, walls, goal_dist, dt, v_max, r, max_iter, push_depth,
                     keep_right, crash_w, crash_a)

@@ -237,7 +237,7 @@ class CrowdWorld:
                         self._axis, self._thr, self._sign, self._goal_dist, self.path_length, self.crashes_wall,
                         self.crashes_agent, self.arrival_step, self.steps, self._par, self.max_contacts,
                         self.push_depth, self.keep_right, tv, flags, self.physics["contact"] == "mutual",
-                        _kernels.SWEEPS, self._warm, self._warm_w)
+                        _kernels.SWEEPS, self._warm, self._warm_w, _kernels.KKT_TOL)
         if m < 0:
             bad = sorted(set(act[self.active].tolist()) - set(range(len(ACTIONS))))
             raise ValueError(f"actions must lie in 0..4 ({ACTIONS}), got {bad}")
