@@ -161,7 +161,14 @@ def main():
     ap.add_argument("--agents", type=int, default=90)
     ap.add_argument("--json", action="store_true", help="print one JSON object (for robomaze perf)")
     ap.add_argument("--no-compile-time", action="store_true", help="skip timing the kernels' compile")
+    ap.add_argument("--kkt-tol", type=float, default=None,
+                    help="the contact solver's KKT stopping tolerance, m (default: the kernels'; 0: the move test "
+                         "alone, the solver before issue 15's fourth pass)")
     args = ap.parse_args()
+    from robomaze.crowd import kernels
+
+    if args.kkt_tol is not None:
+        kernels.KKT_TOL = args.kkt_tol
     jit = {} if args.no_compile_time else compile_times()
     from robomaze.envs.pedestrians_v0 import parallel_env
 
@@ -185,14 +192,15 @@ def main():
         import json
 
         out = {"agents": args.agents, "goal_ms_per_step": {"step_array": 0.25, "PettingZoo step": 0.5},
-               "engines": {}, "robomaze_jit": jit}
+               "engines": {}, "robomaze_jit": jit, "kkt_tol_m": kernels.KKT_TOL}
         for name, t, dt, note in rows:
             out["engines"][name] = ({"missing": note} if t is None else
                                     {"ms_per_step": t * 1e3, "sim_s_per_step": dt, "sim_s_per_s": dt / t,
                                      "speedup_vs_pysocialforce": (psf_t / t) if psf_t else None})
         print(json.dumps(out))
         return
-    print(f"{args.agents} agents, same room (15 x 15 m, 0.8 m door), same start positions; best of {args.repeats}")
+    print(f"{args.agents} agents, same room (15 x 15 m, 0.8 m door), same start positions; best of {args.repeats}; "
+          f"contact solver KKT tolerance {kernels.KKT_TOL:g} m")
     print(f"{'engine':44s} {'ms/step':>9s} {'sim s/step':>10s} {'sim s per s':>12s} {'vs pysocialforce':>17s}")
     for name, t, dt, note in rows:
         if t is None:
