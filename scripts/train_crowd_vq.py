@@ -106,15 +106,16 @@ def _cache_path(cache, t):
     return os.path.join(cache, key.replace("+", "p") + ".pkl")
 
 
-CI_KEYS = ("score", "arrived_fraction", "crossing_success", "crashes_per_agent", "exit_flow_pps")
-
-
-def _ci(vals, boot=True):
-    """[mean, low, high]: a 95 % bootstrap CI over the seeds' means (robomaze.bench.stats)."""
+def _ci(vals):
+    """[mean, low, high]: a 95 % bootstrap CI over the seeds' means (robomaze.bench.stats),
+    for every column (before issue 15's fourth pass only five columns had one and
+    the rest printed [mean, mean, mean], which read as an interval of zero width:
+    social force's "98.1 [98.1, 98.1]" s was a mean over seeds, not the same
+    figure on every seed)."""
     vals = [v for v in vals if v is not None]
     if not vals:
         return None
-    if not boot or len(vals) < 2:
+    if len(vals) < 2:
         m = float(np.mean(vals))
         return [m, m, m]
     point, lo, hi = stratified_bootstrap_ci([np.asarray(vals, float)], statistic=np.mean, reps=1000)
@@ -135,7 +136,7 @@ def _aggregate(scen, done, a):
             ms = [r["eval"][str(n)] for r in rs if str(n) in r["eval"]]
             if not ms:
                 continue
-            row[str(n)] = {k: _ci([m[k] for m in ms], k in CI_KEYS) for k in KEYS}
+            row[str(n)] = {k: _ci([m[k] for m in ms]) for k in KEYS}
             row[str(n)]["seeds"] = len(ms)
         res["policies"][label] = row
         if "train_s" in rs[0]:
