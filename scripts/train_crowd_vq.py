@@ -40,7 +40,7 @@ from robomaze.crowd.metrics import density_map, fundamental_diagram, weidmann_sp
 
 OUT = os.path.join(os.path.dirname(__file__), "..", "envs", "pedestrians")
 IDS = {"room": "robomaze/PedestrianRoom-v0", "corridor": "robomaze/PedestrianCorridor-v0"}
-SCHEMES = ("vqql", "vqql-shared", "itvqql+transfer", "invqql+transfer")
+SCHEMES = ("vqql", "vqql-shared", "itvqql+transfer", "invqql+transfer", "vqql-team")
 BASELINES = ("random", "greedy", "social-force")
 SIZES = {"room": [18, 36, 54, 72, 90], "corridor": [4, 8, 12]}
 KEYS = ("score", "arrived_fraction", "crossing_success", "crashes_per_agent", "contact_share", "exit_flow_pps",
@@ -70,8 +70,11 @@ def _task(scen: str, seed: int, name: str, n_train: int, a: dict) -> dict:
         pol = greedy_from_obs if name == "greedy" else (lambda o: rng.integers(0, 5, len(o)))
     else:
         cycles = 150 if room else 80
-        iters = {"vqql": 1, "vqql-shared": 1, "itvqql+transfer": 3, "invqql+transfer": INVQQL_ITERATIONS}[name]
-        cfg = QConfig(episodes=max(1, a["episodes"] // iters), max_cycles=cycles, reuse=d["reuse"], alpha_min=0.02)
+        iters = {"vqql": 1, "vqql-shared": 1, "vqql-team": 1, "itvqql+transfer": 3,
+                 "invqql+transfer": INVQQL_ITERATIONS}[name]
+        # vqql-team: one table per agent as vqql, each learning from the crowd's mean reward (QConfig.team = 1)
+        cfg = QConfig(episodes=max(1, a["episodes"] // iters), max_cycles=cycles, reuse=d["reuse"], alpha_min=0.02,
+                      team=1.0 if name == "vqql-team" else 0.0)
         k = a["prototypes"] or (4096 if room else 8192)
         mk = lambda: make_crowd(env_id, n_train, max_cycles=cycles)  # noqa: E731
         shared = name == "vqql-shared"

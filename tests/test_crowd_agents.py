@@ -252,3 +252,22 @@ def test_ppo_shared_policy_smoke():
     m = row["metrics"]
     assert row["budget_unit"] == "agent decisions" and row["budget"] == 512
     assert all(k in m for k in REQUIRED) and m["train_steps_per_s"] > 0 and m["train_agents"] == 4
+
+
+def test_team_credit_mixes_in_the_crowds_mean_reward_and_changes_what_is_learned():
+    from robomaze.agents.vq import credited
+
+    r = np.array([1.0, 0.0, -0.5])
+    assert np.allclose(credited(r, 0.0), r)
+    assert np.allclose(credited(r, 1.0), np.full(3, r.mean()))
+    assert np.allclose(credited(r, 0.25), 0.75 * r + 0.25 * r.mean())
+    with pytest.raises(ValueError, match="team"):
+        QConfig(team=1.5)
+    # the same seed, experience and quantizer: own and team credit learn different values
+    tables = []
+    for team in (0.0, 1.0):
+        cfg = QConfig(episodes=3, max_cycles=40, team=team)
+        sch = vqql(lambda: parallel_env("corridor", 4, max_cycles=40), n_prototypes=16, cfg=cfg, seed=0,
+                   walk_episodes=2, shared=False)
+        tables.append(sch.learner.q)
+    assert tables[0].shape == tables[1].shape and not np.allclose(tables[0], tables[1])

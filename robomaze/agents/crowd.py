@@ -199,7 +199,8 @@ def _vq_setup(env_id: str, hp: dict, budget: int | None, iterations: int = 1):
                   max_cycles=int(hp.pop("learn_cycles", 150 if scen == "room" else 80)),
                   alpha=float(hp.pop("alpha", 0.2)), gamma=float(hp.pop("gamma", 0.99)),
                   eps_start=float(hp.pop("eps_start", 0.3)), eps_end=float(hp.pop("eps_end", 0.02)),
-                  reuse=float(hp.pop("reuse", d["reuse"])), alpha_min=None if amin is None else float(amin))
+                  reuse=float(hp.pop("reuse", d["reuse"])), alpha_min=None if amin is None else float(amin),
+                  team=float(hp.pop("team", 0.0)))
     if cfg.episodes < 1:
         raise ValueError(f"budget must be >= 1 training episode, got {cfg.episodes}")
     k = int(hp.pop("n_prototypes", _DEFAULT_PROTOTYPES[scen]))
@@ -227,7 +228,9 @@ def _finish(env_id, learner, sch, *, seed, episodes, n_eval, train_s, cfg) -> di
 def run_vqql(env_id: str, *, seed: int, budget: int | None = None, **hp) -> dict:
     """``budget`` = training episodes (600 room / 1500 corridor); ``shared``
     (False: one Q-table per training agent, the source; True: parameter
-    sharing), ``train_agents`` (36 room, 8 corridor), ``n_prototypes``."""
+    sharing), ``train_agents`` (36 room, 8 corridor), ``n_prototypes``,
+    ``team`` (0: each agent learns from its own reward, the source; up to 1:
+    from the crowd's mean reward, robomaze's option, `QConfig.team`)."""
     from robomaze.agents.vq import vqql
 
     episodes, n_eval = _episodes(hp), hp.pop("n_agents", None)

@@ -152,6 +152,13 @@ class QConfig:
     # kept the action values of a cell jittering by more than the gaps between
     # them. ``alpha_min=None``: constant ``alpha``.
     alpha_min: float | None = None
+    # Credit (robomaze's option, not the source's; issue 15): the reward an
+    # agent learns from is (1 - team) x its own + team x the mean reward of
+    # every agent that acted in that decision. 0 (the default, the source):
+    # its own only, where nothing pays for giving way at the door; 1: one
+    # shared crowd reward, where an agent that lets another through first is
+    # paid for the other's arrival and progress.
+    team: float = 0.0
 
     def __post_init__(self):
         if not 0 < self.alpha <= 1:
@@ -160,6 +167,8 @@ class QConfig:
             raise ValueError(f"alpha_min must lie in (0, alpha={self.alpha}], got {self.alpha_min}")
         if not 0 <= self.gamma <= 1:
             raise ValueError(f"gamma must lie in [0, 1], got {self.gamma}")
+        if not 0 <= self.team <= 1:
+            raise ValueError(f"team must lie in [0, 1], got {self.team}")
         if self.episodes < 1 or self.max_cycles < 1:
             raise ValueError(f"episodes and max_cycles must be >= 1, got {self.episodes}, {self.max_cycles}")
 
@@ -311,6 +320,8 @@ class VQQL:
                 obs, rew, arrived, _, _ = env.step_array(act)
                 r = rew[live]
                 ret[live] += r
+                if cfg.team > 0:
+                    r = credited(r, cfg.team)
                 done = arrived[live]
                 s2 = self.vq.encode(self._cut(obs[live]))
                 target = r + cfg.gamma * np.where(done, 0.0, self.q[t, s2].max(1))
@@ -322,6 +333,12 @@ class VQQL:
             hist.append({"episode": ep, "return": float(ret.mean()),
                          "arrived": float((w.arrival_step >= 0).mean()), "epsilon": float(eps)})
         return hist
+
+
+def credited(r: np.ndarray, team: float) -> np.ndarray:
+    """The rewards agents learn from under `QConfig.team`: (1 - team) r + team
+    mean(r), over the agents that acted in one decision."""
+    return (1.0 - team) * r + team * r.mean() if len(r) else r
 
 
 def nearest_value_transfer(old: VQQL, new_vq: VectorQuantizer) -> np.ndarray:
