@@ -129,7 +129,8 @@ def main():
         idx, ux, uy = wanted_moves(w, a)
         p_old, f_old, n_old, t_old = solve(w, idx, ux, uy, 0.0)
         p_new, f_new, n_new, t_new = solve(w, idx, ux, uy, K.KKT_TOL)
-        rows.append((n_old, n_new, t_old if s else np.nan, t_new if s else np.nan, np.abs(p_new - p_old)[idx].max(), (f_old != f_new)[idx].mean()))
+        rows.append((n_old, n_new, t_old if s else np.nan, t_new if s else np.nan,  # step 0 compiles
+                     np.abs(p_new - p_old)[idx].max(), (f_old != f_new)[idx].mean()))
         if s % args.every == 0:
             d_old, d_new, ex = qp_moves(w, idx, ux, uy)
             e = lambda d: float(np.hypot(*(d - ex)[idx].T).max())  # noqa: E731

@@ -135,7 +135,8 @@ _MGAP = 1e-4  # m the solver keeps between surfaces: room for its tolerance, so 
 _HARD = 1e-9  # m: what the final check demands beyond touching
 _TOL = 1e-7  # m: converged when no disc's move changes by more than this in a sweep
 SWEEPS = 200  # Hildreth sweeps a step may use (solver 0; it stops once converged; see the module docstring)
-KKT_TOL = 0.5 * _MGAP  # m: also converged once no contact is violated, nor pressing and open, by more than this (0: off)
+# m: also converged once no contact is violated, nor pressing and open, by more than this (0: off)
+KKT_TOL = 0.5 * _MGAP
 _SUBSTEPS = 1  # parts of a decision's move, each resolved where the discs stand after the last
 _OMEGA = 1.0  # over-relaxation of each projection (Hildreth converges for 0 < omega < 2)
 
