@@ -40,7 +40,7 @@ from robomaze.crowd.metrics import density_map, fundamental_diagram, weidmann_sp
 
 OUT = os.path.join(os.path.dirname(__file__), "..", "envs", "pedestrians")
 IDS = {"room": "robomaze/PedestrianRoom-v0", "corridor": "robomaze/PedestrianCorridor-v0"}
-SCHEMES = ("vqql", "vqql-shared", "itvqql+transfer", "invqql+transfer")
+SCHEMES = ("vqql", "vqql-shared", "itvqql+transfer", "invqql+transfer", "vqql-team")
 BASELINES = ("random", "greedy", "social-force")
 SIZES = {"room": [18, 36, 54, 72, 90], "corridor": [4, 8, 12]}
 KEYS = ("score", "arrived_fraction", "crossing_success", "crashes_per_agent", "contact_share", "exit_flow_pps",
@@ -70,8 +70,11 @@ def _task(scen: str, seed: int, name: str, n_train: int, a: dict) -> dict:
         pol = greedy_from_obs if name == "greedy" else (lambda o: rng.integers(0, 5, len(o)))
     else:
         cycles = 150 if room else 80
-        iters = {"vqql": 1, "vqql-shared": 1, "itvqql+transfer": 3, "invqql+transfer": INVQQL_ITERATIONS}[name]
-        cfg = QConfig(episodes=max(1, a["episodes"] // iters), max_cycles=cycles, reuse=d["reuse"], alpha_min=0.02)
+        iters = {"vqql": 1, "vqql-shared": 1, "vqql-team": 1, "itvqql+transfer": 3,
+                 "invqql+transfer": INVQQL_ITERATIONS}[name]
+        # vqql-team: one table per agent as vqql, each learning from the crowd's mean reward (QConfig.team = 1)
+        cfg = QConfig(episodes=max(1, a["episodes"] // iters), max_cycles=cycles, reuse=d["reuse"], alpha_min=0.02,
+                      team=1.0 if name == "vqql-team" else 0.0)
         k = a["prototypes"] or (4096 if room else 8192)
         mk = lambda: make_crowd(env_id, n_train, max_cycles=cycles)  # noqa: E731
         shared = name == "vqql-shared"
@@ -106,15 +109,16 @@ def _cache_path(cache, t):
     return os.path.join(cache, key.replace("+", "p") + ".pkl")
 
 
-CI_KEYS = ("score", "arrived_fraction", "crossing_success", "crashes_per_agent", "exit_flow_pps")
-
-
-def _ci(vals, boot=True):
-    """[mean, low, high]: a 95 % bootstrap CI over the seeds' means (robomaze.bench.stats)."""
+def _ci(vals):
+    """[mean, low, high]: a 95 % bootstrap CI over the seeds' means (robomaze.bench.stats),
+    for every column (before issue 15's fourth pass only five columns had one and
+    the rest printed [mean, mean, mean], which read as an interval of zero width:
+    social force's "98.1 [98.1, 98.1]" s was a mean over seeds, not the same
+    figure on every seed)."""
     vals = [v for v in vals if v is not None]
     if not vals:
         return None
-    if not boot or len(vals) < 2:
+    if len(vals) < 2:
         m = float(np.mean(vals))
         return [m, m, m]
     point, lo, hi = stratified_bootstrap_ci([np.asarray(vals, float)], statistic=np.mean, reps=1000)
@@ -135,7 +139,7 @@ def _aggregate(scen, done, a):
             ms = [r["eval"][str(n)] for r in rs if str(n) in r["eval"]]
             if not ms:
                 continue
-            row[str(n)] = {k: _ci([m[k] for m in ms], k in CI_KEYS) for k in KEYS}
+            row[str(n)] = {k: _ci([m[k] for m in ms]) for k in KEYS}
             row[str(n)]["seeds"] = len(ms)
         res["policies"][label] = row
         if "train_s" in rs[0]:
