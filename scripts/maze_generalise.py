@@ -356,7 +356,8 @@ def _figure(groups):
     ax.set_ylabel("unseen test mazes solved")
     ax.set_ylim(0, 1.08)
     ax.legend(fontsize=8, loc="lower right")
-    ax.set_title("TiltMaze-v0, 16x16, unseen hard mazes, actions sampled from each policy (95 % bootstrap bands)", fontsize=9)
+    ax.set_title("TiltMaze-v0, 16x16, unseen hard mazes, actions sampled from each policy\n"
+                 "(95 % bootstrap bands)", fontsize=9)  # one line overflowed the figure
     fig.tight_layout()
     fig.savefig(FIG, dpi=110)
     plt.close(fig)
