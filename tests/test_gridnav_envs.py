@@ -158,6 +158,29 @@ def test_g2rl_resume_is_exact(tmp_path):
     assert [dict(p, wall_s=0) for p in a.curve] == [dict(p, wall_s=0) for p in b.curve]
 
 
+def test_g2rl_lost_robot_stop_is_terminal(tmp_path):
+    """The paper's stop 2 (no guidance left in view) is stored as terminal; a state saved before
+    that rule gets its lost-robot stops relabelled on load."""
+    torch = pytest.importorskip("torch")
+    from robomaze.agents.gridnav_g2rl import G2RLTrainer
+
+    kw = dict(seed=0, size=20, train_kinds=("free",), env_kwargs={"fov": 7, "dynamic_density": 0.0},
+              learn_start=10**6, log_every=0, buffer=512, hidden=8, width=4, eps_steps=10**6)
+    tr = G2RLTrainer(**kw).run(400)  # a random walk: it loses the path in many episodes
+    rb = tr.rb
+    lost = rb.nxt[:rb.n, -1, 3].reshape(rb.n, -1).sum(1) == 0
+    assert lost.sum() >= 3 and (rb.done[:rb.n][lost] == 1).all()
+    assert rb.done[:rb.n].sum() == lost.sum() + sum(tr.ep_success)  # goals are terminal too, nothing else
+    tr.save_state(str(tmp_path / "s.pt"))
+    st = torch.load(str(tmp_path / "s.pt"), weights_only=False)
+    del st["hp"]["lost_terminal"]
+    st["rb"]["done"][lost] = 0.0
+    torch.save(st, str(tmp_path / "old.pt"))
+    back = G2RLTrainer.load_state(str(tmp_path / "old.pt"))
+    assert back.relabelled_lost == int(lost.sum())
+    assert np.array_equal(back.rb.done[:rb.n], rb.done[:rb.n])
+
+
 def test_naive_reward_is_the_papers():
     from robomaze.agents.gridnav_g2rl import naive_reward
 

@@ -17,8 +17,10 @@
   ``train_kinds`` each episode, training seeds ``seed * 10**6 + episode``
   (all below the test seeds; validation uses ``VAL_SEED`` + k, between the two).
   The paper's training-time stops are the trainer's options: ``nm_cap`` ends
-  episode Ne after Nm = 50 + 10 Ne steps, ``stop_no_guidance`` ends it when no
-  guidance cell is left in view.
+  episode Ne after Nm = 50 + 10 Ne steps (a time limit: bootstrapped),
+  ``stop_no_guidance`` ends it when no guidance cell is left in view (with
+  ``lost_terminal``, the default, a terminal transition: the robot has lost the
+  path, as at test time, where nothing brings it back).
 * ``g2rl-naive`` (the paper's ablation): the same learner on the paper's naive
   reward (`naive_reward`): +0.01 for a step onto the global path, else
   r1 + D r4 (r1 = -0.01, r4 = -0.03, D the distance to the nearest path cell).
@@ -183,6 +185,7 @@ class G2RLTrainer:
                  buffer: int = 50_000, learn_start: int = 1000, train_every: int = 4, target_every: int = 2000,
                  train_kinds=("random", "regular", "free"), size: int = 100, distance: int | None = None,
                  env_kwargs: dict | None = None, nm_cap: bool = True, stop_no_guidance: bool = True,
+                 lost_terminal: bool = True,
                  hidden: int = 512, width: int = 32, threads: int = 1, log_every: int = 2000,
                  val_every: int = 0, val_pairs: int = 10, val_distance: int = 50, val_kind: str = "random"):
         torch = _torch()
@@ -194,7 +197,8 @@ class G2RLTrainer:
                    "train_every": int(train_every), "target_every": int(target_every),
                    "train_kinds": list(train_kinds), "size": int(size), "distance": distance,
                    "env_kwargs": dict(env_kwargs or {}), "nm_cap": bool(nm_cap),
-                   "stop_no_guidance": bool(stop_no_guidance), "hidden": int(hidden), "width": int(width),
+                   "stop_no_guidance": bool(stop_no_guidance), "lost_terminal": bool(lost_terminal),
+                   "hidden": int(hidden), "width": int(width),
                    "threads": int(threads), "log_every": int(log_every), "val_every": int(val_every),
                    "val_pairs": int(val_pairs), "val_distance": int(val_distance), "val_kind": val_kind}
         torch.set_num_threads(int(threads))
@@ -231,6 +235,7 @@ class G2RLTrainer:
     def load_state(cls, path: str) -> "G2RLTrainer":
         torch = _torch()
         st = torch.load(path, map_location="cpu", weights_only=False)
+        old = "lost_terminal" not in st["hp"]  # a state saved before the lost-robot stop was terminal
         self = cls(**st["hp"])
         self.net.load_state_dict(st["net"])
         self.tgt.load_state_dict(st["tgt"])
@@ -245,6 +250,12 @@ class G2RLTrainer:
         rb.tree.tree[:] = b["tree"]
         rb.n, rb.head, rb.max_p = n, int(b["head"]), float(b["max_p"])
         rb.rng = self.rng
+        if old and self.hp["stop_no_guidance"] and self.hp["lost_terminal"]:
+            # such a state's buffer holds its lost-robot stops as bootstrapped: they are exactly the
+            # non-terminal transitions into a view with no guidance (an episode stops at the first)
+            lost = (rb.done[:n] == 0) & (rb.nxt[:n, -1, 3].reshape(n, -1).sum(1) == 0)
+            rb.done[:n][lost] = 1.0
+            self.relabelled_lost = int(lost.sum())
         return self
 
     def meta(self) -> dict:
@@ -341,9 +352,14 @@ class G2RLTrainer:
                 self.t += 1
                 if cap is not None and n >= cap:
                     trunc = True
-                if h["stop_no_guidance"] and not term and obs2[-1, 3].sum() == 0:
+                lost = h["stop_no_guidance"] and not term and obs2[-1, 3].sum() == 0
+                if lost:
                     trunc = True
-                rb.add(obs, a, r, obs2, float(term))
+                # a lost robot's episode is over for good (the paper's stop 2): stored as terminal,
+                # so Q learns that losing the guidance forfeits the rest of it. Bootstrapping it
+                # (as before) took its target from a view with no guidance, a state never itself
+                # trained on, so losing the path cost nothing in Q.
+                rb.add(obs, a, r, obs2, float(term or (lost and h["lost_terminal"])))
                 ret += r
                 obs = obs2
                 if self.t >= h["learn_start"] and self.t % h["train_every"] == 0:
@@ -444,7 +460,8 @@ def load(path: str):
 
 
 _TRAIN_KEYS = ("lr", "gamma", "eps_start", "eps_end", "eps_steps", "batch", "buffer", "learn_start", "train_every",
-               "target_every", "train_kinds", "size", "distance", "nm_cap", "stop_no_guidance", "threads", "hidden",
+               "target_every", "train_kinds", "size", "distance", "nm_cap", "stop_no_guidance", "lost_terminal", "threads",
+               "hidden",
                "width")
 
 
