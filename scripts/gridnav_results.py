@@ -64,12 +64,15 @@ def _actor(agent, seed, net):
 def run_single(args) -> None:
     from robomaze.agents.gridnav import evaluate_single
 
-    done = {(r["agent"], r["map_kind"], r["distance"], r["seed"], r["instance"]) for r in _read(SINGLE)}
     net, meta = None, {}
     if any(a.startswith("g2rl") for a in args.agents):
         from robomaze.agents.gridnav_g2rl import load
 
         net, meta = load(args.checkpoint)
+    # a learner's rows count as done only for the checkpoint that made them (its train_steps), so
+    # each stage of a resumed run is measured on the same instances and kept: the page's curve
+    done = {(r["agent"], r["map_kind"], r["distance"], r["seed"], r["instance"]) for r in _read(SINGLE)
+            if not r["agent"].startswith("g2rl") or r.get("train_steps") == meta.get("steps_done")}
     for agent in args.agents:
         for kind in args.kinds:
             for seed in range(args.seeds):
@@ -94,13 +97,14 @@ def run_single(args) -> None:
 def run_multi(args) -> None:
     from robomaze.agents.gridnav import decentralised_team, evaluate_multi, plan_team, planner_robot, random_team
 
-    done = {(r["agent"], r["map_kind"], r["n_agents"], r["seed"], r["instance"]) for r in _read(MULTI)}
-    net = None
-    for agent in args.agents:
-        if agent == "g2rl":
-            from robomaze.agents.gridnav_g2rl import load, team_actor
+    net, meta = None, {}
+    if "g2rl" in args.agents:
+        from robomaze.agents.gridnav_g2rl import load, team_actor
 
-            net, meta = load(args.checkpoint)
+        net, meta = load(args.checkpoint)
+    done = {(r["agent"], r["map_kind"], r["n_agents"], r["seed"], r["instance"]) for r in _read(MULTI)
+            if r["agent"] != "g2rl" or r.get("train_steps", OLD_MULTI_STEPS) == meta.get("steps_done")}
+    for agent in args.agents:
         for kind in args.kinds:
             for n in args.robots:
                 for seed in range(args.seeds):
@@ -114,6 +118,9 @@ def run_multi(args) -> None:
                     t0 = time.time()
                     evaluate_multi(team, n_agents=n, map_kind=kind, instances=args.instances, seed=seed, rows_out=rows)
                     rows = [dict(r, agent=agent) for r in rows if (agent, kind, n, seed, r["instance"]) not in done]
+                    if agent == "g2rl":
+                        for r in rows:
+                            r["train_steps"] = meta.get("steps_done")
                     _append(MULTI, rows)
                     print(f"{agent} {kind} {n} robots seed {seed}: isr {np.mean([r['isr'] for r in rows]):.3f} "
                           f"({time.time() - t0:.0f} s)", flush=True)
@@ -150,7 +157,50 @@ def _fmt(ci, digits=2, pct=False):
     return f"{f(p)} [{f(lo)}, {f(hi)}]"
 
 
+# the g2rl multi-robot rows written before rows carried train_steps came from the 41 180-step checkpoint
+OLD_MULTI_STEPS = 41180
+
+
+def latest_learner(rows, key="train_steps", default=None) -> list:
+    """The rows to tabulate: every planner's, and a learner's from its latest checkpoint only."""
+    last = {}
+    for r in rows:
+        if r["agent"].startswith("g2rl"):
+            last[r["agent"]] = max(last.get(r["agent"], -1), r.get(key, default) or 0)
+    return [r for r in rows if not r["agent"].startswith("g2rl") or (r.get(key, default) or 0) == last[r["agent"]]]
+
+
+def learner_curve_table(srows, mrows) -> list[str]:
+    """g2rl's greedy success and moving cost on the test protocol at each checkpoint measured."""
+    lines = ["| env steps trained | d | success % [95 % CI] | moving cost | episodes (seeds) |",
+             "|---|---|---|---|---|"]
+    steps = sorted({r["train_steps"] for r in srows if r["agent"] == "g2rl"})
+    for t in steps:
+        for d in (50, 100, 150):
+            sel = [r for r in srows if r["agent"] == "g2rl" and r["train_steps"] == t and r["distance"] == d
+                   and r["map_kind"] == "random"]
+            if not sel:
+                continue
+            for r in sel:
+                r["succ"] = float(r["success"])
+                r["moving_cost"] = r["steps"] / r["manhattan"] if r["success"] else None
+            lines.append(f"| {t} | {d} | {_fmt(_ci(sel, 'succ'), pct=True)} | {_fmt(_ci(sel, 'moving_cost'))} | "
+                         f"{len(sel)} ({len({r['seed'] for r in sel})}) |")
+    msteps = sorted({r.get("train_steps", OLD_MULTI_STEPS) for r in mrows if r["agent"] == "g2rl"})
+    if msteps:
+        lines += ["", "| env steps trained | robots | isr [95 % CI] | csr | instances (seeds) |", "|---|---|---|---|---|"]
+        for t in msteps:
+            for n in (32, 64, 128):
+                sel = [r for r in mrows if r["agent"] == "g2rl" and r.get("train_steps", OLD_MULTI_STEPS) == t
+                       and r["n_agents"] == n and r["map_kind"] == "random"]
+                if sel:
+                    lines.append(f"| {t} | {n} | {_fmt(_ci(sel, 'isr'))} | {np.mean([r['csr'] for r in sel]):.2f} | "
+                                 f"{len(sel)} ({len({r['seed'] for r in sel})}) |")
+    return lines
+
+
 def single_table(rows) -> list[str]:
+    rows = latest_learner(rows)
     for r in rows:
         r["moving_cost"] = r["steps"] / r["manhattan"] if r["success"] else None
         r["detour_pct"] = 100.0 * (r["steps"] - r["astar_length"]) / r["astar_length"] if r["success"] else None
@@ -174,6 +224,7 @@ def single_table(rows) -> list[str]:
 
 
 def multi_table(rows) -> list[str]:
+    rows = latest_learner(rows, default=OLD_MULTI_STEPS)
     agents = [a for a in MULTI_AGENTS if any(r["agent"] == a for r in rows)]
     lines = ["| map | method | robots | csr [95 % CI] | isr [95 % CI] | flowtime | makespan | "
              "conflicts / robot | instances (seeds) |", "|---|---|---|---|---|---|---|---|---|"]
@@ -233,6 +284,7 @@ def page(args) -> None:
     text = (tmpl.replace("{{SINGLE_TABLE}}", "\n".join(single_table(srows)) if srows else "not run yet")
             .replace("{{MULTI_TABLE}}", "\n".join(multi_table(mrows)) if mrows else "not run yet")
             .replace("{{CURVE}}", "\n".join(curve_lines(os.path.join(OUT, "g2rl_curve.json"))))
+            .replace("{{LEARNER_CURVE}}", "\n".join(learner_curve_table(srows, mrows)))
             .replace("{{BENCH}}", bench or "not run yet"))
     with open(os.path.join(OUT, "README.md"), "w") as fh:
         fh.write(text)
