@@ -47,6 +47,9 @@ def main(argv=None) -> int:
     ap.add_argument("--state", default="/tmp/gridnav-g2rl-state.pt")
     ap.add_argument("--out", default="/tmp/gridnav-g2rl.pt")
     ap.add_argument("--curve", default=None)
+    ap.add_argument("--change", nargs="+", default=[], metavar="KEY=VALUE",
+                    help="on resume, change these settings from now on (gamma, lr, target_every, eps_end); "
+                         "recorded with the step in the curve's 'changes'")
     ap.add_argument("--sanity", action="store_true", help="run the distance-1 sanity check only and print it")
     args = ap.parse_args(argv)
     if args.sanity:
@@ -74,7 +77,24 @@ def main(argv=None) -> int:
         if differ:
             print(f"warning: resuming {args.state}: its settings win over {differ}", file=sys.stderr)
         print(f"resumed at step {tr.t}, episode {tr.episode}", flush=True)
+        if getattr(tr, "relabelled_lost", None) is not None:
+            print(f"relabelled {tr.relabelled_lost} lost-robot stops as terminal", flush=True)
+        bad = [kv for kv in args.change if "=" not in kv]
+        if bad:
+            print(f"train_gridnav_g2rl: error: --change takes KEY=VALUE, got {bad[0]!r}", file=sys.stderr)
+            return 2
+        try:
+            tr.change(**dict(kv.split("=", 1) for kv in args.change))
+        except ValueError as e:
+            print(f"train_gridnav_g2rl: error: {e}", file=sys.stderr)
+            return 2
+        if tr.changes:
+            print(f"changes so far: {tr.changes}", flush=True)
     else:
+        if args.change:
+            print("train_gridnav_g2rl: error: --change applies to a resumed run (--state must exist)",
+                  file=sys.stderr)
+            return 2
         tr = G2RLTrainer(**hp)
     started = time.strftime("%Y-%m-%d %H:%M:%S")
 

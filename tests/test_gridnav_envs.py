@@ -156,6 +156,11 @@ def test_g2rl_resume_is_exact(tmp_path):
     for x, y in zip(a.net.parameters(), b.net.parameters()):
         assert torch.equal(x, y)
     assert [dict(p, wall_s=0) for p in a.curve] == [dict(p, wall_s=0) for p in b.curve]
+    b.change(gamma=0.9, lr="1e-4")
+    assert b.hp["gamma"] == 0.9 and b.opt.param_groups[0]["lr"] == 1e-4
+    assert [(c["step"], c["setting"], c["new"]) for c in b.changes] == [(60, "gamma", 0.9), (60, "lr", 1e-4)]
+    with pytest.raises(ValueError, match="cannot change"):
+        b.change(hidden=4)
 
 
 def test_g2rl_lost_robot_stop_is_terminal(tmp_path):

@@ -36,7 +36,11 @@ import numpy as np
 
 from robomaze.agents.gridnav import ENV_ID, _pop_common, evaluate_multi, evaluate_single
 
+# the paper's settings; gamma is not among them (neither the paper nor the survey states a discount):
+# 0.99 is robomaze's default, kept under this name for the callers that read it
 PAPER = {"lr": 3e-5, "eps_start": 1.0, "eps_end": 0.1, "eps_steps": 200_000, "gamma": 0.99}
+# settings a resumed run may change (`G2RLTrainer.change`); each change is recorded with its step
+CHANGEABLE = ("gamma", "lr", "target_every", "eps_end")
 
 
 def _torch():
@@ -214,6 +218,7 @@ class G2RLTrainer:
         self.rb = PrioritisedReplay(buffer, e0.observation_space.shape, self.rng)
         self.t, self.episode, self.train_seconds = 0, 0, 0.0
         self.curve: list[dict] = []
+        self.changes: list[dict] = []
         self.ep_returns: list[float] = []
         self.ep_success: list[float] = []
         self._loss, self._q, self._n_upd = 0.0, 0.0, 0
@@ -226,7 +231,7 @@ class G2RLTrainer:
                     "opt": self.opt.state_dict(), "rng": self.rng.bit_generator.state,
                     "torch_rng": torch.get_rng_state(), "t": self.t, "episode": self.episode,
                     "train_seconds": self.train_seconds, "curve": self.curve, "ep_returns": self.ep_returns,
-                    "ep_success": self.ep_success,
+                    "ep_success": self.ep_success, "changes": self.changes,
                     "rb": {"obs": rb.obs[:rb.n], "nxt": rb.nxt[:rb.n], "act": rb.act[:rb.n], "rew": rb.rew[:rb.n],
                            "done": rb.done[:rb.n], "tree": rb.tree.tree, "n": rb.n, "head": rb.head,
                            "max_p": rb.max_p}}, path)
@@ -244,6 +249,7 @@ class G2RLTrainer:
         torch.set_rng_state(st["torch_rng"])
         self.t, self.episode, self.train_seconds = st["t"], st["episode"], st["train_seconds"]
         self.curve, self.ep_returns, self.ep_success = st["curve"], st["ep_returns"], st["ep_success"]
+        self.changes = st.get("changes", [])
         rb, b = self.rb, st["rb"]
         n = int(b["n"])
         rb.obs[:n], rb.nxt[:n], rb.act[:n], rb.rew[:n], rb.done[:n] = b["obs"], b["nxt"], b["act"], b["rew"], b["done"]
@@ -260,8 +266,24 @@ class G2RLTrainer:
 
     def meta(self) -> dict:
         s = self.hp["seed"] * 10**6
-        return {**self.hp, "steps_done": self.t, "episodes": self.episode, "train_seconds": round(self.train_seconds, 1),
+        return {**self.hp, "changes": self.changes, "steps_done": self.t, "episodes": self.episode, "train_seconds": round(self.train_seconds, 1),
                 "train_seeds": f"{s}..{s + self.episode - 1}", "arch": self.net.arch, "curve": self.curve}
+
+    def change(self, **kw) -> None:
+        """Change settings of a resumed run from now on (only `CHANGEABLE` ones); recorded in
+        ``changes`` with the step, the old and the new value."""
+        bad = sorted(set(kw) - set(CHANGEABLE))
+        if bad:
+            raise ValueError(f"cannot change {bad} in a resumed run: changeable settings are {list(CHANGEABLE)}")
+        for k, v in kw.items():
+            v = type(self.hp[k])(v)
+            if v == self.hp[k]:
+                continue
+            self.changes.append({"step": self.t, "setting": k, "old": self.hp[k], "new": v})
+            self.hp[k] = v
+            if k == "lr":
+                for g in self.opt.param_groups:
+                    g["lr"] = v
 
     # -- learning --------------------------------------------------------------------------------------
     def epsilon(self) -> float:
