@@ -216,7 +216,8 @@ def single_table(rows) -> list[str]:
                 if not sel:
                     continue
                 paper = PAPER_MC.get((kind, a))
-                lines.append(f"| {kind} | {a} | {d} | {_fmt(_ci(sel, 'moving_cost'))} | "
+                name = f"{a} ({sel[0]['train_steps']} steps)" if a.startswith("g2rl") else a
+                lines.append(f"| {kind} | {name} | {d} | {_fmt(_ci(sel, 'moving_cost'))} | "
                              f"{paper[j] if paper else '—'} | {_fmt(_ci(sel, 'detour_pct'), 1)} | "
                              f"{_fmt(_ci(sel, 'succ'), pct=True)} | {np.mean([r['step_ms'] for r in sel]):.2f} | "
                              f"{len(sel)} ({len({r['seed'] for r in sel})}) |")
@@ -235,6 +236,8 @@ def multi_table(rows) -> list[str]:
                 if not sel:
                     continue
                 name = a + (" (centralised)" if a in ("prioritised", "cbs") else "")
+                if a == "g2rl":
+                    name += f" ({sel[0].get('train_steps', OLD_MULTI_STEPS)} steps)"
                 lines.append(f"| {kind} | {name} | {n} | {_fmt(_ci(sel, 'csr'))} | {_fmt(_ci(sel, 'isr'))} | "
                              f"{_fmt(_ci(sel, 'flowtime'), 0)} | {np.mean([r['makespan'] for r in sel]):.0f} | "
                              f"{np.mean([r['collisions'] for r in sel]):.2f} | {len(sel)} "

@@ -1,0 +1,92 @@
+"""Why does a greedy g2rl policy stall? Its choices where the answer is plain (~10 s a checkpoint).
+
+    python scripts/gridnav_g2rl_diagnose.py /tmp/gridnav-g2rl.pt --episodes 8
+
+Plays the greedy policy on the first ``--episodes`` test instances of a distance group
+(random maps, the agents module's `instance_seed`, seed 0) and looks at every step
+where a cell of the robot's remaining guidance is next to it and free of moving
+obstacles. Stepping there pays r1 + r3 = +0.09 now against -0.01 for idling, so
+under any discount it beats idling. It prints how often the greedy policy takes such
+a cell or idles, and the learned advantage Q(best guidance move) - Q(idle); and, where a
+static obstacle (or the map's edge) is next to the robot, how often it moves into it
+(a sure conflict: -0.11 against idling's -0.01, to the same next state, so the true
+Q(idle) - Q(into the wall) is 0.1 under any discount) and the learned difference. With discount gamma the true advantage on a path
+is about 0.1 - gamma (0.09 - (1 - gamma) V), V the value after the move: 0.011 +
+0.0099 V at gamma = 0.99 (small until V has grown to several units, which takes
+many target updates), about 0.1 at gamma = 0.9 once V is near its 0.9.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+import numpy as np
+
+MOVES = ((0, 0), (-1, 0), (1, 0), (0, -1), (0, 1))
+
+
+def diagnose(checkpoint: str, episodes: int = 8, distance: int = 50) -> dict:
+    import torch
+
+    from robomaze.agents.gridnav import instance_seed
+    from robomaze.agents.gridnav_g2rl import load
+    from robomaze.envs.gridnav import GridNavEnv
+
+    torch.set_num_threads(1)
+    net, meta = load(checkpoint)
+    net.eval()
+    env = GridNavEnv(map_kind="random", distance=distance)
+    c = env.fov // 2
+    n = took = idled = wall_steps = wall_moves = steps = 0
+    gaps, wall_gaps = [], []
+    for k in range(episodes):
+        obs, info = env.reset(seed=instance_seed(0, distance, k))
+        term = trunc = False
+        while not (term or trunc):
+            with torch.no_grad():
+                q = net(torch.from_numpy(obs[None]))[0].numpy()
+            a = int(q.argmax())
+            f = obs[-1]
+            good = [m for m in range(1, 5) if f[3, c + MOVES[m][0], c + MOVES[m][1]]
+                    and not f[1, c + MOVES[m][0], c + MOVES[m][1]]]
+            wall = [m for m in range(1, 5) if f[0, c + MOVES[m][0], c + MOVES[m][1]]]
+            if good:
+                n += 1
+                took += a in good
+                idled += a == 0
+                gaps.append(float(max(q[m] for m in good) - q[0]))
+            if wall:
+                wall_steps += 1
+                wall_moves += a in wall
+                wall_gaps.append(float(q[0] - max(q[m] for m in wall)))
+            steps += 1
+            obs, _, term, trunc, info = env.step(a)
+    g = np.asarray(gaps)
+    return {"checkpoint": checkpoint, "train_steps": meta.get("steps_done"), "gamma": meta.get("gamma"),
+            "episodes": episodes, "distance": distance, "steps": steps, "guidance_next_to_robot": n,
+            "took_it": round(took / max(1, n), 3), "idled": round(idled / max(1, n), 3),
+            "wall_next_to_robot": wall_steps, "moved_into_wall": round(wall_moves / max(1, wall_steps), 3),
+            "idle_minus_wall_move_mean": round(float(np.mean(wall_gaps)), 4) if wall_gaps else None,
+            "advantage_mean": round(float(g.mean()), 4) if g.size else None,
+            "advantage_median": round(float(np.median(g)), 4) if g.size else None,
+            "advantage_below_0": round(float((g < 0).mean()), 3) if g.size else None}
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("checkpoints", nargs="+")
+    ap.add_argument("--episodes", type=int, default=8)
+    ap.add_argument("--distance", type=int, default=50)
+    args = ap.parse_args(argv)
+    if args.episodes < 1:
+        print("gridnav_g2rl_diagnose: error: --episodes must be at least 1", file=sys.stderr)
+        return 2
+    for ck in args.checkpoints:
+        print(json.dumps(diagnose(ck, args.episodes, args.distance)), flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
