@@ -6,7 +6,8 @@ Plays the greedy policy on the first ``--episodes`` test instances of a distance
 (random maps, the agents module's `instance_seed`, seed 0) and looks at every step
 where a cell of the robot's remaining guidance is next to it and free of moving
 obstacles. Stepping there pays r1 + r3 = +0.09 now against -0.01 for idling, so
-under any discount it beats idling. It prints how often the greedy policy takes such
+under any discount it beats idling. It prints the successes, for each failed episode the guidance cells it left
+unreached (the goal among them), how often the greedy policy takes such
 a cell or idles, and the learned advantage Q(best guidance move) - Q(idle); and, where a
 static obstacle (or the map's edge) is next to the robot, how often it moves into it
 (a sure conflict: -0.11 against idling's -0.01, to the same next state, so the true
@@ -40,9 +41,10 @@ def diagnose(checkpoint: str, episodes: int = 8, distance: int = 50) -> dict:
     env = GridNavEnv(map_kind="random", distance=distance)
     c = env.fov // 2
     n = took = idled = wall_steps = wall_moves = steps = 0
-    gaps, wall_gaps = [], []
+    gaps, wall_gaps, left = [], [], []
     for k in range(episodes):
         obs, info = env.reset(seed=instance_seed(0, distance, k))
+        w = env.unwrapped.world
         term = trunc = False
         while not (term or trunc):
             with torch.no_grad():
@@ -63,10 +65,12 @@ def diagnose(checkpoint: str, episodes: int = 8, distance: int = 50) -> dict:
                 wall_gaps.append(float(q[0] - max(q[m] for m in wall)))
             steps += 1
             obs, _, term, trunc, info = env.step(a)
+        left.append(0 if term else int(w.paths[0].size - w.ptr[0]))  # guidance cells not reached, goal included
     g = np.asarray(gaps)
     return {"checkpoint": checkpoint, "train_steps": meta.get("steps_done"), "gamma": meta.get("gamma"),
             "episodes": episodes, "distance": distance, "steps": steps, "guidance_next_to_robot": n,
             "took_it": round(took / max(1, n), 3), "idled": round(idled / max(1, n), 3),
+            "successes": int(sum(x == 0 for x in left)), "guidance_left_at_failure": [x for x in left if x],
             "wall_next_to_robot": wall_steps, "moved_into_wall": round(wall_moves / max(1, wall_steps), 3),
             "idle_minus_wall_move_mean": round(float(np.mean(wall_gaps)), 4) if wall_gaps else None,
             "advantage_mean": round(float(g.mean()), 4) if g.size else None,

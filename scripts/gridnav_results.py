@@ -252,16 +252,19 @@ def curve_lines(path) -> list[str]:
         meta = json.load(fh)
     arch = meta.get("arch", {})
     lines = [f"g2rl training run: {meta.get('steps_done')} env steps in {meta.get('train_seconds')} s of training "
-             f"(budget asked {meta.get('budget_steps')}; chunks of at most {meta.get('chunk_minutes')} min), "
+             f"(budget asked {meta.get('budget_steps')}; last chunk {meta.get('chunk_minutes')} min), "
              f"{meta.get('episodes')} episodes on {', '.join(meta.get('train_kinds', []))} maps; net width "
-             f"{arch.get('width')} / hidden {arch.get('hidden')} (the paper's: 32 / 512), lr {meta.get('lr')}, "
+             f"{arch.get('width')} / hidden {arch.get('hidden')} (the paper's: 32 / 512), lr {meta.get('lr')}, gamma {meta.get('gamma')}, "
              f"epsilon 1 -> {meta.get('eps_end')} over {meta.get('eps_steps')} steps, learning from step "
              f"{meta.get('learn_start')}, a gradient step every {meta.get('train_every')} env steps, target net "
              f"every {meta.get('target_every')}, seed {meta.get('seed')}; training seeds {meta.get('train_seeds')}.",
-             "",
-             "| env steps | episodes | epsilon | return (last 50 episodes) | success (last 50, exploring) | TD loss | "
-             "max Q | greedy success (validation) | greedy moving cost | wall s |",
-             "|---|---|---|---|---|---|---|---|---|---|"]
+             ""]
+    if meta.get("changes"):
+        lines += ["Settings changed during the run (the settings above are the latest): " + "; ".join(
+            f"{c['setting']} {c['old']} -> {c['new']} at step {c['step']}" for c in meta["changes"]) + ".", ""]
+    lines += ["| env steps | episodes | epsilon | return (last 50 episodes) | success (last 50, exploring) | TD loss | "
+              "max Q | greedy success (validation) | greedy moving cost | wall s |",
+              "|---|---|---|---|---|---|---|---|---|---|"]
 
     def f(v, d=2):
         return "n/a" if v is None else (f"{v:.{d}f}" if isinstance(v, float) else str(v))
