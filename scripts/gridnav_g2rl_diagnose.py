@@ -28,6 +28,36 @@ import numpy as np
 MOVES = ((0, 0), (-1, 0), (1, 0), (0, -1), (0, 1))
 
 
+def trace_end(checkpoint: str, instance: int, distance: int = 50, left_at_most: int = 3) -> list[dict]:
+    """The greedy policy's steps on test instance ``instance`` once at most ``left_at_most``
+    guidance cells (the goal among them) remain: position, goal, action and the five Q values."""
+    import torch
+
+    from robomaze.agents.gridnav import instance_seed
+    from robomaze.agents.gridnav_g2rl import load
+    from robomaze.envs.gridnav import GridNavEnv
+
+    torch.set_num_threads(1)
+    net, _ = load(checkpoint)
+    net.eval()
+    env = GridNavEnv(map_kind="random", distance=distance)
+    obs, info = env.reset(seed=instance_seed(0, distance, instance))
+    w = env.unwrapped.world
+    out, t, term, trunc = [], 0, False, False
+    while not (term or trunc):
+        with torch.no_grad():
+            q = net(torch.from_numpy(obs[None]))[0].numpy()
+        a = int(q.argmax())
+        left = int(w.paths[0].size - w.ptr[0])
+        if left <= left_at_most:
+            out.append({"t": t, "left": left, "pos": list(info["pos"]), "goal": list(info["goal"]), "action": a,
+                        "q": [round(float(x), 3) for x in q]})
+        obs, _, term, trunc, info = env.step(a)
+        t += 1
+    out.append({"t": t, "success": bool(term)})
+    return out
+
+
 def diagnose(checkpoint: str, episodes: int = 8, distance: int = 50) -> dict:
     import torch
 
@@ -83,12 +113,18 @@ def main(argv=None) -> int:
     ap.add_argument("checkpoints", nargs="+")
     ap.add_argument("--episodes", type=int, default=8)
     ap.add_argument("--distance", type=int, default=50)
+    ap.add_argument("--trace", type=int, default=None, metavar="K",
+                    help="instead: the last steps (<= 3 guidance cells left) of test instance K")
     args = ap.parse_args(argv)
     if args.episodes < 1:
         print("gridnav_g2rl_diagnose: error: --episodes must be at least 1", file=sys.stderr)
         return 2
     for ck in args.checkpoints:
-        print(json.dumps(diagnose(ck, args.episodes, args.distance)), flush=True)
+        if args.trace is not None:
+            for row in trace_end(ck, args.trace, args.distance):
+                print(json.dumps(row), flush=True)
+        else:
+            print(json.dumps(diagnose(ck, args.episodes, args.distance)), flush=True)
     return 0
 
 
