@@ -2,19 +2,25 @@
 
     python scripts/gridnav_g2rl_diagnose.py /tmp/gridnav-g2rl.pt --episodes 8
 
-Plays the greedy policy on the first ``--episodes`` test instances of a distance group
-(random maps, the agents module's `instance_seed`, seed 0) and looks at every step
-where a cell of the robot's remaining guidance is next to it and free of moving
-obstacles. Stepping there pays r1 + r3 = +0.09 now against -0.01 for idling, so
-under any discount it beats idling. It prints the successes, for each failed episode the guidance cells it left
-unreached (the goal among them), how often the greedy policy takes such
-a cell or idles, and the learned advantage Q(best guidance move) - Q(idle); and, where a
-static obstacle (or the map's edge) is next to the robot, how often it moves into it
-(a sure conflict: -0.11 against idling's -0.01, to the same next state, so the true
-Q(idle) - Q(into the wall) is 0.1 under any discount) and the learned difference. With discount gamma the true advantage on a path
-is about 0.1 - gamma (0.09 - (1 - gamma) V), V the value after the move: 0.011 +
-0.0099 V at gamma = 0.99 (small until V has grown to several units, which takes
-many target updates), about 0.1 at gamma = 0.9 once V is near its 0.9.
+Plays the greedy policy on the first ``--episodes`` test instances of a distance
+group (random maps, the agents module's `instance_seed`, seed 0) and prints: the
+successes and, for each failed episode, the guidance cells it left unreached (the
+goal among them); at every step where a cell of the remaining guidance is next to
+the robot and free of moving obstacles, how often the policy takes such a cell or
+idles, and the learned advantage Q(best guidance move) - Q(idle); where a static
+obstacle (or the map's edge) is next to the robot, how often it moves into it and
+the learned Q(idle) - Q(into the wall).
+
+Moving into a wall is a sure conflict: -0.11 against idling's -0.01, to the same
+next state, so the true difference is 0.1 under any discount. Stepping onto the
+next guidance cell pays r1 + r3 = +0.09 now against -0.01; with discount gamma
+its true advantage over idling on a path is about 0.1 - gamma (0.09 - (1 - gamma)
+V'), V' the value after the move: 0.011 + 0.0099 V' at gamma = 0.99 (small until
+V' has grown to several units, which takes many target updates), 0.019 + 0.09 V'
+at gamma = 0.9 (0.1 once V' is near its 0.9).
+
+``--trace K`` prints instead the greedy policy's last steps (at most 3 guidance
+cells left) on test instance K: position, goal, action and the five Q values.
 """
 
 from __future__ import annotations

@@ -188,7 +188,8 @@ def learner_curve_table(srows, mrows) -> list[str]:
                          f"{len(sel)} ({len({r['seed'] for r in sel})}) |")
     msteps = sorted({r.get("train_steps", OLD_MULTI_STEPS) for r in mrows if r["agent"] == "g2rl"})
     if msteps:
-        lines += ["", "| env steps trained | robots | isr [95 % CI] | csr | instances (seeds) |", "|---|---|---|---|---|"]
+        lines += ["", "| env steps trained | robots | isr [95 % CI] | csr | instances (seeds) |",
+                  "|---|---|---|---|---|"]
         for t in msteps:
             for n in (32, 64, 128):
                 sel = [r for r in mrows if r["agent"] == "g2rl" and r.get("train_steps", OLD_MULTI_STEPS) == t
@@ -254,7 +255,8 @@ def curve_lines(path) -> list[str]:
     lines = [f"g2rl training run: {meta.get('steps_done')} env steps in {meta.get('train_seconds')} s of training "
              f"(budget asked {meta.get('budget_steps')}; last chunk {meta.get('chunk_minutes')} min), "
              f"{meta.get('episodes')} episodes on {', '.join(meta.get('train_kinds', []))} maps; net width "
-             f"{arch.get('width')} / hidden {arch.get('hidden')} (the paper's: 32 / 512), lr {meta.get('lr')}, gamma {meta.get('gamma')}, "
+             f"{arch.get('width')} / hidden {arch.get('hidden')} (the paper's: 32 / 512), lr {meta.get('lr')}, "
+             f"gamma {meta.get('gamma')}, "
              f"epsilon 1 -> {meta.get('eps_end')} over {meta.get('eps_steps')} steps, learning from step "
              f"{meta.get('learn_start')}, a gradient step every {meta.get('train_every')} env steps, target net "
              f"every {meta.get('target_every')}, seed {meta.get('seed')}; training seeds {meta.get('train_seeds')}.",

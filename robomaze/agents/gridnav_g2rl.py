@@ -266,8 +266,9 @@ class G2RLTrainer:
 
     def meta(self) -> dict:
         s = self.hp["seed"] * 10**6
-        return {**self.hp, "changes": self.changes, "steps_done": self.t, "episodes": self.episode, "train_seconds": round(self.train_seconds, 1),
-                "train_seeds": f"{s}..{s + self.episode - 1}", "arch": self.net.arch, "curve": self.curve}
+        return {**self.hp, "changes": self.changes, "steps_done": self.t, "episodes": self.episode,
+                "train_seconds": round(self.train_seconds, 1), "train_seeds": f"{s}..{s + self.episode - 1}",
+                "arch": self.net.arch, "curve": self.curve}
 
     def change(self, **kw) -> None:
         """Change settings of a resumed run from now on (only `CHANGEABLE` ones); recorded in
@@ -482,9 +483,8 @@ def load(path: str):
 
 
 _TRAIN_KEYS = ("lr", "gamma", "eps_start", "eps_end", "eps_steps", "batch", "buffer", "learn_start", "train_every",
-               "target_every", "train_kinds", "size", "distance", "nm_cap", "stop_no_guidance", "lost_terminal", "threads",
-               "hidden",
-               "width")
+               "target_every", "train_kinds", "size", "distance", "nm_cap", "stop_no_guidance", "lost_terminal",
+               "threads", "hidden", "width")
 
 
 def _split(hp: dict):
