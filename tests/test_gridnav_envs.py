@@ -202,3 +202,31 @@ def test_video_hook_films_a_planner(tmp_path):
 
     info = record_agent_video("robomaze/GridNav-v0", "global-replan", 0, str(tmp_path / "g.mp4"), max_steps=30)
     assert info["frames"] >= 30 and (tmp_path / "g.mp4").stat().st_size > 0
+
+
+def test_results_page_keeps_learner_rows_per_checkpoint():
+    """scripts/gridnav_results.py: the tables take a learner's latest checkpoint only, the
+    curve table every checkpoint; planners' rows are untouched."""
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[1] / "scripts" / "gridnav_results.py"
+    spec = importlib.util.spec_from_file_location("gridnav_results", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+
+    def row(agent, steps, ok, k):
+        r = {"agent": agent, "map_kind": "random", "distance": 50, "seed": 0, "instance": k, "success": ok,
+             "steps": 60, "manhattan": 50, "astar_length": 52, "step_ms": 1.0, "collisions": 0}
+        return r if steps is None else dict(r, train_steps=steps)
+
+    rows = [row("g2rl", 100, False, 0), row("g2rl", 100, False, 1), row("g2rl", 300, True, 0),
+            row("g2rl", 300, False, 1), row("global-replan", None, True, 0)]
+    latest = mod.latest_learner(rows)
+    assert sorted((r["agent"], r.get("train_steps")) for r in latest) == [
+        ("g2rl", 300), ("g2rl", 300), ("global-replan", None)]
+    table = "\n".join(mod.single_table(rows))
+    assert "g2rl (300 steps)" in table and "g2rl (100 steps)" not in table
+    curve = mod.learner_curve_table(rows, [])
+    assert any(line.startswith("| 100 | 50 | 0 ") for line in curve)
+    assert any(line.startswith("| 300 | 50 | 50 ") for line in curve)
