@@ -156,6 +156,34 @@ def test_g2rl_resume_is_exact(tmp_path):
     for x, y in zip(a.net.parameters(), b.net.parameters()):
         assert torch.equal(x, y)
     assert [dict(p, wall_s=0) for p in a.curve] == [dict(p, wall_s=0) for p in b.curve]
+    b.change(gamma=0.9, lr="1e-4")
+    assert b.hp["gamma"] == 0.9 and b.opt.param_groups[0]["lr"] == 1e-4
+    assert [(c["step"], c["setting"], c["new"]) for c in b.changes] == [(60, "gamma", 0.9), (60, "lr", 1e-4)]
+    with pytest.raises(ValueError, match="cannot change"):
+        b.change(hidden=4)
+
+
+def test_g2rl_lost_robot_stop_is_terminal(tmp_path):
+    """The paper's stop 2 (no guidance left in view) is stored as terminal; a state saved before
+    that rule gets its lost-robot stops relabelled on load."""
+    torch = pytest.importorskip("torch")
+    from robomaze.agents.gridnav_g2rl import G2RLTrainer
+
+    kw = dict(seed=0, size=20, train_kinds=("free",), env_kwargs={"fov": 7, "dynamic_density": 0.0},
+              learn_start=10**6, log_every=0, buffer=512, hidden=8, width=4, eps_steps=10**6)
+    tr = G2RLTrainer(**kw).run(400)  # a random walk: it loses the path in many episodes
+    rb = tr.rb
+    lost = rb.nxt[:rb.n, -1, 3].reshape(rb.n, -1).sum(1) == 0
+    assert lost.sum() >= 3 and (rb.done[:rb.n][lost] == 1).all()
+    assert rb.done[:rb.n].sum() == lost.sum() + sum(tr.ep_success)  # goals are terminal too, nothing else
+    tr.save_state(str(tmp_path / "s.pt"))
+    st = torch.load(str(tmp_path / "s.pt"), weights_only=False)
+    del st["hp"]["lost_terminal"]
+    st["rb"]["done"][lost] = 0.0
+    torch.save(st, str(tmp_path / "old.pt"))
+    back = G2RLTrainer.load_state(str(tmp_path / "old.pt"))
+    assert back.relabelled_lost == int(lost.sum())
+    assert np.array_equal(back.rb.done[:rb.n], rb.done[:rb.n])
 
 
 def test_naive_reward_is_the_papers():
@@ -174,3 +202,31 @@ def test_video_hook_films_a_planner(tmp_path):
 
     info = record_agent_video("robomaze/GridNav-v0", "global-replan", 0, str(tmp_path / "g.mp4"), max_steps=30)
     assert info["frames"] >= 30 and (tmp_path / "g.mp4").stat().st_size > 0
+
+
+def test_results_page_keeps_learner_rows_per_checkpoint():
+    """scripts/gridnav_results.py: the tables take a learner's latest checkpoint only, the
+    curve table every checkpoint; planners' rows are untouched."""
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[1] / "scripts" / "gridnav_results.py"
+    spec = importlib.util.spec_from_file_location("gridnav_results", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+
+    def row(agent, steps, ok, k):
+        r = {"agent": agent, "map_kind": "random", "distance": 50, "seed": 0, "instance": k, "success": ok,
+             "steps": 60, "manhattan": 50, "astar_length": 52, "step_ms": 1.0, "collisions": 0}
+        return r if steps is None else dict(r, train_steps=steps)
+
+    rows = [row("g2rl", 100, False, 0), row("g2rl", 100, False, 1), row("g2rl", 300, True, 0),
+            row("g2rl", 300, False, 1), row("global-replan", None, True, 0)]
+    latest = mod.latest_learner(rows)
+    assert sorted((r["agent"], r.get("train_steps")) for r in latest) == [
+        ("g2rl", 300), ("g2rl", 300), ("global-replan", None)]
+    table = "\n".join(mod.single_table(rows))
+    assert "g2rl (300 steps)" in table and "g2rl (100 steps)" not in table
+    curve = mod.learner_curve_table(rows, [])
+    assert any(line.startswith("| 100 | 50 | 0 ") for line in curve)
+    assert any(line.startswith("| 300 | 50 | 50 ") for line in curve)

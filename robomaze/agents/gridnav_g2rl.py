@@ -17,8 +17,10 @@
   ``train_kinds`` each episode, training seeds ``seed * 10**6 + episode``
   (all below the test seeds; validation uses ``VAL_SEED`` + k, between the two).
   The paper's training-time stops are the trainer's options: ``nm_cap`` ends
-  episode Ne after Nm = 50 + 10 Ne steps, ``stop_no_guidance`` ends it when no
-  guidance cell is left in view.
+  episode Ne after Nm = 50 + 10 Ne steps (a time limit: bootstrapped),
+  ``stop_no_guidance`` ends it when no guidance cell is left in view (with
+  ``lost_terminal``, the default, a terminal transition: the robot has lost the
+  path, as at test time, where nothing brings it back).
 * ``g2rl-naive`` (the paper's ablation): the same learner on the paper's naive
   reward (`naive_reward`): +0.01 for a step onto the global path, else
   r1 + D r4 (r1 = -0.01, r4 = -0.03, D the distance to the nearest path cell).
@@ -34,7 +36,11 @@ import numpy as np
 
 from robomaze.agents.gridnav import ENV_ID, _pop_common, evaluate_multi, evaluate_single
 
+# the paper's settings; gamma is not among them (neither the paper nor the survey states a discount):
+# 0.99 is robomaze's default, kept under this name for the callers that read it
 PAPER = {"lr": 3e-5, "eps_start": 1.0, "eps_end": 0.1, "eps_steps": 200_000, "gamma": 0.99}
+# settings a resumed run may change (`G2RLTrainer.change`); each change is recorded with its step
+CHANGEABLE = ("gamma", "lr", "target_every", "eps_end")
 
 
 def _torch():
@@ -183,6 +189,7 @@ class G2RLTrainer:
                  buffer: int = 50_000, learn_start: int = 1000, train_every: int = 4, target_every: int = 2000,
                  train_kinds=("random", "regular", "free"), size: int = 100, distance: int | None = None,
                  env_kwargs: dict | None = None, nm_cap: bool = True, stop_no_guidance: bool = True,
+                 lost_terminal: bool = True,
                  hidden: int = 512, width: int = 32, threads: int = 1, log_every: int = 2000,
                  val_every: int = 0, val_pairs: int = 10, val_distance: int = 50, val_kind: str = "random"):
         torch = _torch()
@@ -194,7 +201,8 @@ class G2RLTrainer:
                    "train_every": int(train_every), "target_every": int(target_every),
                    "train_kinds": list(train_kinds), "size": int(size), "distance": distance,
                    "env_kwargs": dict(env_kwargs or {}), "nm_cap": bool(nm_cap),
-                   "stop_no_guidance": bool(stop_no_guidance), "hidden": int(hidden), "width": int(width),
+                   "stop_no_guidance": bool(stop_no_guidance), "lost_terminal": bool(lost_terminal),
+                   "hidden": int(hidden), "width": int(width),
                    "threads": int(threads), "log_every": int(log_every), "val_every": int(val_every),
                    "val_pairs": int(val_pairs), "val_distance": int(val_distance), "val_kind": val_kind}
         torch.set_num_threads(int(threads))
@@ -210,6 +218,7 @@ class G2RLTrainer:
         self.rb = PrioritisedReplay(buffer, e0.observation_space.shape, self.rng)
         self.t, self.episode, self.train_seconds = 0, 0, 0.0
         self.curve: list[dict] = []
+        self.changes: list[dict] = []
         self.ep_returns: list[float] = []
         self.ep_success: list[float] = []
         self._loss, self._q, self._n_upd = 0.0, 0.0, 0
@@ -222,7 +231,7 @@ class G2RLTrainer:
                     "opt": self.opt.state_dict(), "rng": self.rng.bit_generator.state,
                     "torch_rng": torch.get_rng_state(), "t": self.t, "episode": self.episode,
                     "train_seconds": self.train_seconds, "curve": self.curve, "ep_returns": self.ep_returns,
-                    "ep_success": self.ep_success,
+                    "ep_success": self.ep_success, "changes": self.changes,
                     "rb": {"obs": rb.obs[:rb.n], "nxt": rb.nxt[:rb.n], "act": rb.act[:rb.n], "rew": rb.rew[:rb.n],
                            "done": rb.done[:rb.n], "tree": rb.tree.tree, "n": rb.n, "head": rb.head,
                            "max_p": rb.max_p}}, path)
@@ -231,6 +240,7 @@ class G2RLTrainer:
     def load_state(cls, path: str) -> "G2RLTrainer":
         torch = _torch()
         st = torch.load(path, map_location="cpu", weights_only=False)
+        old = "lost_terminal" not in st["hp"]  # a state saved before the lost-robot stop was terminal
         self = cls(**st["hp"])
         self.net.load_state_dict(st["net"])
         self.tgt.load_state_dict(st["tgt"])
@@ -239,18 +249,42 @@ class G2RLTrainer:
         torch.set_rng_state(st["torch_rng"])
         self.t, self.episode, self.train_seconds = st["t"], st["episode"], st["train_seconds"]
         self.curve, self.ep_returns, self.ep_success = st["curve"], st["ep_returns"], st["ep_success"]
+        self.changes = st.get("changes", [])
         rb, b = self.rb, st["rb"]
         n = int(b["n"])
         rb.obs[:n], rb.nxt[:n], rb.act[:n], rb.rew[:n], rb.done[:n] = b["obs"], b["nxt"], b["act"], b["rew"], b["done"]
         rb.tree.tree[:] = b["tree"]
         rb.n, rb.head, rb.max_p = n, int(b["head"]), float(b["max_p"])
         rb.rng = self.rng
+        if old and self.hp["stop_no_guidance"] and self.hp["lost_terminal"]:
+            # such a state's buffer holds its lost-robot stops as bootstrapped: they are exactly the
+            # non-terminal transitions into a view with no guidance (an episode stops at the first)
+            lost = (rb.done[:n] == 0) & (rb.nxt[:n, -1, 3].reshape(n, -1).sum(1) == 0)
+            rb.done[:n][lost] = 1.0
+            self.relabelled_lost = int(lost.sum())
         return self
 
     def meta(self) -> dict:
         s = self.hp["seed"] * 10**6
-        return {**self.hp, "steps_done": self.t, "episodes": self.episode, "train_seconds": round(self.train_seconds, 1),
-                "train_seeds": f"{s}..{s + self.episode - 1}", "arch": self.net.arch, "curve": self.curve}
+        return {**self.hp, "changes": self.changes, "steps_done": self.t, "episodes": self.episode,
+                "train_seconds": round(self.train_seconds, 1), "train_seeds": f"{s}..{s + self.episode - 1}",
+                "arch": self.net.arch, "curve": self.curve}
+
+    def change(self, **kw) -> None:
+        """Change settings of a resumed run from now on (only `CHANGEABLE` ones); recorded in
+        ``changes`` with the step, the old and the new value."""
+        bad = sorted(set(kw) - set(CHANGEABLE))
+        if bad:
+            raise ValueError(f"cannot change {bad} in a resumed run: changeable settings are {list(CHANGEABLE)}")
+        for k, v in kw.items():
+            v = type(self.hp[k])(v)
+            if v == self.hp[k]:
+                continue
+            self.changes.append({"step": self.t, "setting": k, "old": self.hp[k], "new": v})
+            self.hp[k] = v
+            if k == "lr":
+                for g in self.opt.param_groups:
+                    g["lr"] = v
 
     # -- learning --------------------------------------------------------------------------------------
     def epsilon(self) -> float:
@@ -341,9 +375,14 @@ class G2RLTrainer:
                 self.t += 1
                 if cap is not None and n >= cap:
                     trunc = True
-                if h["stop_no_guidance"] and not term and obs2[-1, 3].sum() == 0:
+                lost = h["stop_no_guidance"] and not term and obs2[-1, 3].sum() == 0
+                if lost:
                     trunc = True
-                rb.add(obs, a, r, obs2, float(term))
+                # a lost robot's episode is over for good (the paper's stop 2): stored as terminal,
+                # so Q learns that losing the guidance forfeits the rest of it. Bootstrapping it
+                # (as before) took its target from a view with no guidance, a state never itself
+                # trained on, so losing the path cost nothing in Q.
+                rb.add(obs, a, r, obs2, float(term or (lost and h["lost_terminal"])))
                 ret += r
                 obs = obs2
                 if self.t >= h["learn_start"] and self.t % h["train_every"] == 0:
@@ -444,8 +483,8 @@ def load(path: str):
 
 
 _TRAIN_KEYS = ("lr", "gamma", "eps_start", "eps_end", "eps_steps", "batch", "buffer", "learn_start", "train_every",
-               "target_every", "train_kinds", "size", "distance", "nm_cap", "stop_no_guidance", "threads", "hidden",
-               "width")
+               "target_every", "train_kinds", "size", "distance", "nm_cap", "stop_no_guidance", "lost_terminal",
+               "threads", "hidden", "width")
 
 
 def _split(hp: dict):
