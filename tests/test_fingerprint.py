@@ -39,7 +39,9 @@ def test_static_closure_holds_every_module_a_run_imports():
     static = {p.resolve() for p in closure(roots)}
     assert imported - static == set()
     # ... and the closure is narrower than the package: another family's world is not in it.
-    assert not any("gridnav" in p.parts or "crowd" in p.parts for p in static)
+    # (parts below the package, so a checkout in a folder named "gridnav" still passes)
+    package = ROOT.resolve()
+    assert not any({"gridnav", "crowd"} & set(p.relative_to(package).parts) for p in static)
 
 
 def _fingerprints(pkg_parent: Path) -> dict:
