@@ -274,13 +274,20 @@ def cmd_ownstop(args):
                    "load": round(os.getloadavg()[0], 1)}, fh, indent=0)
 
 
+def _saved(name: str):
+    """A study's saved JSON under the page folder, or None where that study was not run."""
+    path = os.path.join(OUT, name)
+    if not os.path.exists(path):
+        return None
+    with open(path) as fh:
+        return json.load(fh)
+
+
 def _office_text():
     """The office T90 diagnosis (scripts/explore_office_diag.py -> office_diag.json)."""
-    path = os.path.join(OUT, "office_diag.json")
-    if not os.path.exists(path):
+    d = _saved("office_diag.json")
+    if d is None:
         return []
-    with open(path) as fh:
-        d = json.load(fh)
     lines = ["## Why the informed explorers do not win on office maps", ""]
     for kind in ("office", "cave"):
         if f"lam_{kind}" not in d:
@@ -409,11 +416,9 @@ def _budget_text(rows):
 
 
 def _ppo_text():
-    path = os.path.join(OUT, "ppo_check.json")
-    if not os.path.exists(path):
+    d = _saved("ppo_check.json")
+    if d is None:
         return []
-    with open(path) as fh:
-        d = json.load(fh)
     out = ["", "### Why PPO scores 0 %: a small check", "",
            f"`python scripts/explore_ppo_check.py --budget {d['budget']} --steps {d['steps']}` (the quick preset's "
            f"PPO, {d['train_s']:.0f} s of training at load {d['load']}; the first cave and office test maps, "
@@ -472,11 +477,9 @@ def _own_text():
 
 
 def _band_text():
-    path = os.path.join(OUT, "band.json")
-    if not os.path.exists(path):
+    band = _saved("band.json")
+    if band is None:
         return []
-    with open(path) as fh:
-        band = json.load(fh)
     if "view" not in band[0]:
         return []  # a band.json of the saturation rule alone (an older page)
     lines = ["", "What each rule still counts at the end of nearest-frontier episodes (`python "

@@ -89,31 +89,25 @@ def test_a_pipeline_adopts_a_fused_reading_and_reads_the_ball_in_its_view():
         pipe.adopt(fuse([_view(_board())]))
 
 
-def test_the_reread_loop_fuses_every_view_with_evidence_and_skips_views_out_of_frame(monkeypatch):
-    # The eval's re-read (vision_score.score_scene) with the pipeline stubbed: the first view
-    # is unclear at one cell, the 10-degree view loses a marker, the turned one is clear.
+def _stub_reread(monkeypatch, read, online):
+    """`vision_score.score_scene`'s re-read loop with the pipeline stubbed: ``read(scene)`` ->
+    (first-view failure, evidence); ``online(row, scene)`` -> the scored row. Returns the module,
+    a scene factory (``scene(tilt)``) and the list of evidence the pipeline adopted."""
     import robomaze.bench.vision_score as vs
     from robomaze.vision.scene import RenderedScene
 
-    unclear = _board()
-    unclear[2, 2] = 0.1
-    views = {None: ("grid_uncertain", _view(unclear)), (10.0, 0.0): ("board_out_of_view", None),
-             (10.0, 45.0): (None, _view(_board()))}
     adopted = []
 
     class Pipe:
         def adopt(self, ev):
             adopted.append(ev)
 
-    def read(scene, n, **kw):
-        failure, ev = views[scene.conditions.get("tilt")]
+    def read_offline(scene, n, **kw):
+        failure, ev = read(scene)
         return {"maze": "m", "size": 5, "failure": failure, "view_deg": 30.0, "_evidence": ev}, Pipe()
 
-    def online(row, pipe, scene, n, *, repeats):
-        return dict(row, exact_grid=True, scored_tilt=scene.conditions["tilt"])
-
-    monkeypatch.setattr(vs, "_read_offline", read)
-    monkeypatch.setattr(vs, "_score_online", online)
+    monkeypatch.setattr(vs, "_read_offline", read_offline)
+    monkeypatch.setattr(vs, "_score_online", lambda row, pipe, scene, n, *, repeats: online(row, scene))
     frames = np.zeros((4, 4, 3), np.uint8)
 
     def scene(tilt=None):
@@ -121,6 +115,19 @@ def test_the_reread_loop_fuses_every_view_with_evidence_and_skips_views_out_of_f
                              layout=None, camera=None, conditions={"tilt": tilt},
                              reread=lambda tilt_deg, turn_deg=0.0: scene((tilt_deg, turn_deg)))
 
+    return vs, scene, adopted
+
+
+def test_the_reread_loop_fuses_every_view_with_evidence_and_skips_views_out_of_frame(monkeypatch):
+    # The eval's re-read (vision_score.score_scene) with the pipeline stubbed: the first view
+    # is unclear at one cell, the 10-degree view loses a marker, the turned one is clear.
+    unclear = _board()
+    unclear[2, 2] = 0.1
+    views = {None: ("grid_uncertain", _view(unclear)), (10.0, 0.0): ("board_out_of_view", None),
+             (10.0, 45.0): (None, _view(_board()))}
+    vs, scene, adopted = _stub_reread(
+        monkeypatch, lambda sc: views[sc.conditions.get("tilt")],
+        lambda row, sc: dict(row, exact_grid=True, scored_tilt=sc.conditions["tilt"]))
     row = vs.score_scene(scene(), 5, reread="tilt")
     assert row["failure"] is None and row["first_failure"] == "grid_uncertain" and row["fused"]
     assert row["views"] == 3 and row["views_with_evidence"] == 2 and row["scored_tilt"] == (10.0, 45.0)
@@ -130,32 +137,12 @@ def test_the_reread_loop_fuses_every_view_with_evidence_and_skips_views_out_of_f
 
 
 def test_a_hidden_ball_asks_for_the_next_tilt_and_the_grid_is_fused_over_both_views(monkeypatch):
-    import robomaze.bench.vision_score as vs
-    from robomaze.vision.scene import RenderedScene
-
-    adopted = []
-
-    class Pipe:
-        def adopt(self, ev):
-            adopted.append(ev)
-
-    def read(scene, n, **kw):
-        return {"maze": "m", "size": 5, "failure": None, "view_deg": 30.0, "_evidence": _view(_board())}, Pipe()
-
-    def online(row, pipe, scene, n, *, repeats):  # the ball shows only once the board is tilted
-        if scene.conditions["tilt"] is None:
+    def online(row, sc):  # the ball shows only once the board is tilted
+        if sc.conditions["tilt"] is None:
             return dict(row, failure="ball_missing")
-        return dict(row, exact_grid=True, scored_tilt=scene.conditions["tilt"])
+        return dict(row, exact_grid=True, scored_tilt=sc.conditions["tilt"])
 
-    monkeypatch.setattr(vs, "_read_offline", read)
-    monkeypatch.setattr(vs, "_score_online", online)
-    frames = np.zeros((4, 4, 3), np.uint8)
-
-    def scene(tilt=None):
-        return RenderedScene(maze=None, offline=frames, online=frames, ball_grid=(1.0, 1.0), hidden_marker=None,
-                             layout=None, camera=None, conditions={"tilt": tilt},
-                             reread=lambda tilt_deg, turn_deg=0.0: scene((tilt_deg, turn_deg)))
-
+    vs, scene, adopted = _stub_reread(monkeypatch, lambda sc: (None, _view(_board())), online)
     row = vs.score_scene(scene(), 5, reread="tilt")
     assert row["failure"] is None and row["first_failure"] == "ball_missing" and row["views"] == 2
     assert row["scored_tilt"] == (10.0, 0.0) and row["fused"] and len(adopted) == 1
