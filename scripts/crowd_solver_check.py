@@ -35,17 +35,6 @@ from robomaze.crowd import kernels as K
 from robomaze.envs.pedestrians_v0 import parallel_env
 
 
-def wanted_moves(w, a):
-    """The displacements the actions ask for (step_kernel's first part)."""
-    idx = np.flatnonzero(w.active)
-    sp, h = w.speed.copy(), w.heading.copy()
-    sp[idx] += np.where(a[idx] == 0, w.dv, 0.0) - np.where(a[idx] == 1, w.dv, 0.0)
-    sp = np.clip(sp, 0.0, w.v_max)
-    h[idx] += np.where(a[idx] == 3, w.dtheta, 0.0) - np.where(a[idx] == 2, w.dtheta, 0.0)
-    h = (h + np.pi) % (2 * np.pi) - np.pi
-    return idx, sp * w.dt * np.cos(h), sp * w.dt * np.sin(h)
-
-
 def solve(w, idx, ux, uy, kkt_tol):
     """One mutual contact step on copies: (new positions, crash flags, sweeps, seconds)."""
     dmax = w.v_max * w.dt
@@ -126,7 +115,7 @@ def main():
         if not w.active.any():
             break
         a = greedy_from_obs(obs) if args.policy == "greedy" else rng.integers(0, 5, w.n)
-        idx, ux, uy = wanted_moves(w, a)
+        idx, ux, uy = w.wanted_moves(a)
         p_old, f_old, n_old, t_old = solve(w, idx, ux, uy, 0.0)
         p_new, f_new, n_new, t_new = solve(w, idx, ux, uy, K.KKT_TOL)
         rows.append((n_old, n_new, t_old if s else np.nan, t_new if s else np.nan,  # step 0 compiles

@@ -18,12 +18,7 @@ TOL = 2e-4
 
 def _state(w, a):
     """The wanted moves and the candidate contact rows of the world's next step."""
-    idx = np.flatnonzero(w.active)
-    sp, h = w.speed.copy(), w.heading.copy()
-    sp[idx] += np.where(a[idx] == 0, w.dv, 0.0) - np.where(a[idx] == 1, w.dv, 0.0)
-    sp = np.clip(sp, 0.0, w.v_max)
-    h[idx] += np.where(a[idx] == 3, w.dtheta, 0.0) - np.where(a[idx] == 2, w.dtheta, 0.0)
-    ux, uy = sp * w.dt * np.cos(h), sp * w.dt * np.sin(h)
+    idx, ux, uy = w.wanted_moves(a)
     dmax = w.v_max * w.dt
     nbr, nbr_n = K._neighbour_lists(w.pos, idx, 2 * w.r + 2 * dmax + 1e-3)
     cap = len(w._walls) * len(idx) + 1 + int(nbr_n.sum())
@@ -114,3 +109,18 @@ def test_kkt_stop_is_the_default_and_can_be_switched_off():
     _, n_old = _solve(w, idx, ux, uy, rows, 0.0)
     _, n_new = _solve(w, idx, ux, uy, rows, K.KKT_TOL)
     assert n_old == K.SWEEPS and n_new < n_old
+
+
+def test_wanted_moves_are_the_steps_own_moves_for_an_agent_nothing_touches():
+    # A lone walker in the open room: contact changes nothing, so the step moves it by
+    # exactly what `wanted_moves` says its action asks for, and the world is left as it was.
+    w = CrowdWorld(room(), 1)
+    w.reset(np.random.default_rng(0), positions=np.array([[7.5, 7.5]]))
+    for a in (0, 3, 4, 2, 1):
+        before = (w.pos.copy(), w.speed.copy(), w.heading.copy())
+        idx, ux, uy = w.wanted_moves(np.array([a]))
+        for now, then in zip((w.pos, w.speed, w.heading), before):
+            np.testing.assert_array_equal(now, then)
+        w.step(np.array([a]))
+        np.testing.assert_allclose(w.pos[0] - before[0][0], [ux[0], uy[0]], atol=1e-12)
+        assert list(idx) == [0]

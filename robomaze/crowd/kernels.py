@@ -732,6 +732,33 @@ def _neighbour_lists(pos, idx, reach):
 
 
 @njit(cache=True)
+def wanted_moves(idx, actions, speed, heading, dt, dv, dtheta, v_max, ux, uy):
+    """The first part of a step: each active agent ``idx`` speeds up, slows down or turns by
+    its action (0 faster, 1 slower, 2 and 3 turn by -/+ dtheta), in place in ``speed`` and
+    ``heading``; ``ux``, ``uy`` get the displacement it asks for, before any contact."""
+    two_pi = 2.0 * np.pi
+    for q in range(idx.shape[0]):
+        i = idx[q]
+        a = actions[i]
+        sp = speed[i]
+        if a == 0:
+            sp += dv
+        elif a == 1:
+            sp -= dv
+        sp = min(max(sp, 0.0), v_max)
+        h = heading[i]
+        if a == 3:
+            h += dtheta
+        elif a == 2:
+            h -= dtheta
+        h = (h + np.pi) % two_pi - np.pi
+        speed[i] = sp
+        heading[i] = h
+        ux[i] = sp * dt * np.cos(h)
+        uy[i] = sp * dt * np.sin(h)
+
+
+@njit(cache=True)
 def step_kernel(pos, heading, speed, vel, active, actions, walls, target, axis, thr, sign, goal_dist,
                 path_length, crashes_wall, crashes_agent, arrival_step, steps, par, max_iter, push_depth,
                 keep_right, terms, flags, mutual=False, sweeps=200, warm=None, warm_w=None, kkt_tol=KKT_TOL):
@@ -763,26 +790,7 @@ def step_kernel(pos, heading, speed, vel, active, actions, walls, target, axis, 
     crash_w, crash_a, arrived = flags[0], flags[1], flags[2]
     ux = np.empty(n)
     uy = np.empty(n)
-    two_pi = 2.0 * np.pi
-    for q in range(m):
-        i = idx[q]
-        a = actions[i]
-        sp = speed[i]
-        if a == 0:
-            sp += dv
-        elif a == 1:
-            sp -= dv
-        sp = min(max(sp, 0.0), v_max)
-        h = heading[i]
-        if a == 3:
-            h += dtheta
-        elif a == 2:
-            h -= dtheta
-        h = (h + np.pi) % two_pi - np.pi
-        speed[i] = sp
-        heading[i] = h
-        ux[i] = sp * dt * np.cos(h)
-        uy[i] = sp * dt * np.sin(h)
+    wanted_moves(idx, actions, speed, heading, dt, dv, dtheta, v_max, ux, uy)
     start = pos.copy()
     if mutual:
         dmax = v_max * dt

@@ -275,6 +275,15 @@ class CrowdWorld:
     def time(self) -> float:
         return self.steps * self.dt
 
+    def wanted_moves(self, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """What the next step's actions ask for before any contact: (active indices, ux, uy)
+        in metres, by the step's own rule (`kernels.wanted_moves`); the world is not changed."""
+        idx = np.flatnonzero(self.active).astype(np.int64)
+        ux, uy = np.zeros(self.n), np.zeros(self.n)
+        _kernels.wanted_moves(idx, np.asarray(actions, dtype=np.int64), self.speed.copy(), self.heading.copy(),
+                              self.dt, self.dv, self.dtheta, self.v_max, ux, uy)
+        return idx, ux, uy
+
     def velocities(self) -> np.ndarray:
         """Velocity each agent actually achieved over the last decision (N, 2);
         ``speed`` / ``heading`` are what its actions asked for."""
