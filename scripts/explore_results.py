@@ -283,6 +283,12 @@ def _saved(name: str):
         return json.load(fh)
 
 
+def _t90_table(rows: dict) -> list[str]:
+    """T90 per explorer and as a ratio to nearest-frontier's, as the office diagnosis saves it."""
+    return (["| explorer | T90 (m) | / nearest-frontier's |", "|---|---|---|"]
+            + [f"| {v} | {r['t90_m']:.0f} | {r['ratio']:.2f} |" for v, r in rows.items()] + [""])
+
+
 def _office_text():
     """The office T90 diagnosis (scripts/explore_office_diag.py -> office_diag.json)."""
     d = _saved("office_diag.json")
@@ -294,10 +300,7 @@ def _office_text():
             continue
         lam = d[f"lam_{kind}"]
         lines += [f"T90 on {lam['maps']} {kind} *training* maps (`python scripts/explore_office_diag.py lam --kind {kind} "
-                  f"--maps {lam['maps']}`; map seeds 100+, apart from the test maps):", "",
-                  "| explorer | T90 (m) | / nearest-frontier's |", "|---|---|---|"]
-        lines += [f"| {v} | {r['t90_m']:.0f} | {r['ratio']:.2f} |" for v, r in lam["rows"].items()]
-        lines.append("")
+                  f"--maps {lam['maps']}`; map seeds 100+, apart from the test maps):", ""] + _t90_table(lam["rows"])
     if "walls" in d:
         wl = d["walls"]
         lines += [f"How much of the gain estimate lies behind true walls, along cost-utility episodes (`python "
@@ -317,9 +320,7 @@ def _office_text():
     if "variants" in d:
         va = d["variants"]
         lines += [f"Two gain variants tried and dropped, office training maps (`python scripts/explore_office_diag.py "
-                  f"variants --maps {va['maps']}`):", "", "| explorer | T90 (m) | / nearest-frontier's |", "|---|---|---|"]
-        lines += [f"| {v} | {r['t90_m']:.0f} | {r['ratio']:.2f} |" for v, r in va["rows"].items()]
-        lines.append("")
+                  f"variants --maps {va['maps']}`):", ""] + _t90_table(va["rows"])
     return lines + [OFFICE_WHY, ""]
 
 
